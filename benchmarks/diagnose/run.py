@@ -9,6 +9,7 @@ within the case tolerance) and false reports (any other finding; for the null, a
 
     python benchmarks/diagnose/run.py              # null 20 seeds, effects 10 seeds, B = 19
     python benchmarks/diagnose/run.py --quick      # 3 seeds each, B = 9
+    python benchmarks/diagnose/run.py --append     # only the (case, seed) runs not in --out
 """
 
 from __future__ import annotations
@@ -20,7 +21,9 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from fricq.diagnose import diagnose
 from fricq.diagnose.generator import CASES, benchmark_rig, generate
@@ -53,7 +56,10 @@ def run_one(job: tuple[str, int, int, float]) -> dict[str, Any]:
     case = CASES[name]
     rec, truth = generate(name, seed=seed, duration=duration)
     t0 = time.perf_counter()
-    res = diagnose(rec, benchmark_rig(), n_boot=n_boot, seed=seed).to_dict()
+    # one thread per process: the runs themselves fill the cores
+    numba.set_num_threads(1)
+    with threadpool_limits(limits=1, user_api="blas"):
+        res = diagnose(rec, benchmark_rig(), n_boot=n_boot, seed=seed).to_dict()
     elapsed = time.perf_counter() - t0
     findings = res["findings"]
     row: dict[str, Any] = {"case": name, "seed": seed, "verdict": res["verdict"],
@@ -117,6 +123,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="3 seeds per case, B = 9")
     ap.add_argument("--seeds", type=int, default=None, help="seeds per effect case")
+    ap.add_argument("--append", action="store_true",
+                    help="add the rows to --out instead of replacing it")
     ap.add_argument("--null-seeds", type=int, default=None, help="seeds of the null case")
     ap.add_argument("--boot", type=int, default=None, help="bootstrap replicates")
     ap.add_argument("--cases", default=",".join(CASES), help="comma-separated case names")
@@ -135,7 +143,9 @@ def main() -> None:
     for name in args.cases.split(","):
         n = null_seeds if CASES[name].effect is None else seeds
         jobs += [(name, 100 + s, n_boot, args.duration) for s in range(n)]
-    rows = []
+    rows = json.loads(args.out.read_text()) if args.append and args.out.exists() else []
+    done = {(r["case"], r["seed"]) for r in rows}
+    jobs = [j for j in jobs if (j[0], j[1]) not in done]
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
         for k, row in enumerate(pool.map(run_one, jobs), 1):
