@@ -66,6 +66,9 @@ def run_one(job: tuple[str, int, int, float]) -> dict[str, Any]:
                            "seconds": round(elapsed, 1),
                            "findings": [(f["effect"], f["parameters"], f["alternatives"])
                                         for f in findings]}
+    ev = res.get("evidence", {})
+    row["evidence"] = {k: ev.get(k) for k in ("at_floor", "white", "floor_ratio",
+                                              "ljung_box_q", "ljung_box_q_null_max")}
     if case.effect is None:
         row["false_report"] = bool(findings)
         return row

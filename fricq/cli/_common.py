@@ -13,7 +13,8 @@ import click
 
 from fricq.rig import Rig, load_rig
 
-__all__ = ["json_out", "progress_bar", "rig_option", "write_json"]
+__all__ = ["json_option", "map_option", "plots_option", "progress_bar", "report_option",
+           "rig_option", "write_json"]
 
 rig_option = click.option(
     "--rig", "rig_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -35,10 +36,31 @@ def write_json(data: Any, path: str | Path) -> None:
         Path(path).write_text(text + "\n", encoding="utf-8")
 
 
-json_out = click.option(
-    "--json", "json_path", type=click.Path(dir_okay=False, allow_dash=True), default=None,
-    help="Write the result as JSON to PATH ('-' for stdout).",
+map_option = click.option(
+    "--map", "map_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+    help="Mapping TOML file (signals, units, options; see docs/ingest.md).",
 )
+
+
+def json_option(what: str = "the result") -> Callable[[Any], Any]:
+    """``--json PATH`` (``-``: stdout) into ``json_path``."""
+    return click.option(
+        "--json", "json_path", type=click.Path(dir_okay=False, allow_dash=True),
+        default=None, help=f"Write {what} as JSON ('-': stdout).")
+
+
+def plots_option(what: str = "the figures") -> Callable[[Any], Any]:
+    """``--plots DIR`` into ``plots_dir``."""
+    return click.option(
+        "--plots", "plots_dir", type=click.Path(file_okay=False, path_type=Path),
+        default=None, help=f"Write {what} into this folder.")
+
+
+def report_option(what: str = "a Markdown report") -> Callable[[Any], Any]:
+    """``--report PATH.md`` into ``report_path``."""
+    return click.option(
+        "--report", "report_path", type=click.Path(dir_okay=False, path_type=Path),
+        default=None, help=f"Write {what}.")
 
 
 @contextmanager

@@ -15,7 +15,7 @@ from typing import Any
 import click
 
 from fricq.batch import Job, parse_gate, run_batch, trends
-from fricq.cli._common import rig_option, write_json
+from fricq.cli._common import json_option, map_option, rig_option, write_json
 from fricq.errors import ExitCode, InputError
 from fricq.identify import DEFAULT_METHODS, METHODS
 from fricq.report.batch import batch_markdown, junit_xml, write_table
@@ -44,15 +44,14 @@ def _expand(patterns: tuple[str, ...]) -> list[str]:
 @click.command("batch")
 @click.argument("patterns", nargs=-1, required=True)
 @rig_option
-@click.option("--map", "map_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="Mapping TOML file for every log.")
+@map_option
 @click.option("--method", "method_text", default=",".join(DEFAULT_METHODS), show_default=True,
               help=f"Comma-separated methods ({', '.join(METHODS)}).")
 @click.option("--jobs", type=int, default=2, show_default=True, help="Local worker processes.")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path),
               default=Path("fricq-batch"), show_default=True,
               help="Folder for results.csv/.json, junit.xml, summary.md and the cache.")
-@click.option("--json", "json_path", default=None, help="Also write the JSON here ('-': stdout).")
+@json_option("the results")
 @click.option("--junit", "junit_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="JUnit XML path (default: OUT/junit.xml).")
 @click.option("--html", "html_path", type=click.Path(dir_okay=False, path_type=Path),
@@ -123,7 +122,7 @@ def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path |
               default=None, help="Write the trend figure here.")
 @click.option("--level", type=float, default=0.01, show_default=True,
               help="Significance level of the drift test.")
-@click.option("--json", "json_path", default=None, help="Write the trends as JSON ('-': stdout).")
+@json_option("the trends")
 def trend_cmd(results: Path, by: str, plot_path: Path | None, level: float,
               json_path: str | None) -> int:
     """Each parameter of a batch's results.json against time, with a drift test."""

@@ -9,7 +9,7 @@ from typing import Any
 import click
 import numpy as np
 
-from fricq.cli._common import rig_option, write_json
+from fricq.cli._common import json_option, plots_option, rig_option, write_json
 from fricq.cli.run_cmds import DriverArgs, driver_options, run_on_driver
 from fricq.compensate import COMPENSATORS, load_model
 from fricq.compensate.evaluate import (
@@ -143,9 +143,8 @@ def _plots(cmp: Any, plots: Path) -> list[Path]:
               help="Scored window at the end of each run [s].")
 @click.option("--workers", type=int, default=2, show_default=True,
               help="Processes for sweeps, robustness and tuning.")
-@click.option("--json", "json_path", default=None, help="Write the results as JSON ('-': stdout).")
-@click.option("--plots", "plots_dir", type=click.Path(file_okay=False, path_type=Path),
-              default=None, help="Directory for the figures of --compare (and a sweep).")
+@json_option("the results")
+@plots_option("the figures of --compare (and a sweep)")
 @driver_options
 def compensate_cmd(rig_path: Path | None, model_path: str | None, do_compare: bool,
                    sweeps: tuple[str, ...], do_robust: bool, tune_name: str | None,

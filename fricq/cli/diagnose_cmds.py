@@ -6,7 +6,15 @@ from pathlib import Path
 
 import click
 
-from fricq.cli._common import progress_bar, rig_option, write_json
+from fricq.cli._common import (
+    json_option,
+    map_option,
+    plots_option,
+    progress_bar,
+    report_option,
+    rig_option,
+    write_json,
+)
 from fricq.diagnose import diagnose
 from fricq.diagnose.text import format_diagnosis, markdown_diagnosis
 from fricq.errors import ExitCode, RigError
@@ -20,17 +28,14 @@ __all__ = ["register"]
 @click.command("diagnose")
 @click.argument("log", type=click.Path(path_type=Path))
 @rig_option
-@click.option("--map", "map_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Mapping TOML file (see docs/ingest.md).")
+@map_option
 @click.option("--model", "model_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="Baseline friction model (identify JSON or rig TOML).")
 @click.option("--boot", "n_boot", type=click.IntRange(0, 199), default=19, show_default=True,
               help="Parametric-bootstrap replicates (gate G4).")
-@click.option("--json", "json_path", default=None, help="Write the result as JSON ('-': stdout).")
-@click.option("--plots", "plots_dir", type=click.Path(file_okay=False, path_type=Path),
-              default=None, help="Write the figures into this folder.")
-@click.option("--report", "report_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Write a Markdown report.")
+@json_option()
+@plots_option()
+@report_option()
 def diagnose_cmd(log: Path, rig_path: Path | None, map_path: Path | None,
                  model_path: Path | None, n_boot: int, json_path: str | None,
                  plots_dir: Path | None, report_path: Path | None) -> int:

@@ -7,7 +7,14 @@ from typing import Any
 
 import click
 
-from fricq.cli._common import rig_option, write_json
+from fricq.cli._common import (
+    json_option,
+    map_option,
+    plots_option,
+    report_option,
+    rig_option,
+    write_json,
+)
 from fricq.errors import ExitCode, RigError
 from fricq.identify import DEFAULT_METHODS, METHODS, identify
 from fricq.identify.ramp import pool_ramp_results
@@ -37,8 +44,7 @@ def _segment(text: str | None) -> tuple[float, float] | None:
 @click.command("identify")
 @click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=Path))
 @rig_option
-@click.option("--map", "map_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Mapping TOML file (see docs/ingest.md).")
+@map_option
 @click.option("--method", "method_text", default=",".join(DEFAULT_METHODS), show_default=True,
               help=f"Comma-separated methods ({', '.join(METHODS)}).")
 @click.option("--fs", type=float, default=100.0, show_default=True,
@@ -53,11 +59,9 @@ def _segment(text: str | None) -> tuple[float, float] | None:
 @click.option("--select", type=click.Choice(["ise", "mse"]), default="ise", show_default=True,
               help="How the threshold sweep chooses (see docs/identify.md).")
 @click.option("--segment", default=None, help="Ellipse segment T0:T1 [s] (default: automatic).")
-@click.option("--json", "json_path", default=None, help="Write the result as JSON ('-': stdout).")
-@click.option("--plots", "plots_dir", type=click.Path(file_okay=False, path_type=Path),
-              default=None, help="Write the figures into this folder.")
-@click.option("--report", "report_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Write a Markdown report (figures linked from --plots).")
+@json_option()
+@plots_option()
+@report_option("a Markdown report (figures linked from --plots)")
 def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path | None,
                  method_text: str, fs: float, fir_order: int, fir_cutoff: float,
                  estimate_mass: bool, dv: float | None, select: str,

@@ -7,18 +7,16 @@ from pathlib import Path
 
 import click
 
+from fricq.cli._common import map_option
 from fricq.errors import ExitCode
 
 __all__ = ["register"]
 
-_MAP_HELP = "TOML mapping file (signals, units, options); see docs/ingest.md."
-
-
 @click.command("inspect")
 @click.argument("log", type=click.Path(path_type=Path))
-@click.option("--map", "map_file", type=click.Path(path_type=Path), help=_MAP_HELP)
+@map_option
 @click.option("--json", "as_json", is_flag=True, help="Print the inventory as JSON.")
-def inspect_cmd(log: Path, map_file: Path | None, as_json: bool) -> int:
+def inspect_cmd(log: Path, map_path: Path | None, as_json: bool) -> int:
     """List what LOG holds and print a mapping file to start from.
 
     With --map, also read LOG through the mapping and summarise the recording.
@@ -32,10 +30,10 @@ def inspect_cmd(log: Path, map_file: Path | None, as_json: bool) -> int:
         click.echo(inv.to_text())
         click.echo("")
         click.echo(inv.suggest_mapping(), nl=False)
-    if map_file is not None:
-        rec = read_log(log, map_file)
+    if map_path is not None:
+        rec = read_log(log, map_path)
         click.echo(
-            f"# with {map_file}: {rec.n_samples} samples, {rec.duration:.6g} s,"
+            f"# with {map_path}: {rec.n_samples} samples, {rec.duration:.6g} s,"
             f" median dt {rec.sample_time:.6g} s, signals {', '.join(rec.signals())}"
         )
     return ExitCode.OK
@@ -43,7 +41,7 @@ def inspect_cmd(log: Path, map_file: Path | None, as_json: bool) -> int:
 
 @click.command("convert")
 @click.argument("log", type=click.Path(path_type=Path))
-@click.option("--map", "map_file", type=click.Path(path_type=Path), help=_MAP_HELP)
+@map_option
 @click.option(
     "-o",
     "--output",
@@ -59,14 +57,14 @@ def inspect_cmd(log: Path, map_file: Path | None, as_json: bool) -> int:
     show_default=True,
     help="Refuse recordings with fewer samples.",
 )
-def convert_cmd(log: Path, map_file: Path | None, out: Path, min_samples: int) -> int:
+def convert_cmd(log: Path, map_path: Path | None, out: Path, min_samples: int) -> int:
     """Write LOG as the canonical recording (t, i, x[, theta, xdot, thetadot]; SI units)."""
     from fricq.io import read_log, write_recording
 
     if out.resolve() == log.resolve():
         msg = "the output would overwrite the input log"
         raise click.UsageError(msg)
-    rec = read_log(log, map_file, min_samples=min_samples)
+    rec = read_log(log, map_path, min_samples=min_samples)
     fmt = write_recording(rec, out)
     notes = "; ".join(rec.meta.get("notes", []))
     click.echo(

@@ -17,7 +17,7 @@ from typing import Any
 
 import click
 
-from fricq.cli._common import rig_option, write_json
+from fricq.cli._common import json_option, rig_option, write_json
 from fricq.compensate import COMPENSATORS, load_model
 from fricq.errors import ExitCode, RigError
 from fricq.rig import FrictionParams, Rig, load_rig
@@ -271,8 +271,7 @@ def _compensator_options(items: tuple[str, ...], name: str) -> dict[str, Any]:
               help="A compensator option, e.g. direction=delta (or cr.direction=delta).")
 @click.option("--duration", type=float, default=30.0, show_default=True,
               help="Run length [s].")
-@click.option("--json", "json_path", default=None,
-              help="Write the statistics as JSON ('-': stdout).")
+@json_option("the statistics")
 @driver_options
 def run_cmd(rig_path: Path | None, model_path: str | None, option_items: tuple[str, ...],
             duration: float, json_path: str | None, runner: DriverArgs) -> int:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from fricq.cli._common import rig_option, write_json
+from fricq.cli._common import json_option, map_option, plots_option, rig_option, write_json
 from fricq.errors import ExitCode
 from fricq.io import read_log
 from fricq.rig import FrictionParams, load_rig
@@ -76,14 +76,12 @@ def _figure(results: Sequence[ValidationResult], log: Path, plots: Path) -> Path
               type=click.Path(dir_okay=False, path_type=Path),
               help="identify JSON, friction JSON or rig TOML; repeat for several.")
 @rig_option
-@click.option("--map", "map_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Mapping TOML file (see docs/ingest.md).")
+@map_option
 @click.option("--mode", type=click.Choice(["auto", "closed", "open"]), default="auto",
               show_default=True, help="Closed loop with the rig's K, or open loop driven by "
               "the recorded current; auto: closed when the rod is upright.")
-@click.option("--plots", "plots_dir", type=click.Path(file_okay=False, path_type=Path),
-              default=None, help="Write validate_<log>.png (one column per model) here.")
-@click.option("--json", "json_path", default=None, help="Write the result as JSON ('-': stdout).")
+@plots_option("validate_<log>.png (one column per model)")
+@json_option()
 def validate_cmd(log: Path, model_paths: tuple[Path, ...], rig_path: Path | None,
                  map_path: Path | None, mode: str, plots_dir: Path | None,
                  json_path: str | None) -> int:

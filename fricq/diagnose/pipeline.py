@@ -544,9 +544,9 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
     white = bool(lb_q <= max(rep_q)) if rep_q else bool(lb_p >= 0.01)
     if findings:
         verdict = "explained"
-    elif at_floor:
+    elif at_floor and white:
         verdict = "nothing_missing"
-    else:
+    else:  # above the floor, or at it with structure left in the residual
         verdict = "unexplained"
     threshold = max(MIN_CV_GAIN, null_history[0] if null_history else MIN_CV_GAIN)
     evidence = {
@@ -566,9 +566,12 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
         full[eq.cart_rows] = eq.residual("cart")
         evidence["unexplained_where"] = {
             **_locate(full, eq.cart_rows, wd, "cart"),
-            "note": ("the k-step prediction error stays above the measurement floor on "
-                     "held-out sliding segments but no catalogue effect passes the gates; "
-                     "the bands hold 80 % of the squared weak-form cart residual")}
+            "note": (("the k-step prediction error stays above the measurement floor on "
+                      "held-out sliding segments" if not at_floor else
+                      "the prediction error is at the measurement floor but the cart "
+                      "residual is less white than in every bootstrap replicate")
+                     + " and no catalogue effect passes the gates; the bands hold 80 % of "
+                     "the squared weak-form cart residual")}
     candidates = {n: {"cv_gain": round(f.gain, 4), "folds_won": f.folds_won,
                       "dbic": round(f.dbic, 1), "parameters": f.params,
                       "effect_size": f.size, "floor": f.floor, "gates": f.gates()}

@@ -4,21 +4,28 @@ The ellipse's expansion is set by the single most extreme point of a filtered lo
 noise and the loop's shape inflate its ``Fs``. Here the log is read at its own rate:
 
 1. stuck phases: the cart's encoder reading stays within one count for at least
-   ``min_stuck_s``;
-2. where a phase ends, the cart left in the direction of its first move. Its first two
-   count changes, read as ``x - x_stuck = alpha (t - t_b)^2 / 2``, date the break-away
-   ``t_b`` (the encoder reports it only once the cart has moved a count);
-3. the holding force ``F_req = beta i + F_rod`` (motor force with the rod's reaction,
-   :func:`fricq.physics.holding_force`): every push before ``t_b`` was held, so the
-   largest of them is a lower bound of ``Fs``; the push that broke the cart free (the
-   largest in the sample period around ``t_b``) is an upper bound.
+   ``min_stuck_s``; a "phase" the cart leaves as slowly as it entered is creep at the
+   Coulomb level, not a stick, and is dropped;
+2. the push ``P = beta i + F_rod`` (motor force with the rod's reaction,
+   :func:`fricq.physics.holding_force`) up to the first count change is smoothed by a
+   cubic (current noise averages out);
+3. the break-away time ``t_b`` is dated from the first ``n_counts`` count crossings with
+   the cart's equation from rest, ``M xdd = P(t) - F_k``: the rise of the push after
+   ``t_b`` is integrated from the log, the constant excess ``P(t_b) - F_k`` and the stuck
+   point's offset within its count are fitted (:func:`_date_breakaway`). The push at
+   ``t_b`` is that phase's static friction.
 
-Over all phases of a direction, ``Fs`` lies in ``[max of the lower bounds, min of the
-upper bounds]``. The estimate is the lower end (the largest push the contact ever held)
-and the interval is that bracket. When the bracket is wide, the break-aways were set off
-by short command spikes (a quantised rod angle through the velocity observer makes them)
-rather than by a push that rose through ``Fs``, and static friction is not observable:
-the method then reports ``inconclusive`` with the bracket.
+Per direction the estimate is the median over phases, the interval a bootstrap over
+phases. When the per-phase values scatter by more than ``max_spread``, the break-aways
+were set off by short command spikes (a quantised rod angle through the velocity observer
+makes them) rather than by a push rising through ``Fs``: static friction is then not
+observable and the method reports ``inconclusive``.
+
+The dating takes the kinetic friction as constant over the first counts. A Stribeck drop
+after the break-away breaks that only mildly; a Karnopp plant's zero-velocity band does
+not: inside it the contact holds ``Fs`` while the push keeps rising, so the cart starts to
+accelerate only after leaving the band, and the estimate lies above ``Fs`` by the push's
+rise during that time (about 8 % on the seed rig).
 """
 
 from __future__ import annotations
@@ -31,7 +38,7 @@ from fricq._typing import FloatArray
 from fricq.errors import MethodError
 from fricq.identify.base import IdentificationResult, unwrap_angle
 from fricq.io.recording import Recording, check_recording
-from fricq.physics.cartpole import holding_force
+from fricq.physics.cartpole import holding_force, rod_terms
 from fricq.rig import Rig
 from fricq.signal import derivative
 
@@ -60,19 +67,71 @@ def stuck_phases(t: FloatArray, x: FloatArray, *, count: float, min_stuck_s: flo
     return list(zip(starts[long].tolist(), ends[long].tolist(), strict=True))
 
 
-def _breakaway_time(t: FloatArray, x: FloatArray, start: int, end: int, x_stuck: float
-                    ) -> float:
-    """Date the break-away from the first two count changes after the phase."""
-    d1 = abs(x[end] - x_stuck)
-    k = end + 1
-    while k < x.size and abs(x[k] - x_stuck) <= d1 * (1 + 1e-9):
-        k += 1
-    if k >= x.size:
-        return float(t[end - 1])
-    r1, r2 = np.sqrt(d1), np.sqrt(abs(x[k] - x_stuck))
-    t_b = (t[end] * r2 - t[k] * r1) / (r2 - r1)
-    # a slow departure dates back many samples before the encoder saw it
-    return float(np.clip(t_b, t[start], t[end]))
+def _crossings(t: FloatArray, x: FloatArray, end: int, x_stuck: float, count: float,
+               n: int) -> tuple[FloatArray, FloatArray]:
+    """Times [s] the cart was first seen ``1..n`` counts away from `x_stuck`, and the
+    distances [m] it had then moved beyond the first count boundary."""
+    away = np.abs(x[end: end + int(64 * n) + 64] - x_stuck)
+    steps = np.floor(away / count + 0.5)
+    times, dists = [], []
+    for k in range(1, n + 1):
+        hit = np.flatnonzero(steps >= k)
+        if hit.size == 0:
+            break
+        j = end + int(hit[0])
+        # the boundary was crossed between the previous sample and this one
+        times.append(0.5 * (t[j - 1] + t[j]))
+        dists.append((k - 1) * count)
+    return np.asarray(times), np.asarray(dists)
+
+
+def _date_breakaway(tw: FloatArray, push: FloatArray, level: FloatArray, times: FloatArray,
+                    dists: FloatArray, mass: float, count: float) -> int | None:
+    """Index into `tw` of the break-away, from the first count crossings.
+
+    From ``t_b`` the cart obeys ``M xdd = P(t) - F_k`` with ``F_k`` the kinetic friction.
+    With ``c = (P(t_b) - F_k) / M`` (unknown, >= 0) and the stuck position an unknown
+    ``delta`` in ``[0, count]`` short of the first count boundary, crossing ``k`` is at::
+
+        c (t_k - t_b)^2 / 2 + int_{t_b}^{t_k} (t_k - r) (P(r) - P(t_b)) dr / M
+            = delta + (k - 1) count
+
+    linear in ``(c, delta)`` for a given ``t_b``, which is profiled over the samples of
+    `tw` before the first crossing. `push` [N] is the push on `tw` (integrated, so noise
+    averages out), `level` [N] its smooth trend before the first crossing (``P(t_b)``),
+    `mass` [kg] the cart's effective mass, `times` [s] and `dists` [m] from
+    :func:`_crossings`.
+    Returns ``None`` when no break-away time gives ``c >= 0``.
+    """
+    dt = float(tw[1] - tw[0])
+    last = int(np.searchsorted(tw, times[0]))  # candidates: samples before the crossing
+    if last < 1:
+        return None
+    b = np.arange(last)
+    ek = np.searchsorted(tw, times)  # samples r < t_k
+    zero = np.zeros(1)
+    c_p = np.concatenate([zero, np.cumsum(push)])
+    c_tp = np.concatenate([zero, np.cumsum(tw * push)])
+    c_t = np.concatenate([zero, np.cumsum(tw)])
+    n = (ek[None, :] - b[:, None]).astype(float)
+    s_p = c_p[ek][None, :] - c_p[b][:, None]
+    s_tp = c_tp[ek][None, :] - c_tp[b][:, None]
+    s_t = c_t[ek][None, :] - c_t[b][:, None]
+    tk = times[None, :]
+    g = (tk * s_p - s_tp - level[b][:, None] * (tk * n - s_t)) * dt / mass
+    a = 0.5 * (tk - tw[b][:, None]) ** 2
+    rhs = dists[None, :] - g
+    k = float(times.size)
+    saa, sa, sar, sr = (a * a).sum(1), a.sum(1), (a * rhs).sum(1), rhs.sum(1)
+    det = saa * k - sa * sa
+    with np.errstate(divide="ignore", invalid="ignore"):
+        delta = np.clip((saa * -sr + sa * sar) / det, 0.0, count)
+        c = (sar + sa * delta) / saa
+    cost = ((c[:, None] * a - delta[:, None] - rhs) ** 2).sum(1)
+    cost[~(c >= 0) | ~np.isfinite(cost)] = np.inf
+    if not np.isfinite(cost).any():
+        return None
+    return int(np.argmin(cost))
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,14 +143,31 @@ class BreakawayMethod:
     min_stuck_s : float
         Shortest stuck phase that counts [s].
     min_phases : int
-        Fewest break-aways per direction for an estimate.
-    max_bracket : float
-        Widest relative bracket ``upper / lower - 1`` still reported as ``ok``.
+        Fewest dated break-aways per direction for an estimate.
+    n_counts : int
+        Count crossings after each phase used to date its break-away (>= 3).
+    max_dating_s : float
+        Longest time before the first crossing searched for the break-away [s].
+    max_spread : float
+        Largest relative scatter of the per-phase break-away pushes (half the 16-84 %
+        range over the median) still reported as ``ok``.
+    max_phases : int
+        Most stuck phases dated per direction, spread evenly over the log (an hour at
+        1 kHz holds thousands).
+    n_boot : int
+        Bootstrap replicates over phases for the intervals.
+    seed : int
+        Seed of the bootstrap.
     """
 
     min_stuck_s: float = 0.05
     min_phases: int = 3
-    max_bracket: float = 0.1
+    n_counts: int = 4
+    max_dating_s: float = 0.3
+    max_spread: float = 0.1
+    max_phases: int = 200
+    n_boot: int = 200
+    seed: int = 0
     name: str = field(default="breakaway", init=False)
 
     def identify(self, rec: Recording, rig: Rig) -> IdentificationResult:
@@ -102,44 +178,87 @@ class BreakawayMethod:
         if count == 0:
             msg = "the cart never moves"
             raise MethodError(msg, source=rec.source)
-        found: dict[str, list[tuple[float, float]]] = {"pos": [], "neg": []}
-        period = rec.sample_time
-        for start, end in stuck_phases(t, x, count=count, min_stuck_s=self.min_stuck_s):
-            direction = np.sign(x[end] - x[start])
-            t_b = _breakaway_time(t, x, start, end, x[start])
-            # the dating assumes a constant acceleration; keep a margin as long as the
-            # cart took to show its first count, so no push after the break is "held"
-            margin = (t[end] - t_b) + period
-            held = int(np.searchsorted(t, t_b - margin, side="left"))
-            broke = int(np.searchsorted(t, t_b + margin, side="right"))
-            if held <= start:
-                continue
-            push = direction * self._push(rec, rig, start, max(broke, held + 1))
-            lower = float(np.max(push[: held - start]))
-            upper = float(np.max(push[held - start:]))
-            found["pos" if direction > 0 else "neg"].append((lower, upper))
-        params, intervals = {}, {}
+        phases = stuck_phases(t, x, count=count, min_stuck_s=self.min_stuck_s)
+        found: dict[str, list[float]] = {"pos": [], "neg": []}
         diag: dict[str, object] = {"count_m": count}
-        inconclusive = []
-        for side, pairs in found.items():
-            diag[f"n_breakaways_{side}"] = len(pairs)
-            if len(pairs) < self.min_phases:
-                msg = (f"only {len(pairs)} break-aways in the {side} direction "
+        for side, sign in (("pos", 1.0), ("neg", -1.0)):
+            mine = [p for p in phases if np.sign(x[p[1]] - x[p[0]]) == sign]
+            diag[f"n_phases_{side}"] = len(mine)
+            if len(mine) > self.max_phases:
+                # spread over the whole log; more phases would not move a median
+                keep = np.linspace(0, len(mine) - 1, self.max_phases).round().astype(int)
+                mine = [mine[k] for k in keep]
+            for start, end in mine:
+                dated = self._phase(rec, rig, start, end, count)
+                if dated is not None:
+                    found[side].append(dated)
+        params, intervals, se = {}, {}, {}
+        rng = np.random.default_rng(self.seed)
+        scattered = []
+        for side, pushes in found.items():
+            diag[f"n_breakaways_{side}"] = len(pushes)
+            if len(pushes) < self.min_phases:
+                msg = (f"only {len(pushes)} datable break-aways in the {side} direction "
                        f"(at least {self.min_phases} needed)")
                 raise MethodError(msg, source=rec.source)
-            arr = np.asarray(pairs)
-            lo, hi = float(arr[:, 0].max()), float(arr[:, 1].min())
-            params[f"Fs_{side}"] = lo
-            intervals[f"Fs_{side}"] = (lo, max(hi, lo))
-            if not (lo > 0 and hi <= lo * (1 + self.max_bracket)):
-                inconclusive.append(f"Fs_{side} in [{lo:.3g}, {hi:.3g}] N")
-        if inconclusive:
+            arr = np.asarray(pushes)
+            med = float(np.median(arr))
+            lo16, hi84 = np.percentile(arr, [16, 84])
+            spread = 0.5 * float(hi84 - lo16) / abs(med) if med != 0 else np.inf
+            diag[f"spread_{side}"] = spread
+            boot = np.median(arr[rng.integers(0, arr.size, (self.n_boot, arr.size))], axis=1)
+            params[f"Fs_{side}"] = med
+            intervals[f"Fs_{side}"] = tuple(float(v) for v in np.percentile(boot, [2.5, 97.5]))
+            se[f"Fs_{side}"] = float(boot.std(ddof=1))
+            if not (med > 0 and spread <= self.max_spread):
+                scattered.append(f"Fs_{side}: {med:.3g} N, phases scatter "
+                                 f"{100 * spread:.0f} %")
+        if scattered:
             reason = ("break-aways set off by command spikes, not by a rising push: "
-                      + "; ".join(inconclusive))
+                      + "; ".join(scattered))
             return IdentificationResult(method="breakaway", status="inconclusive",
                                         reason=reason, intervals=intervals, diagnostics=diag)
         return IdentificationResult(method="breakaway", status="ok", params=params,
-                                    intervals=intervals, diagnostics=diag)
+                                    intervals=intervals, std_errors=se, diagnostics=diag)
+
+    def _phase(self, rec: Recording, rig: Rig, start: int, end: int, count: float
+               ) -> float | None:
+        """The push [N] (a magnitude) at the dated break-away ending one stuck phase."""
+        t, x = rec.t, rec.x
+        times, dists = _crossings(t, x, end, x[start], count, self.n_counts)
+        if times.size < 3:
+            return None
+        if times[1] - times[0] > 0.5 * (t[end] - t[start]):
+            return None  # no start from rest: the cart creeps on, a count per "phase"
+        w0 = max(start, int(np.searchsorted(t, times[0] - self.max_dating_s)))
+        w1 = int(np.searchsorted(t, times[-1])) + 1
+        if w1 - w0 < 8:
+            return None
+        direction = np.sign(x[end] - x[start])
+        tw = t[w0:w1]
+        raw = direction * self._push(rec, rig, w0, w1)
+        # the push's cubic trend up to the first crossing (after it the controller reacts
+        # to the count changes): measurement noise averages out, spikes do not and show up
+        # as scatter between phases
+        pre = int(np.searchsorted(tw, times[0]))
+        if pre < 8:
+            return None
+        tt = (tw - tw[pre - 1]) / (tw[pre - 1] - tw[0])  # scaled: a well-posed cubic fit
+        coef = np.linalg.lstsq(np.vander(tt[:pre], 4), raw[:pre], rcond=None)[0]
+        level = np.polyval(coef, tt)
+        j = _date_breakaway(tw, raw, level, times, dists, self._mass(rec, rig, end), count)
+        # a break-away dated to the window's first sample was no start from rest: the cart
+        # crept on at a count per phase (sliding at the Coulomb level, not stuck)
+        return None if j is None or j == 0 else float(level[j])
+
+    @staticmethod
+    def _mass(rec: Recording, rig: Rig, k: int) -> float:
+        """Effective cart mass [kg] at sample `k` (the rod's share, :func:`rod_terms`)."""
+        mech = rig.mechanics
+        if rec.theta is None:
+            return mech.M
+        theta = unwrap_angle(rec.theta[k: k + 1])
+        return float(mech.M + rod_terms(mech, theta, np.zeros(1))[0][0])
 
     @staticmethod
     def _push(rec: Recording, rig: Rig, start: int, stop: int) -> FloatArray:

@@ -111,7 +111,7 @@ class EllipseMethod:
         beta = rig.mechanics.beta
         fitted, expanded, scale, params = _estimate(xs, is_, sipo, beta)
         lo, hi = fitted.intercepts_at_x(fitted.xc)
-        intervals, se = self._bootstrap(xs, is_, sipo, beta, reg.period_s)
+        intervals, se = self._bootstrap(xs, is_, sipo, beta, reg.period_s, fitted)
         warnings = []
         if hi <= 0 or lo >= 0:
             warnings.append("the ellipse does not straddle i = 0: the loop is offset, so the "
@@ -126,10 +126,10 @@ class EllipseMethod:
         return EllipseFit(res, xs, is_, sipo, fitted, expanded)
 
     def _bootstrap(self, xs: np.ndarray, i: np.ndarray, sipo: np.ndarray, beta: float,
-                   period_s: float | None
+                   period_s: float | None, fitted: Ellipse
                    ) -> tuple[dict[str, tuple[float, float]], dict[str, float]]:
         """Block bootstrap over whole oscillation periods (the points of one cycle are not
-        independent): refit on cycles drawn with replacement."""
+        independent): refit on cycles drawn with replacement, each from `fitted`."""
         if self.n_boot <= 0 or not period_s:
             return {}, {}
         block = max(1, int(round(period_s * self.fs)))
@@ -142,7 +142,8 @@ class EllipseMethod:
             picks = rng.integers(0, n_blocks, n_blocks)
             idx = (picks[:, None] * block + np.arange(block)).ravel()
             try:
-                draws.append(_estimate(xs[idx], i[idx], sipo[idx], beta)[3])
+                draws.append(_estimate(xs[idx], i[idx], sipo[idx], beta, start=fitted,
+                                        tol=1e-8)[3])
             except MethodError:
                 continue  # a resample that is not elliptic says nothing about the spread
         if len(draws) < 10:
@@ -155,10 +156,12 @@ class EllipseMethod:
                 {k: float(sd[j]) for j, k in enumerate(keys)})
 
 
-def _estimate(xs: np.ndarray, i: np.ndarray, sipo: np.ndarray, beta: float
+def _estimate(xs: np.ndarray, i: np.ndarray, sipo: np.ndarray, beta: float, *,
+              start: Ellipse | None = None, tol: float = 1e-14
               ) -> tuple[Ellipse, Ellipse, float, dict[str, float]]:
-    """Steps 3-6: fit, intercepts, expansion; ``Fc±, Fs±`` [N] from ``beta`` [N/A]."""
-    fitted = fit_ellipse(xs[sipo], i[sipo])
+    """Steps 3-6: fit (from `start` if given, to `tol`), intercepts, expansion; ``Fc±, Fs±``
+    [N] from ``beta`` [N/A]."""
+    fitted = fit_ellipse(xs[sipo], i[sipo], start=start, tol=tol)
     expanded, scale = expand_to_contain(fitted, xs, i)
     lo, hi = fitted.intercepts_at_x(fitted.xc)
     lo_s, hi_s = expanded.intercepts_at_x(expanded.xc)

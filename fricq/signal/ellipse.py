@@ -11,10 +11,12 @@ point gives the static ones. Only the significant points (SIPO, Cuadros, Munaro 
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import asdict, dataclass, replace
 from typing import Any, Literal
 
+import numba
 import numpy as np
 import numpy.typing as npt
 import scipy.linalg
@@ -281,7 +283,8 @@ def _check_points(x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[FloatArray, Float
     return finite(px, "x"), finite(py, "y")
 
 
-def fit_ellipse(x: npt.ArrayLike, y: npt.ArrayLike, *, metric: Metric = "standardized") -> Ellipse:
+def fit_ellipse(x: npt.ArrayLike, y: npt.ArrayLike, *, metric: Metric = "standardized",
+                start: Ellipse | None = None, tol: float = 1e-14) -> Ellipse:
     """Fit an ellipse to points by orthogonal-distance least squares.
 
     Parameters
@@ -293,6 +296,12 @@ def fit_ellipse(x: npt.ArrayLike, y: npt.ArrayLike, *, metric: Metric = "standar
         divided by its standard deviation, so the fit does not depend on the units of `x`
         and `y` (m or mm, A or mA): what ``(x, i)`` data need. ``"euclidean"``: distances in
         the data's units, for `x` and `y` of one unit.
+    start : Ellipse, optional
+        Start the refinement here instead of at the algebraic fit (steps 1-2 below are
+        skipped), e.g. the full-data ellipse when refitting bootstrap resamples of it.
+    tol : float
+        Relative tolerance of the refinement (on the parameters, the cost and its gradient);
+        the default polishes to rounding error, 1e-8 is plenty for a bootstrap replicate.
 
     Returns
     -------
@@ -348,9 +357,12 @@ def fit_ellipse(x: npt.ArrayLike, y: npt.ArrayLike, *, metric: Metric = "standar
         raise MethodError(msg)
     scale = spread if metric == "standardized" else np.full(2, np.sqrt(np.mean(spread**2)))
     u, w = (px - centre[0]) / scale[0], (py - centre[1]) / scale[1]
-    _check_elliptic(u, w)
-    start = _conic_to_geometric(_direct_fit(u, w))
-    params, rms = _refine(u, w, start)
+    if start is None:
+        _check_elliptic(u, w)
+        first = _conic_to_geometric(_direct_fit(u, w))
+    else:
+        first = _to_scaled_plane(start, centre, scale)
+    params, rms = _refine(u, w, first, tol)
     fitted = _to_data_units(params, centre, scale)
     # judge the shape in the fit's own (scaled) plane: in data units the axis ratio also
     # carries the ratio of the units (metres against amperes) and says nothing of shape
@@ -416,6 +428,7 @@ def _conic_to_geometric(conic: FloatArray) -> FloatArray:
     return np.array([centre[0], centre[1], vals[0] ** -0.5, vals[1] ** -0.5, phi])
 
 
+@numba.njit(cache=True, error_model="numpy")
 def _foot_points(
     q0: FloatArray, q1: FloatArray, a: float, b: float
 ) -> tuple[FloatArray, FloatArray]:
@@ -430,45 +443,49 @@ def _foot_points(
     convex and decreasing, and its root lies in ``[max(a y0 - a^2 + b^2, b y1),
     hypot(a y0, b y1)]``: Newton from the lower bound rises monotonically to it; steps leaving
     the bracket bisect instead. Points on the major axis (``y1 = 0``) have a closed form.
+    Compiled: each fit evaluates it for every point at every step, and a bootstrap refits
+    a hundred times.
     """
     swap = a < b
     if swap:
-        q0, q1, a, b = q1, q0, b, a
-    y0, y1 = np.abs(q0), np.abs(q1)
+        a, b = b, a
     d = a * a - b * b
-    on_axis = y1 == 0
-    ay0, by1 = a * y0, b * y1
-    lo = np.maximum(ay0 - d, by1)
-    hi = np.hypot(ay0, by1)
-    u = lo.copy()
-    active = ~on_axis
-    for _ in range(_FOOT_MAX_ITER):
-        if not np.any(active):
-            break
-        ua = u[active]
-        r0, r1 = ay0[active] / (ua + d), by1[active] / ua
-        g = r0 * r0 + r1 * r1 - 1.0
-        lo[active] = np.where(g > 0, ua, lo[active])
-        hi[active] = np.where(g < 0, ua, hi[active])
-        slope = -2.0 * (r0 * r0 / (ua + d) + r1 * r1 / ua)
-        new = ua - g / slope
-        outside = ~((new >= lo[active]) & (new <= hi[active]))
-        new = np.where(outside, 0.5 * (lo[active] + hi[active]), new)
-        done = (np.abs(new - ua) <= _FOOT_RTOL * ua) | (g == 0)
-        u[active] = new
-        active[np.flatnonzero(active)[done]] = False
-    safe_u = np.where(on_axis, 1.0, u)
-    f0 = np.where(on_axis, 0.0, a * a * y0 / (safe_u + d))
-    f1 = np.where(on_axis, 0.0, b * b * y1 / safe_u)
-    if np.any(on_axis):
-        # Between the centre and the evolute's cusp the nearest point leaves the major axis.
-        ya = y0[on_axis]
-        inner = a * ya < d
-        x0 = np.where(inner, a * a * ya / np.where(inner, d, 1.0), a)
-        f0[on_axis] = x0
-        f1[on_axis] = b * np.sqrt(np.maximum(0.0, 1.0 - (x0 / a) ** 2))
-    f0, f1 = np.copysign(f0, q0), np.copysign(f1, q1)
-    return (f1, f0) if swap else (f0, f1)
+    f0 = np.empty(q0.size)
+    f1 = np.empty(q0.size)
+    for k in range(q0.size):
+        p0, p1 = (q1[k], q0[k]) if swap else (q0[k], q1[k])
+        y0, y1 = abs(p0), abs(p1)
+        if y1 == 0.0:
+            # between the centre and the evolute's cusp the nearest point leaves the axis
+            g0 = a * a * y0 / d if a * y0 < d else a
+            g1 = b * math.sqrt(max(0.0, 1.0 - (g0 / a) ** 2))
+        else:
+            ay0, by1 = a * y0, b * y1
+            lo, hi = max(ay0 - d, by1), math.hypot(ay0, by1)
+            u = lo
+            for _ in range(_FOOT_MAX_ITER):
+                r0, r1 = ay0 / (u + d), by1 / u
+                g = r0 * r0 + r1 * r1 - 1.0
+                if g == 0.0:
+                    break
+                if g > 0.0:
+                    lo = u
+                else:
+                    hi = u
+                new = u + g / (2.0 * (r0 * r0 / (u + d) + r1 * r1 / u))
+                if not (lo <= new <= hi):
+                    new = 0.5 * (lo + hi)
+                done = abs(new - u) <= _FOOT_RTOL * u
+                u = new
+                if done:
+                    break
+            g0, g1 = a * a * y0 / (u + d), b * b * y1 / u
+        g0, g1 = math.copysign(g0, p0), math.copysign(g1, p1)
+        if swap:
+            f0[k], f1[k] = g1, g0
+        else:
+            f0[k], f1[k] = g0, g1
+    return f0, f1
 
 
 def _distances(p: FloatArray, u: FloatArray, w: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -492,7 +509,8 @@ def _distances(p: FloatArray, u: FloatArray, w: FloatArray) -> tuple[FloatArray,
     return dist, jac
 
 
-def _refine(u: FloatArray, w: FloatArray, start: FloatArray) -> tuple[FloatArray, float]:
+def _refine(u: FloatArray, w: FloatArray, start: FloatArray, tol: float = 1e-14
+            ) -> tuple[FloatArray, float]:
     """Orthogonal-distance fit from `start`; returns ``[xc, yc, a, b, phi]`` and the RMS."""
     cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
 
@@ -509,9 +527,9 @@ def _refine(u: FloatArray, w: FloatArray, start: FloatArray) -> tuple[FloatArray
         p0,
         jac=lambda p: evaluate(p)[1],
         method="lm",
-        xtol=1e-14,
-        ftol=1e-14,
-        gtol=1e-14,
+        xtol=tol,
+        ftol=tol,
+        gtol=tol,
     )
     if result.status == 0:
         msg = f"ellipse refinement stopped after {result.nfev} evaluations"
@@ -519,6 +537,17 @@ def _refine(u: FloatArray, w: FloatArray, start: FloatArray) -> tuple[FloatArray
     p = result.x
     rms = float(np.sqrt(np.mean(result.fun**2)))
     return np.array([p[0], p[1], np.exp(p[2]), np.exp(p[3]), p[4]]), rms
+
+
+def _to_scaled_plane(e: Ellipse, centre: FloatArray, scale: FloatArray) -> FloatArray:
+    """``[xc, yc, a, b, phi]`` of `e` in the centred, scaled plane (:func:`_to_data_units`
+    inverted)."""
+    c, s = np.cos(e.phi), np.sin(e.phi)
+    shape = np.diag(1.0 / scale) @ np.array([[c, -s], [s, c]]) @ np.diag([e.a, e.b])
+    left, sv, _ = np.linalg.svd(shape)
+    angle = float(np.arctan2(left[1, 0], left[0, 0]))
+    return np.array([(e.xc - centre[0]) / scale[0], (e.yc - centre[1]) / scale[1],
+                     sv[0], sv[1], (angle + np.pi / 2) % np.pi - np.pi / 2])
 
 
 def _to_data_units(

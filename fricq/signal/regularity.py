@@ -23,6 +23,8 @@ from fricq.signal._checks import check_positive, finite_1d
 __all__ = ["Regularity", "Segment", "most_regular_segment", "oscillation_regularity"]
 
 MIN_CROSSINGS = 10
+#: Most windows :func:`most_regular_segment` scores by default (an hour holds ~1000).
+MAX_WINDOWS = 200
 """Default least number of ACF zero crossings for a regularity value (Thornhill used 10)."""
 
 # Lags beyond half the record are averaged over fewer than half its samples: too noisy to
@@ -238,7 +240,8 @@ def most_regular_segment(
         oscillation (the median of its ``Tp``), so that the ACF up to half a window holds
         about ``min_crossings + 2`` crossings; or the whole record if that is shorter.
     step_s : float or None
-        Shift between windows [s]. None: a tenth of the window.
+        Shift between windows [s]. None: a tenth of the window, or coarser on long records
+        so that at most ``MAX_WINDOWS`` (200) windows are scored.
     min_crossings : int
         Passed to :func:`oscillation_regularity` for each window.
 
@@ -266,7 +269,10 @@ def most_regular_segment(
     _check_min_crossings(min_crossings)
     n = data.size
     width = _window_samples(data, fs, window_s, min_crossings)
-    step = max(1, width // 10) if step_s is None else _positive_samples("step_s", step_s, fs)
+    if step_s is None:
+        step = max(1, width // 10, -(-(n - width) // MAX_WINDOWS))
+    else:
+        step = _positive_samples("step_s", step_s, fs)
     starts = list(range(0, n - width + 1, step))
     if starts[-1] != n - width:
         starts.append(n - width)

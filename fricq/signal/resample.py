@@ -196,25 +196,31 @@ def _even_ratio(t: FloatArray, fs: float) -> int | None:
 def _box_mean_even(t: FloatArray, v: FloatArray, t_read: FloatArray, half: FloatArray,
                    ratio: int) -> FloatArray:
     """:func:`_box_mean` of a linear reading on uniform samples with boxes of `ratio`
-    (even) intervals: a trapezoid sum from one cumulative sum, no search. The boxes
-    shrunk at the ends are left to :func:`_box_mean`."""
-    offset = float(np.mean(v))
-    dev = v - offset
-    csum = np.concatenate([[0.0], np.cumsum(dev)])
+    (even) intervals: trapezoid sums, no search. The boxes shrunk at the ends are left to
+    :func:`_box_mean`."""
     out = np.empty(t_read.size)
     r2 = ratio // 2
     centre = np.rint((t_read - t[0]) / (t[1] - t[0])).astype(np.int64)
     full = (centre - r2 >= 0) & (centre + r2 <= v.size - 1) & (half > 0)
     a, b = centre[full] - r2, centre[full] + r2
-    out[full] = (csum[b + 1] - csum[a] - 0.5 * (dev[a] + dev[b])) / ratio
+    if a.size and np.array_equal(a, a[0] + ratio * np.arange(a.size)):
+        # the boxes tile the record `ratio` samples apart: block sums of a reshape (one
+        # pass; local sums need no offset for precision), the trapezoid's ends added back
+        blocks = v[a[0]: a[0] + ratio * a.size].reshape(a.size, ratio).sum(axis=1)
+        out[full] = (blocks + 0.5 * (v[b] - v[a])) / ratio
+    elif a.size:
+        # summing deviations from the mean keeps the cumulative sum small
+        offset = float(np.mean(v))
+        csum = np.concatenate([[0.0], np.cumsum(v - offset)])
+        out[full] = offset + (csum[b + 1] - csum[a] - 0.5 * (v[a] + v[b]) + offset) / ratio
     # the few shrunk boxes at the ends: the exact integral over just their samples (on the
     # whole record each would cost a cumulative sum of every sample)
     for j in np.flatnonzero(~full):
         lo = max(int(np.searchsorted(t, t_read[j] - half[j], side="right")) - 2, 0)
         hi = min(int(np.searchsorted(t, t_read[j] + half[j], side="left")) + 2, v.size)
         hi = max(hi, lo + 2)
-        out[j] = _box_mean(t[lo:hi], dev[lo:hi], t_read[j:j + 1], half[j:j + 1], zoh=False)[0]
-    return out + offset
+        out[j] = _box_mean(t[lo:hi], v[lo:hi], t_read[j:j + 1], half[j:j + 1], zoh=False)[0]
+    return out
 
 
 def derivative(x: npt.ArrayLike, *, fs: float, axis: int = -1) -> FloatArray:
