@@ -20,6 +20,7 @@ import click
 from fricq.cli._common import json_option, rig_option, write_json
 from fricq.compensate import COMPENSATORS, load_model
 from fricq.errors import ExitCode, RigError
+from fricq.report.runner_text import format_runner_stats
 from fricq.rig import FrictionParams, Rig, load_rig
 
 __all__ = ["DriverArgs", "driver_options", "register", "run_on_driver"]
@@ -139,38 +140,6 @@ def _status_line(stream: Any) -> Callable[[Any], None]:
     return show
 
 
-def _ms(v: float | None) -> str:
-    return "-" if v is None else f"{1e3 * v:.3f} ms"
-
-
-def _us(v: float | None) -> str:
-    return "-" if v is None else f"{1e6 * v:.1f} us"
-
-
-def format_stats(stats: Any) -> str:
-    """The summary printed at the end of a run."""
-    lines = [f"run: {stats.ticks} ticks at {stats.rate_hz:g} Hz over {stats.duration_s:.2f} s "
-             f"({stats.wall_s:.2f} s wall), stop: {stats.stop_reason}"
-             + (f" ({stats.detail})" if stats.detail else ""),
-             f"lateness p50 {_ms(stats.lateness_p50_s)}, p99 {_ms(stats.lateness_p99_s)}, max "
-             f"{_ms(stats.lateness_max_s)}; late by more than a period: {stats.late_ticks} "
-             f"({100 * stats.late_fraction:.2f} %); consecutive misses max "
-             f"{stats.consecutive_miss_max}; stale {stats.stale_ticks}",
-             f"tick compute p50 {_us(stats.compute_p50_s)}, p99 {_us(stats.compute_p99_s)}, max "
-             f"{_us(stats.compute_max_s)}"]
-    if stats.rtt_p50_s is not None:
-        lines.append(f"driver round trip p50 {_ms(stats.rtt_p50_s)}, p99 {_ms(stats.rtt_p99_s)}"
-                     f", max {_ms(stats.rtt_max_s)}")
-    if stats.rt:
-        applied = ", ".join(f"{k} ({v})" for k, v in stats.rt.get("applied", {}).items())
-        refused = ", ".join(f"{k} ({v})" for k, v in stats.rt.get("refused", {}).items())
-        lines.append(f"rt tuning applied: {applied or 'none'}; refused: {refused or 'none'}")
-    if stats.log_path:
-        lines.append(f"log: {stats.log_path} ({stats.log_records} records"
-                     + (f", {stats.log_dropped} dropped" if stats.log_dropped else "") + ")")
-    return "\n".join(lines)
-
-
 def _run_config(runner: DriverArgs, *, rig: Rig, model: FrictionParams | None,
                 compensator: str, options: Mapping[str, Any], duration: float) -> Any:
     from fricq.rt import RunConfig, SafetyLimits
@@ -234,7 +203,7 @@ def run_on_driver(runner: DriverArgs, *, rig: Rig, model: FrictionParams | None,
     if not runner.quiet and err.isatty():
         err.write("\n")
     if json_path != "-":
-        click.echo(format_stats(stats))
+        click.echo(format_runner_stats(stats))
     if json_path is not None:
         write_json(stats.to_dict(), json_path)
     if stats.tripped:
