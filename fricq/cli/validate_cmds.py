@@ -10,8 +10,9 @@ import click
 from fricq.cli._common import json_option, map_option, plots_option, rig_option, write_json
 from fricq.errors import ExitCode
 from fricq.io import read_log
+from fricq.report.validate_report import format_validation, plot_validation
 from fricq.rig import FrictionParams, load_rig
-from fricq.validate import ValidationResult, load_models, validate_models
+from fricq.validate import load_models, validate_models
 
 __all__ = ["register"]
 
@@ -24,50 +25,6 @@ def _merge(paths: Sequence[Path]) -> dict[str, FrictionParams]:
             key = name if name not in out else f"{path.name.split('.')[0]}/{name}"
             out[key] = model
     return out
-
-
-def _mm(v: float | None) -> str:
-    return "-" if v is None else f"{1e3 * v:.1f}"
-
-
-def _num(v: float | None, fmt: str) -> str:
-    return "-" if v is None else format(v, fmt)
-
-
-def _table(results: Sequence[ValidationResult]) -> str:
-    # rendering only; belongs in fricq.report once that module exists for validation
-    r0 = results[0]
-    lines = [f"{r0.source} ({r0.mode} loop, {r0.trajectory.t[-1] - r0.trajectory.t[0]:.1f} s)",
-             f"  {'model':14s} {'fit x':>7s} {'fit th':>7s} {'ampl x [mm]':>13s} "
-             f"{'period [s]':>11s} {'stick low [mm]':>15s} {'stick high [mm]':>15s} "
-             f"{'stuck %':>9s}",
-             f"  {'':14s} {'[%]':>7s} {'[%]':>7s} {'real/sim':>13s} {'real/sim':>11s} "
-             f"{'real/sim':>15s} {'real/sim':>15s} {'real/sim':>9s}"]
-    for r in results:
-        amp = f"{_mm(r.amplitude_x.real)}/{_mm(r.amplitude_x.sim)}"
-        per = f"{_num(r.period_s.real, '.2f')}/{_num(r.period_s.sim, '.2f')}"
-        low = f"{_mm(r.stick_low_x.real)}/{_mm(r.stick_low_x.sim)}"
-        high = f"{_mm(r.stick_high_x.real)}/{_mm(r.stick_high_x.sim)}"
-        frac = (f"{100 * (r.stick_fraction.real or 0):.0f}/"
-                f"{100 * (r.stick_fraction.sim or 0):.0f}")
-        lines.append(f"  {r.model:14s} {r.fit_x_pct:7.1f} {_num(r.fit_theta_pct, '7.1f'):>7s} "
-                     f"{amp:>13s} {per:>11s} {low:>15s} {high:>15s} {frac:>9s}")
-        lines.extend(f"    warning: {w}" for w in r.warnings)
-    return "\n".join(lines)
-
-
-def _figure(results: Sequence[ValidationResult], log: Path, plots: Path) -> Path:
-    from fricq.report.plots import plot_validation, save
-
-    tr = results[0].trajectory
-    sims = {f"{r.model}: fit x {r.fit_x_pct:.0f} %": (r.trajectory.smoothed_currents()[1],
-                                                       r.trajectory.x_sim,
-                                                       r.trajectory.theta_sim)
-            for r in results}
-    fig = plot_validation(tr.t, tr.smoothed_currents()[0], tr.x, tr.theta, sims,
-                          title=f"{log.name}: {results[0].mode}-loop re-creation "
-                                "(loops: current averaged over 50 ms)")
-    return save(fig, plots / f"validate_{log.name.split('.')[0]}.png")
 
 
 @click.command("validate")
@@ -91,9 +48,9 @@ def validate_cmd(log: Path, model_paths: tuple[Path, ...], rig_path: Path | None
     rec = read_log(log, map_path)
     results = validate_models(rec, rig, models, mode=mode)  # type: ignore[arg-type]
     if json_path != "-":
-        click.echo(_table(results))
+        click.echo(format_validation(results))
     if plots_dir is not None:
-        path = _figure(results, log, plots_dir)
+        path = plot_validation(results, log, plots_dir)
         click.echo(f"wrote {path}", err=True)
     if json_path is not None:
         write_json({"source": rec.source, "mode": results[0].mode,
