@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Any
 
 import click
-import numpy as np
 
 from fricq.cli._common import json_option, plots_option, rig_option, write_json
 from fricq.cli.run_cmds import DriverArgs, driver_options, run_on_driver
@@ -15,18 +14,20 @@ from fricq.compensate import COMPENSATORS, load_model
 from fricq.compensate.evaluate import (
     INDICES,
     EvalConfig,
-    Indices,
     compare,
     robustness,
     sweep,
     tune,
 )
 from fricq.errors import ExitCode, RigError
+from fricq.report.compensate_report import (
+    format_indices_table,
+    plot_comparison,
+    plot_sweep_indices,
+)
 from fricq.rig import load_rig
 
 __all__ = ["register"]
-
-_HEAD = ("angle IAE", "angle var", "pos IAE", "pos var", "ctrl norm")
 
 
 def _value(text: str) -> Any:
@@ -72,49 +73,6 @@ def _grid(items: Sequence[str]) -> tuple[str, dict[str, list[Any]]]:
         msg = f"one compensator per sweep, got {', '.join(sorted(names))}"
         raise RigError(msg, key="--sweep")
     return names.pop(), grid
-
-
-def _row(label: str, r: Indices, width: int) -> str:
-    if not r.stable:
-        return f"{label:{width}s}  {'unstable':>10s}"
-    vals = [r.angle_iae, r.angle_var, r.position_iae, r.position_var, r.control_norm]
-    return f"{label:{width}s}" + "".join(f"  {v:10.4g}" for v in vals)
-
-
-def _table(title: str, rows: Sequence[tuple[str, Indices]]) -> str:
-    width = max(12, *(len(label) for label, _ in rows))
-    units = "".join(f"  {'[' + u + ']':>10s}" for u in INDICES.values())
-    lines = [title, f"{'':{width}s}" + "".join(f"  {h:>10s}" for h in _HEAD),
-             f"{'':{width}s}" + units]
-    lines += [_row(label, r, width) for label, r in rows]
-    return "\n".join(lines)
-
-
-def _plots(cmp: Any, plots: Path) -> list[Path]:
-    from fricq.report.plots import (
-        plot_compensation_overview,
-        plot_compensation_run,
-        save,
-    )
-
-    out = []
-    t0 = cmp.config.duration - cmp.config.window
-    for name, res in cmp.runs.items():
-        start = t0
-        inside = ((np.abs(res.theta_true) < cmp.config.theta_limit)
-                  & (np.abs(res.x_true) < cmp.config.x_limit))
-        gone = np.nonzero(~inside)[0]
-        if gone.size:  # an unstable run: the seconds before it left the limits
-            start = max(0.0, res.t[gone[0]] - 3.9)
-        sel = (res.t >= start) & (res.t < start + 4.0)
-        fig = plot_compensation_run(res.t[sel], res.x[sel], res.xdot[sel], res.theta[sel],
-                                    res.u_f[sel] / res.rig.mechanics.beta, title=name)
-        out.append(save(fig, plots / f"compensation_{name}.png"))
-    traces = {n: (r.t, r.x, r.theta) for n, r in cmp.runs.items()}
-    fig = plot_compensation_overview(traces, start=t0, stable={r.name: r.stable
-                                                               for r in cmp.results})
-    out.append(save(fig, plots / "compensation_overview.png"))
-    return out
 
 
 @click.command("compensate")
@@ -173,16 +131,17 @@ def compensate_cmd(rig_path: Path | None, model_path: str | None, do_compare: bo
         parts.append(_sweep_part(rig, model, grid, options, config, workers, plots_dir))
     if do_robust:
         rb = robustness(rig, model, options=options, config=config, workers=workers)
+        title = "robustness (compensator model off, plant unchanged)"
         parts.append(({"robustness": rb.to_dict()},
-                      _table("robustness (compensator model off, plant unchanged)",
-                             [(f"{r.name} {r.label}", r) for r in rb.rows])))
+                      format_indices_table(title, [(f"{r.name} {r.label}", r)
+                                                   for r in rb.rows])))
     if tune_name is not None:
         tr = tune(rig, tune_name, model, index=index, options=options.get(tune_name),
                   maxiter=maxiter, config=config, workers=workers)
         best = ", ".join(f"{k}={v:.4g}" for k, v in tr.parameters.items())
+        title = f"tune {tune_name} for {index} ({tr.n_evaluations} runs): {best}"
         parts.append(({"tune": tr.to_dict()},
-                      _table(f"tune {tune_name} for {index} ({tr.n_evaluations} runs): {best}",
-                             [("start", tr.start), ("tuned", tr.best)])))
+                      format_indices_table(title, [("start", tr.start), ("tuned", tr.best)])))
     if json_path != "-":
         click.echo("\n\n".join(text for _, text in parts))
     if json_path is not None:
@@ -193,10 +152,11 @@ def compensate_cmd(rig_path: Path | None, model_path: str | None, do_compare: bo
 def _compare_part(rig: Any, model: Any, options: dict[str, dict[str, Any]],
                   config: EvalConfig, plots_dir: Path | None) -> tuple[dict[str, Any], str]:
     cmp = compare(rig, model, options=options, config=config)
-    text = _table(f"compensators on {rig.source} (t in [{config.duration - config.window:g}, "
-                  f"{config.duration:g}] s)", [(r.name, r) for r in cmp.results])
+    title = (f"compensators on {rig.source} (t in [{config.duration - config.window:g}, "
+             f"{config.duration:g}] s)")
+    text = format_indices_table(title, [(r.name, r) for r in cmp.results])
     if plots_dir is not None:
-        text += "\nfigures: " + ", ".join(str(p) for p in _plots(cmp, plots_dir))
+        text += "\nfigures: " + ", ".join(str(p) for p in plot_comparison(cmp, plots_dir))
     return cmp.to_dict(), text
 
 
@@ -206,15 +166,9 @@ def _sweep_part(rig: Any, model: Any, grid: tuple[str, dict[str, list[Any]]],
     name, values = grid
     sw = sweep(rig, name, values, model, options=options.get(name), config=config,
                workers=workers)
-    text = _table(f"sweep of {name}", [(r.label, r) for r in sw.rows])
+    text = format_indices_table(f"sweep of {name}", [(r.label, r) for r in sw.rows])
     if plots_dir is not None:
-        from fricq.report.plots import plot_sweep, save
-
-        fig = plot_sweep([r.label for r in sw.rows],
-                         {k: [getattr(r, k) for r in sw.rows] for k in INDICES},
-                         title=f"sweep of {name}")
-        path = save(fig, plots_dir / f"compensation_sweep_{name}_{'_'.join(values)}.png")
-        text += f"\nfigure: {path}"
+        text += f"\nfigure: {plot_sweep_indices(sw, plots_dir)}"
     return {"sweep": sw.to_dict()}, text
 
 
