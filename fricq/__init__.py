@@ -1,4 +1,5 @@
-"""fricq: measure friction in electro-mechanical positioning systems from their logs, and fight it."""
+"""fricq: measure friction in electro-mechanical positioning systems from their logs, and
+fight it."""
 
 __version__ = "0.1.0"
 

@@ -119,9 +119,12 @@ def _resampled(rec: Recording, fs: float) -> tuple[FloatArray, dict[str, FloatAr
         # unwrap before averaging so a rod crossing +-pi is not averaged to zero
         sig["theta"] = unwrap_angle(rec.theta)
     dt = np.diff(rec.t)
-    step = float(np.median(dt))
+    step = float((rec.t[-1] - rec.t[0]) / (rec.t.size - 1))
+    uniform = bool(np.ptp(dt) <= 1e-6 * step)
+    if not uniform:
+        step = float(np.median(dt))  # robust to gaps; on a uniform log it is the mean
     fs_native = 1.0 / step
-    if np.ptp(dt) <= 1e-6 * step:
+    if uniform:
         tn, nat = rec.t, dict(sig)  # already uniform
     else:
         # Each command sample is paired with the measurements of its own time stamp

@@ -123,10 +123,10 @@ def test_emps_real_record_matches_the_published_asymmetric_estimates():
 
 
 def test_a_log_too_short_for_the_block_bootstrap_gets_no_intervals():
-    from fricq.identify.karnopp_ls import KarnoppLS as LS
+    from fricq.identify.karnopp_ls import KarnoppLS
     rig = Rig(sensors=IDEAL)
     rec = simulate(rig, duration=20.0).to_recording()
-    fit = LS().fit(rec, rig)
+    fit = KarnoppLS().fit(rec, rig)
     # one block only: no bootstrap can be drawn, the estimate still stands
-    res = LS(block_s=1e3).fit(rec, rig).result
+    res = KarnoppLS(block_s=1e3).fit(rec, rig).result
     assert res.intervals == {} and res.params["Fc_pos"] == fit.result.params["Fc_pos"]
