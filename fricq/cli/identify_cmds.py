@@ -54,6 +54,11 @@ def _segment(text: str | None) -> tuple[float, float] | None:
 @click.option("--fir-cutoff", type=float, default=0.2, show_default=True,
               help="Regression FIR cut-off, normalised to Nyquist (the seed used 0.004).")
 @click.option("--estimate-mass", is_flag=True, help="Estimate the cart mass M as a regressor.")
+@click.option("--offset", is_flag=True,
+              help="Report a constant force (offset) beside one symmetric Coulomb level.")
+@click.option("--gravity", is_flag=True,
+              help="Estimate an arm's gravity load mgl sin(x) (rotary joint, x in rad from "
+                   "hanging down).")
 @click.option("--dv", type=float, default=None,
               help="Fixed velocity threshold [m/s] for the regression (0: every moving sample).")
 @click.option("--select", type=click.Choice(["ise", "mse"]), default="ise", show_default=True,
@@ -64,7 +69,8 @@ def _segment(text: str | None) -> tuple[float, float] | None:
 @report_option("a Markdown report (figures linked from --plots)")
 def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path | None,
                  method_text: str, fs: float, fir_order: int, fir_cutoff: float,
-                 estimate_mass: bool, dv: float | None, select: str,
+                 estimate_mass: bool, offset: bool, gravity: bool, dv: float | None,
+                 select: str,
                  segment: str | None, json_path: str | None, plots_dir: Path | None,
                  report_path: Path | None) -> int:
     """Quantify static, Coulomb and viscous friction per direction from closed-loop logs."""
@@ -72,7 +78,8 @@ def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path |
     methods = [m.strip() for m in method_text.split(",") if m.strip()]
     options: dict[str, dict[str, Any]] = {
         "karnopp_ls": {"fs": fs, "fir_order": fir_order, "fir_cutoff": fir_cutoff,
-                       "estimate_mass": estimate_mass, "dv": dv, "select": select},
+                       "estimate_mass": estimate_mass, "offset": offset, "gravity": gravity,
+                       "dv": dv, "select": select},
         "ellipse": {"fs": fs, "segment": _segment(segment)},
     }
     reports, markdown, ramp_results = [], [], []

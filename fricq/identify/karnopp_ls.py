@@ -60,7 +60,14 @@ class KarnoppLS:
     estimate_mass : bool
         Estimate the cart (axis) mass ``M`` [kg] as a regressor.
     offset : bool
-        Estimate a constant force term [N] (``Delta = ... + offset``).
+        Report a constant force term [N] (``Delta = ... + offset``, e.g. a tilted rail or
+        a current-sensor offset) beside one symmetric Coulomb level. A constant is
+        collinear with direction-dependent Coulomb friction, so this is the same fit
+        reparametrised: ``Fc = (Fc_pos + Fc_neg) / 2`` (reported as both ``Fc_pos`` and
+        ``Fc_neg``) and ``offset = (Fc_pos - Fc_neg) / 2``.
+    gravity : bool
+        Estimate the gravity load ``mgl sin(x)`` [N m] of an unbalanced arm on a rotary
+        joint (``x`` in rad, 0 hanging down; ``mgl`` reported in N m).
     n_boot : int
         Block-bootstrap replicates for the intervals (0: none).
     block_s : float
@@ -89,6 +96,7 @@ class KarnoppLS:
     Z: int = 1000
     estimate_mass: bool = False
     offset: bool = False
+    gravity: bool = False
     n_boot: int = 300
     block_s: float = 2.0
     seed: int = 0
@@ -98,7 +106,7 @@ class KarnoppLS:
     name: str = field(default="karnopp_ls", init=False)
 
     def identify(self, rec: Recording, rig: Rig) -> IdentificationResult:
-        """Estimate ``Fc±, Fv±, DV`` (and ``M``, ``offset``) from `rec`."""
+        """Estimate ``Fc±, Fv±, DV`` (and ``M``, ``offset``, ``mgl``) from `rec`."""
         return self.fit(rec, rig).result
 
     def fit(self, rec: Recording, rig: Rig) -> KarnoppFit:
@@ -118,12 +126,9 @@ class KarnoppLS:
             y = force - m_rod * p.a
         else:
             y = force - (mech.M + m_rod) * p.a
-        if self.offset:
-            # ones = 1{v>0} + 1{v<0}: collinear with the two Coulomb columns
-            msg = ("offset: a constant force is not identifiable together with direction-"
-                   "dependent Coulomb friction (the columns are collinear); the offset is "
-                   "(Fc_pos - Fc_neg) / 2 of the asymmetric fit")
-            raise MethodError(msg, source=rec.source)
+        if self.gravity:
+            shared.append(np.sin(p.x))
+            names.append("mgl")
         keep = (p.t >= p.t[0] + self.edge_s) & (p.t <= p.t[-1] - self.edge_s)
         sh = np.column_stack(shared)[keep] if shared else None
         m_eff = (mech.M + m_rod) * p.a
@@ -141,7 +146,8 @@ class KarnoppLS:
 
     def _result(self, sweep: Sweep, y: FloatArray, v: FloatArray, sh: FloatArray | None,
                 used: BoolArray, p: Prepared) -> IdentificationResult:
-        est = dict(zip(sweep.names, sweep.estimate.tolist(), strict=True))
+        names, values = self._public(sweep.names, sweep.estimate)
+        est = dict(zip(names, values.tolist(), strict=True))
         warnings: list[str] = []
         for side in ("pos", "neg"):
             for kind in ("Fc", "Fv"):
@@ -173,6 +179,19 @@ class KarnoppLS:
                                     intervals=intervals, std_errors=se,
                                     diagnostics=diagnostics, warnings=tuple(warnings))
 
+    def _public(self, names: tuple[str, ...], values: FloatArray
+                ) -> tuple[tuple[str, ...], FloatArray]:
+        """The regression's coefficients (last axis of `values`) as reported: with
+        ``offset``, one symmetric Coulomb level and the offset."""
+        if not self.offset:
+            return names, values
+        pos, neg = names.index("Fc_pos"), names.index("Fc_neg")
+        out = np.array(values, dtype=float, copy=True)
+        fc = 0.5 * (out[..., pos] + out[..., neg])
+        off = 0.5 * (out[..., pos] - out[..., neg])
+        out[..., pos], out[..., neg] = fc, fc
+        return (*names, "offset"), np.concatenate([out, off[..., None]], axis=-1)
+
     def _bootstrap(self, sweep: Sweep, y: FloatArray, v: FloatArray, sh: FloatArray | None,
                    used: BoolArray, p: Prepared
                    ) -> tuple[dict[str, tuple[float, float]], dict[str, float], float]:
@@ -194,9 +213,9 @@ class KarnoppLS:
             # too few solvable resamples (a cart that barely slides): no honest interval
             return {}, {}, cond
         boot = np.linalg.solve(A_s[ok], g_s[ok][..., None])[..., 0]
+        names, boot = self._public(sweep.names, boot)
         lo, hi = np.percentile(boot, [2.5, 97.5], axis=0)
         sd = boot.std(axis=0, ddof=1)
-        names = sweep.names
         return ({k: (float(lo[j]), float(hi[j])) for j, k in enumerate(names)},
                 {k: float(sd[j]) for j, k in enumerate(names)}, cond)
 

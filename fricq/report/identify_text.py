@@ -6,7 +6,8 @@ from typing import Any
 
 __all__ = ["format_identify"]
 
-_UNITS = {"Fc": "N", "Fs": "N", "Fv": "N s/m", "DV": "m/s", "M": "kg", "offset": "N"}
+_UNITS = {"Fc": "N", "Fs": "N", "Fv": "N s/m", "DV": "m/s", "M": "kg", "offset": "N",
+          "mgl": "N m"}
 
 
 def _unit(name: str) -> str:
@@ -22,7 +23,7 @@ def format_identify(report: dict[str, Any]) -> str:
         ci = res.get("ci", {})
         for key, val in res.items():
             if isinstance(val, float) and (key[:2] in ("Fc", "Fs", "Fv") or key in
-                                           ("DV", "M", "offset")):
+                                           ("DV", "M", "offset", "mgl")):
                 extra = f"  [{ci[key][0]:.4g}, {ci[key][1]:.4g}]" if key in ci else ""
                 lines.append(f"    {key:8s} {val:10.4g} {_unit(key):6s}{extra}")
         for key in ("regularity", "period_s", "expansion"):
