@@ -93,12 +93,16 @@ def test_a_log_without_motion_fails_the_regression_with_a_reason():
     assert report.model is None
 
 
-def test_an_offset_with_direction_dependent_coulomb_friction_is_refused():
-    from fricq.errors import MethodError
+def test_an_offset_is_the_asymmetric_fit_reparametrised():
+    # a constant is collinear with direction-dependent Coulomb friction: the same fit
     rig = Rig(sensors=IDEAL)
-    rec = simulate(rig, duration=10.0).to_recording()
-    with pytest.raises(MethodError, match="offset"):
-        KarnoppLS(offset=True).identify(rec, rig)
+    rec = simulate(rig, duration=20.0).to_recording()
+    plain = KarnoppLS(n_boot=0).identify(rec, rig).params
+    off = KarnoppLS(n_boot=0, offset=True).identify(rec, rig).params
+    assert off["offset"] == pytest.approx(0.5 * (plain["Fc_pos"] - plain["Fc_neg"]), rel=1e-9)
+    assert off["Fc_pos"] == off["Fc_neg"] == pytest.approx(
+        0.5 * (plain["Fc_pos"] + plain["Fc_neg"]), rel=1e-9)
+    assert off["Fv_pos"] == pytest.approx(plain["Fv_pos"], rel=1e-9)
 
 
 EMPS = __import__("pathlib").Path(__file__).parents[2] / "fixtures"
