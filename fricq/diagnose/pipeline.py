@@ -541,7 +541,11 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
     rejected = [f for f in (fits if findings else first).values() if f.physical]
     top = max(rejected, key=lambda f: f.gain) if rejected else None
     at_floor = floor_ratio is not None and floor_ratio <= FLOOR_RATIO_OK
-    white = bool(lb_q <= max(rep_q)) if rep_q else bool(lb_p >= 0.01)
+    # no worse than the replicates: below their largest Q or their mean + 3 SD (the largest
+    # of B alone calls 1 in B + 1 white records coloured: 20 % with the 4 of a quick run)
+    q_limit = (max(max(rep_q), float(np.mean(rep_q) + 3.0 * np.std(rep_q, ddof=1)))
+               if len(rep_q) >= 2 else None)
+    white = bool(lb_q <= q_limit) if q_limit is not None else bool(lb_p >= 0.01)
     if findings:
         verdict = "explained"
     elif at_floor and white:
@@ -552,7 +556,8 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
     evidence = {
         "floor_ratio": floor_ratio, "floor_ratio_ok": FLOOR_RATIO_OK,
         "ljung_box_q": round(lb_q, 2), "ljung_box_p": round(lb_p, 4),
-        "ljung_box_q_null_max": round(max(rep_q), 2) if rep_q else None, "white": white,
+        "ljung_box_q_null_max": round(max(rep_q), 2) if rep_q else None,
+        "ljung_box_q_limit": None if q_limit is None else round(q_limit, 2), "white": white,
         "at_floor": at_floor, "n_boot": len(reps),
         "bootstrap_null_max": [round(v, 4) for v in null_history],
         "strongest_rejected": None if top is None else {
