@@ -271,7 +271,7 @@ def _process_with_threads(job: Job, numba_threads: int) -> dict[str, Any]:
     import numba
     from threadpoolctl import threadpool_limits
 
-    numba.set_num_threads(max(1, min(numba_threads, numba.config.NUMBA_NUM_THREADS)))
+    numba.set_num_threads(max(1, min(numba_threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     with threadpool_limits(limits=1, user_api="blas"):
         return process(job)
 

@@ -49,6 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the CLI and return (and exit with) its exit code."""
     args = sys.argv[1:] if argv is None else argv
     debug = "--debug" in args
+    code: int
     try:
         rv = cli.main(args=args, prog_name="fricq", standalone_mode=False)
     except click.exceptions.Abort:

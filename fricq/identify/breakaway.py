@@ -208,7 +208,8 @@ class BreakawayMethod:
             diag[f"spread_{side}"] = spread
             boot = np.median(arr[rng.integers(0, arr.size, (self.n_boot, arr.size))], axis=1)
             params[f"Fs_{side}"] = med
-            intervals[f"Fs_{side}"] = tuple(float(v) for v in np.percentile(boot, [2.5, 97.5]))
+            lo, hi = np.percentile(boot, [2.5, 97.5])
+            intervals[f"Fs_{side}"] = (float(lo), float(hi))
             se[f"Fs_{side}"] = float(boot.std(ddof=1))
             if not (med > 0 and spread <= self.max_spread):
                 scattered.append(f"Fs_{side}: {med:.3g} N, phases scatter "

@@ -11,6 +11,7 @@ convention are treated the same whatever the file was. Two entry points:
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from collections import Counter
@@ -88,6 +89,11 @@ def _check_nonfinite(n_bad: int, n_total: int, what: str, mapping: Mapping, sour
     if n_bad:
         msg = f"{source}: dropped {n_bad} of {n_total} {what} holding NaN/inf"
         warnings.warn(msg, DataWarning, stacklevel=4)
+
+
+def _row_of(finite: np.ndarray, k: int) -> int:
+    """Row of the ``k``-th finite sample (error messages count rows of the file)."""
+    return int(np.flatnonzero(finite)[k])
 
 
 def _check_increasing(
@@ -275,7 +281,7 @@ def assemble_series(
                 t,
                 f"message {{row}} of {s.origin}",
                 source,
-                row_of=lambda k, f=finite: int(np.flatnonzero(f)[k]),
+                row_of=functools.partial(_row_of, finite),
             )
             cache[id(s.t)] = t
         v = s.v[finite] if n_bad else s.v

@@ -172,7 +172,8 @@ def write_json_mcap(rec: Recording, path: str | Path, *, i_every: int = 2) -> Pa
         for joint, ns, values in _messages(rec, i_every):
             if joint:
                 stamp = {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
-                body = {"header": {"stamp": stamp, "frame_id": ""}, "position": list(values)}
+                body: dict[str, object] = {"header": {"stamp": stamp, "frame_id": ""},
+                                           "position": list(values)}
                 w.add_message(cj, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
             else:
                 body = {"data": values[0]}

@@ -31,7 +31,7 @@ __all__ = ["SUFFIXES", "inventory", "read", "sniff"]
 
 #: File name endings read as delimited text (each also with .gz, .bz2, .xz).
 SUFFIXES = (".csv", ".tsv", ".txt", ".dat")
-_COMPRESSION: dict[str, Callable[..., IO[bytes]]] = {
+_COMPRESSION: dict[str, Callable[..., Any]] = {
     ".gz": gzip.open,
     ".bz2": bz2.open,
     ".xz": lzma.open,

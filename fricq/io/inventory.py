@@ -109,7 +109,7 @@ class LogInventory:
         """Return every source a mapping may name (columns, or ``TOPIC:FIELD``)."""
         if not self.topics:
             return [c.name for c in self.channels]
-        out = []
+        out: list[str] = []
         for c in self.channels:
             for f in c.fields:
                 out.extend(f"{c.name}:{g}" for g in _expand(f))

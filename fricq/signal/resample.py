@@ -87,8 +87,8 @@ def resample_uniform(
     t_read = np.minimum(t_new, times[-1])
     if antialias is None:
         # The relative slack keeps an exact factor of two (stamps k / 200, fs 100) in.
-        ratio = float(np.median(np.diff(times))) * fs * _AUTO_BOX_FACTOR
-        antialias = ratio <= 1.0 + 1e-9
+        spacing = float(np.median(np.diff(times))) * fs * _AUTO_BOX_FACTOR
+        antialias = spacing <= 1.0 + 1e-9
     half = _box_half_widths(times, t_read, 0.5 / fs) if antialias else None
     resampled: dict[str, FloatArray] = {}
     ratio = _even_ratio(times, fs) if half is not None else None
