@@ -137,13 +137,17 @@ class EllipseMethod:
         if n_blocks < 3:
             return {}, {}
         rng = np.random.default_rng(self.seed)
+        # the ellipse of a replicate is fitted to every other SIPO point (the spread is
+        # between cycles; within one the filtered points are redundant: the seed's FIR
+        # spans 31 samples at 100 Hz), its expansion still sees every point
+        every_other = np.arange(n_blocks * block) % 2 == 0
         draws = []
         for _ in range(self.n_boot):
             picks = rng.integers(0, n_blocks, n_blocks)
             idx = (picks[:, None] * block + np.arange(block)).ravel()
             try:
-                draws.append(_estimate(xs[idx], i[idx], sipo[idx], beta, start=fitted,
-                                        tol=1e-8)[3])
+                draws.append(_estimate(xs[idx], i[idx], sipo[idx] & every_other, beta,
+                                       start=fitted, tol=1e-8)[3])
             except MethodError:
                 continue  # a resample that is not elliptic says nothing about the spread
         if len(draws) < 10:
