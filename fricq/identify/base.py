@@ -17,7 +17,7 @@ import numpy as np
 from fricq._typing import FloatArray
 from fricq.errors import InputError
 from fricq.io.recording import Recording, check_recording
-from fricq.signal import derivative, fir_lowpass, resample_uniform
+from fricq.signal import derivative, fir_lowpass, resample_derivatives, resample_uniform
 
 __all__ = ["IdentificationResult", "Prepared", "Status", "prepare", "unwrap_angle"]
 
@@ -132,6 +132,15 @@ def _resampled(rec: Recording, fs: float) -> tuple[FloatArray, dict[str, FloatAr
         # decimation), not held forward: a command-to-force delay is an effect of its
         # own, not a resampling choice.
         tn, nat = resample_uniform(rec.t, sig, fs=fs_native, hold=(), antialias=False)
+    if fs_native > fs * (1 + 1e-9):
+        # the derivatives' box means straight from the samples: no hour-long derivative
+        wanted = {"v": (nat["x"], 1), "a": (nat["x"], 2)}
+        if "theta" in nat:
+            wanted["omega"] = (nat["theta"], 1)
+        fast = resample_derivatives(tn, wanted, fs=fs)
+        if fast is not None:
+            t_out, out = resample_uniform(tn, nat, fs=fs, hold=())
+            return t_out, out | fast
     nat["v"] = derivative(nat["x"], fs=fs_native)
     nat["a"] = derivative(nat["v"], fs=fs_native)
     if "theta" in nat:

@@ -20,7 +20,7 @@ from fricq.signal.regularity import (
     most_regular_segment,
     oscillation_regularity,
 )
-from fricq.signal.resample import derivative, resample_uniform
+from fricq.signal.resample import derivative, resample_derivatives, resample_uniform
 
 __all__ = [
     "ELLIPSE_FIR_CUTOFF",
@@ -32,6 +32,7 @@ __all__ = [
     "Regularity",
     "Segment",
     "derivative",
+    "resample_derivatives",
     "expand_to_contain",
     "fir_lowpass",
     "fir_response_cutoff",

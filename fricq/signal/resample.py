@@ -16,7 +16,7 @@ from fricq._typing import FloatArray, IntArray
 from fricq.errors import InputError
 from fricq.signal._checks import check_positive, finite, finite_1d
 
-__all__ = ["derivative", "resample_uniform"]
+__all__ = ["derivative", "resample_derivatives", "resample_uniform"]
 
 # Decimation factor from which the box average is applied in automatic mode.
 _AUTO_BOX_FACTOR = 2.0
@@ -221,6 +221,89 @@ def _box_mean_even(t: FloatArray, v: FloatArray, t_read: FloatArray, half: Float
         hi = max(hi, lo + 2)
         out[j] = _box_mean(t[lo:hi], v[lo:hi], t_read[j:j + 1], half[j:j + 1], zoh=False)[0]
     return out
+
+
+def resample_derivatives(t: npt.ArrayLike, signals: Mapping[str, tuple[npt.ArrayLike, int]],
+                         *, fs: float) -> dict[str, FloatArray] | None:
+    """Box means of derivatives on the grid of :func:`resample_uniform`, without forming
+    the derivatives at the input rate.
+
+    Parameters
+    ----------
+    t : array_like of float, shape (n,)
+        Sample times [s], uniform.
+    signals : mapping of str to (array_like of float, int)
+        Per output name, the signal (shape (n,), unit U) and which derivative of it:
+        1 or 2 (:func:`derivative` applied once or twice at the input rate).
+    fs : float
+        Output sampling frequency [Hz].
+
+    Returns
+    -------
+    dict of str to ndarray of float, shape (m,), or None
+        Per name, ``resample_uniform(t, {name: derivative^order(x)}, fs=fs, hold=())``
+        [U/s^order] to rounding; None when `t` is not uniform with an even decimation
+        ratio (compute the derivatives and resample them then).
+
+    Notes
+    -----
+    A box mean of central differences telescopes: over the trapezoid box ``[a, b]`` of
+    ``R`` intervals the mean of ``g = (x[k+1] - x[k-1]) fs / 2`` is
+    ``(S[b] - S[a]) fs / (2 R)`` with ``S[k] = x[k+1] / 2 + x[k] + x[k-1] / 2``, and the
+    second derivative the same with ``g`` for ``x``. Only six samples per output point are
+    read, instead of several passes over an hour-long log; the few boxes at the ends, where
+    :func:`derivative` is one-sided, are computed on short windows of it.
+    """
+    times = _check_time(t)
+    check_positive(fs, "output sampling frequency fs [Hz]")
+    ratio = _even_ratio(times, fs)
+    if ratio is None or times.size < 8:
+        return None
+    n = times.size
+    n_new = int(np.floor(round((times[-1] - times[0]) * fs, 9))) + 1
+    t_read = np.minimum(times[0] + np.arange(n_new, dtype=np.float64) / fs, times[-1])
+    half = _box_half_widths(times, t_read, 0.5 / fs)
+    fs_in = 1.0 / (times[1] - times[0])
+    r2 = ratio // 2
+    centre = np.rint((t_read - times[0]) * fs_in).astype(np.int64)
+    a, b = centre - r2, centre + r2
+    out: dict[str, FloatArray] = {}
+    checked: dict[int, FloatArray] = {}
+    for name, (raw, order) in signals.items():
+        if order not in (1, 2):
+            msg = f"derivative order of {name!r} must be 1 or 2, got {order}"
+            raise InputError(msg)
+        if id(raw) not in checked:
+            checked[id(raw)] = _check_channel(name, raw, n)
+        x = checked[id(raw)]
+        inner = (a >= order) & (b <= n - 1 - order) & (half > 0)
+        ka, kb = a[inner], b[inner]
+        if order == 1:
+            s_a = 0.5 * x[ka + 1] + x[ka] + 0.5 * x[ka - 1]
+            s_b = 0.5 * x[kb + 1] + x[kb] + 0.5 * x[kb - 1]
+        else:
+            s_a = 0.5 * fs_in * (0.5 * x[ka + 2] + x[ka + 1] - x[ka - 1] - 0.5 * x[ka - 2])
+            s_b = 0.5 * fs_in * (0.5 * x[kb + 2] + x[kb + 1] - x[kb - 1] - 0.5 * x[kb - 2])
+        res = np.empty(n_new)
+        res[inner] = (s_b - s_a) * fs_in / (2.0 * ratio)
+        for j in np.flatnonzero(~inner):
+            lo = max(int(np.searchsorted(times, t_read[j] - half[j], side="right")) - 2, 0)
+            hi = min(int(np.searchsorted(times, t_read[j] + half[j], side="left")) + 2, n)
+            hi = max(hi, lo + 2)
+            d = _derivative_window(x, lo, hi, fs_in, order)
+            res[j] = _box_mean(times[lo:hi], d, t_read[j:j + 1], half[j:j + 1], zoh=False)[0]
+        out[name] = res
+    return out
+
+
+def _derivative_window(x: FloatArray, lo: int, hi: int, fs: float, order: int) -> FloatArray:
+    """``derivative`` applied `order` times to all of `x`, read on ``[lo, hi)``, computed
+    from a window of `x` two samples wider per order (one-sided only at the true ends)."""
+    if order == 0:
+        return x[lo:hi]
+    p0, p1 = max(lo - 2, 0), min(hi + 2, x.size)
+    prev = _derivative_window(x, p0, p1, fs, order - 1)
+    return derivative(prev, fs=fs)[lo - p0: hi - p0]
 
 
 def derivative(x: npt.ArrayLike, *, fs: float, axis: int = -1) -> FloatArray:
