@@ -20,7 +20,7 @@ from fricq._typing import FloatArray
 from fricq.diagnose.residuals import WeakData
 from fricq.rig import Mechanics
 
-__all__ = ["DDPHI", "EFFECTS", "SHOOTING", "Context", "Effect"]
+__all__ = ["DDPHI", "EFFECTS", "SHOOTING", "Context", "Effect", "count_of"]
 
 #: Effects profiled by multiple shooting instead of the weak form (DIAGNOSE.md 3.5).
 SHOOTING = ("actuator_delay", "actuator_lag")
@@ -145,6 +145,24 @@ def _patch_design(wd: WeakData, ctx: Context, nl: tuple[float, float]) -> Design
     return [ctx.Fc * _patch(wd.x, *nl) * np.sign(wd.v)], None
 
 
+def _presliding_grid(_wd: WeakData, _ctx: Context) -> list[Any]:
+    # profiled by multiple shooting on stick segments ending in a break-away
+    return list(np.geomspace(2e3, 1e6, 12))
+
+
+def count_of(wd: WeakData) -> float:
+    """The position encoder's count [m], read off the smallest steps of the record."""
+    dx = np.abs(np.diff(wd.x))
+    dx = dx[dx > 1e-12]
+    return float(np.percentile(dx, 1)) if dx.size else 0.0
+
+
+def _presliding_size(p: dict[str, float], wd: WeakData, ctx: Context
+                     ) -> tuple[float, float, str]:
+    # G1: the creep Fc/sigma0 must reach one encoder count (DIAGNOSE.md 2, "Pre-sliding")
+    return ctx.Fc / p["sigma0"], count_of(wd), "m"
+
+
 # --- forces along the rail --------------------------------------------------------------
 
 def _spring_design(wd: WeakData, _ctx: Context, _nl: Any) -> Design:
@@ -259,8 +277,9 @@ _ENTRIES = (
            "dz/dt = v - sigma0 |v| z / g(v), F = sigma0 z + ...",
            "creep of a few counts inside stick phases, proportional to the applied force",
            "slow force ramps with the cart held in stick, read at sub-count resolution",
-           _none, lambda wd, ctx, nl: ([], None), lambda c, nl, wd, ctx: {},
-           lambda p, wd, ctx: (0.0, 1.0, "-"), ("backlash",), detectable=False),
+           _presliding_grid, lambda wd, ctx, nl: ([], None),
+           lambda c, s0, wd, ctx: {"sigma0": float(s0)}, _presliding_size,
+           ("backlash",)),
     Effect("position_dependent_friction", "cart", ("x_lo", "x_hi", "gain"),
            {"gain": (-0.9, 5.0)},
            "Coulomb friction raised on a patch of the rail (wear, dirt, preload)",

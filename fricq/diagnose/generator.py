@@ -9,7 +9,8 @@ Plant: the nonlinear cart-pendulum of DIAGNOSE.md 2.1 integrated by classical RK
 steady-state curve is Karnopp-like: ``g(v) = Fc + (Fs - Fc) exp(-(v / vs)^2)`` with a
 Stribeck velocity of 2 mm/s, far below the velocity resolution. Sensor chain: quantised
 encoders, backward-difference velocity through a first-order filter, the logged current is
-the command plus white noise. The concealed effects are hooks in the same kernel.
+the command plus white noise. The concealed effects are hooks in the same kernel;
+``presliding`` sets the bristle stiffness (``sigma1 = 2 sqrt(sigma0 M)`` follows it).
 """
 
 from __future__ import annotations
@@ -84,6 +85,9 @@ CASES: dict[str, BenchmarkCase] = {c.name: c for c in (
     BenchmarkCase("B0", None),
     BenchmarkCase("B1", "stribeck", {"vs": 0.02, "delta_F": 0.5},
                   {"vs": 0.4, "delta_F": 0.3}),
+    # LuGre bristles 10x softer than the plant's default: Fc/sigma0 = 78 um = 3.4 counts;
+    # tolerance 0.5: sigma0 in [0.5, 1.5] x true (within a factor of 2 downward)
+    BenchmarkCase("B2", "presliding", {"sigma0": 1e4}, {"sigma0": 0.5}),
     BenchmarkCase("B3", "position_dependent_friction",
                   {"x_lo": 0.018, "x_hi": 0.042, "gain": 0.6},
                   {"gain": 0.3}),
@@ -144,6 +148,8 @@ def _add_effect(p: FloatArray, fr: FrictionParams, effect: str | None,
         p[_P["M"]] += params["delta_M"]
     elif effect == "cogging":
         p[_P["cog_a"]], p[_P["cog_p"]] = params["amplitude"], params["pitch"]
+    elif effect == "presliding":
+        p[_P["sigma0"]] = params["sigma0"]
     elif effect is not None:
         msg = f"the generator has no hook for {effect!r}"
         raise ValueError(msg)
@@ -153,7 +159,7 @@ def _add_effect(p: FloatArray, fr: FrictionParams, effect: str | None,
 #: Effects the plant has a hook for.
 HOOKS = ("stribeck", "position_dependent_friction", "cable_spring", "rail_tilt",
          "pivot_friction", "actuator_delay", "actuator_lag", "current_saturation",
-         "force_constant_error", "payload_mass", "cogging")
+         "force_constant_error", "payload_mass", "cogging", "presliding")
 
 
 def simulate_effects(rig: Rig, effects: list[tuple[str, dict[str, float]]], *,

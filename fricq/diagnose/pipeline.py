@@ -28,7 +28,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from fricq._typing import FloatArray
-from fricq.diagnose.catalogue import EFFECTS, SHOOTING
+from fricq.diagnose.catalogue import EFFECTS, SHOOTING, count_of
 from fricq.diagnose.residuals import WeakData, weak_data
 from fricq.diagnose.select import (
     MIN_CV_GAIN,
@@ -39,6 +39,7 @@ from fricq.diagnose.select import (
     fit_one,
     run_step,
     slide_segments,
+    stick_breakaway_segments,
 )
 from fricq.diagnose.shooting import fit_percent_kstep, kstep_errors
 from fricq.errors import FricqError, InputError, MethodError
@@ -310,6 +311,8 @@ def _where(fit: CandidateFit, wd: WeakData, eq: Equations) -> dict[str, Any]:
     elif fit.effect == "rail_tilt":
         contrib = np.abs(wd.project(np.ones_like(wd.x))) * fit.params["force"]
         rows = eq.cart_rows
+    elif fit.effect == "presliding":
+        return _stick_where(wd)
     else:
         ewd = eq.wd_for(eff.equation, wd)
         sig, _ = eff.design(ewd, eq.ctx, fit.nl)
@@ -319,6 +322,17 @@ def _where(fit: CandidateFit, wd: WeakData, eq: Equations) -> dict[str, Any]:
         rows = eq.rod_rows if eff.equation == "rod" else eq.cart_rows
         return _locate(contrib, rows, ewd, eff.equation)
     return _locate(contrib, rows, wd, eff.equation)
+
+
+def _stick_where(wd: WeakData) -> dict[str, Any]:
+    """Where pre-sliding shows: the stick segments ending in a break-away."""
+    starts, horizon = stick_breakaway_segments(wd, t0=float(wd.t[0]), t1=float(wd.t[-1]))
+    mask = np.zeros(wd.t.size, dtype=bool)
+    for s in starts:
+        mask[s:s + horizon] = True
+    return {"equation": "cart", "segment_type": "stick",
+            "time_windows_s": _spans(wd.t, mask) if starts.size else [],
+            "n_segments": int(starts.size)}
 
 
 def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
@@ -393,6 +407,12 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
             continue
         if name in SHOOTING:
             out[name] = {eff.parameters[0]: round(wd.dt, 6), "basis": "one sample (G1)"}
+            continue
+        if name == "presliding":
+            # the largest stiffness whose creep Fc/sigma0 still reaches one count
+            out[name] = {"sigma0_max": round(eq.ctx.Fc / max(count_of(wd), 1e-12), 1),
+                         "unit": "N/m", "basis": "effect-size floor (G1): Fc/sigma0 >= "
+                         "one encoder count", "note": "detectable at or below this value"}
             continue
         if name in ("rail_tilt", "current_saturation") or eff.equation == "rod":
             X0, y0, rows = (eq.cart_X, eq.cart_y, eq.cart_rows) if eff.equation == "cart" \

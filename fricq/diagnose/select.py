@@ -11,7 +11,7 @@ from the accepted model and lives in :mod:`fricq.diagnose.pipeline`.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -23,7 +23,7 @@ from fricq.diagnose.shooting import CartModel, kstep_errors, segment_starts
 from fricq.rig import Mechanics
 
 __all__ = ["CandidateFit", "Equations", "N_FOLDS", "build_equations", "cart_model", "fit_one",
-           "run_step", "slide_segments"]
+           "run_step", "slide_segments", "stick_breakaway_segments"]
 
 #: Multiple-shooting horizon for the delay and lag profiles [samples at 1 kHz: 60 ms].
 SHOOT_S = 0.06
@@ -36,6 +36,9 @@ EDGE_CHECKED = ("stribeck", "cogging")
 MIN_CV_GAIN = 0.05
 MIN_FOLDS_WON = 6
 MIN_DBIC = 10.0
+#: Stick before, and slide after, the break-away of a presliding segment [s].
+PRESLIDE_PRE_S = 0.2
+PRESLIDE_POST_S = 0.05
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -337,6 +340,8 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
             kw["beta_scale"] = 1.0 - float(c[j])
         elif fit.effect == "payload_mass":
             kw["delta_M"] = float(c[j])
+        elif fit.effect == "presliding":
+            kw["sigma0"] = float(fit.nl)
         else:
             signals.extend((float(c[j + q]), s) for q, s in enumerate(sig))
         j += len(sig)
@@ -369,17 +374,56 @@ def _segment_costs(wd: WeakData, eq: Equations, model: CartModel, starts: np.nda
     return np.minimum(np.mean((y - y_hat) ** 2, axis=1) / q**2, COST_CAP)
 
 
+def stick_breakaway_segments(wd: WeakData, *, t0: float, t1: float, v_min: float = 0.01
+                             ) -> tuple[np.ndarray, int]:
+    """Segments of :data:`PRESLIDE_PRE_S` of stick ending in a break-away, in ``[t0, t1]``.
+
+    Stick is ``|v| <= v_min`` throughout (the Karnopp model's resolution); each segment
+    runs on for :data:`PRESLIDE_POST_S` into the slide that follows, so it holds the
+    force build-up inside stick and the break-away itself.
+
+    Returns
+    -------
+    starts : ndarray of int
+        First sample of each segment.
+    horizon : int
+        Segment length [samples].
+    """
+    pre = int(round(PRESLIDE_PRE_S / wd.dt))
+    horizon = pre + int(round(PRESLIDE_POST_S / wd.dt))
+    fast = np.abs(wd.v) > v_min
+    onsets = np.flatnonzero(np.diff(fast.astype(np.int8)) == 1) + 1
+    k0 = max(25, int(np.searchsorted(wd.t, t0)))
+    k1 = int(np.searchsorted(wd.t, t1)) - horizon
+    keep = [s - pre for s in onsets if k0 <= s - pre <= k1 and not fast[s - pre:s].any()]
+    return np.asarray(keep, dtype=int), horizon
+
+
 def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float,
                   q: float, Fs: tuple[float, float]) -> CandidateFit:
     eff = EFFECTS[name]
-    horizon = max(10, int(round(SHOOT_S / wd.dt)))
-    starts = slide_segments(wd, horizon, t0=0.0, t1=select_until)
-    folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // max(starts.size, 1))
-    base = _segment_costs(wd, eq, cart_model(eq, wd, Fs=Fs), starts, horizon, q)
+    if name == "presliding":
+        # stick rows: the Karnopp model holds the cart still until break-away, LuGre
+        # bristles let it creep by F/sigma0 (DIAGNOSE.md 2, "Pre-sliding")
+        starts, horizon = stick_breakaway_segments(wd, t0=0.0, t1=select_until)
+        base_model = cart_model(eq, wd, Fs=Fs)
+        models = [replace(base_model, sigma0=float(s0)) for s0 in eff.grid(wd, eq.ctx)]
+    else:
+        horizon = max(10, int(round(SHOOT_S / wd.dt)))
+        starts = slide_segments(wd, horizon, t0=0.0, t1=select_until)
+        base_model = cart_model(eq, wd, Fs=Fs)
+        models = [cart_model(eq, wd, Fs=Fs, current=eff.design(wd, eq.ctx, nl)[1])
+                  for nl in eff.grid(wd, eq.ctx)]
     grid = eff.grid(wd, eq.ctx)
-    costs = np.array([_segment_costs(wd, eq, cart_model(eq, wd, Fs=Fs,
-                                                        current=eff.design(wd, eq.ctx, nl)[1]),
-                                     starts, horizon, q) for nl in grid])
+    if starts.size < 2:
+        params = eff.params(np.zeros(0), grid[-1], wd, eq.ctx)
+        size, floor, unit = eff.size(params, wd, eq.ctx)
+        return CandidateFit(effect=name, nl=grid[-1], params=params, coef=np.zeros(0),
+                            gain=0.0, folds_won=0, dbic=0.0, size=size, floor=floor,
+                            unit=unit)
+    folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // max(starts.size, 1))
+    base = _segment_costs(wd, eq, base_model, starts, horizon, q)
+    costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q) for m in models])
     test_new, test_old = np.zeros(N_FOLDS), np.zeros(N_FOLDS)
     for f in range(N_FOLDS):
         train, test = folds != f, folds == f
@@ -413,7 +457,7 @@ def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
 
 def fit_one(name: str, wd: WeakData, eq: Equations, *, select_until: float, q: float,
             Fs: tuple[float, float] = (0.0, 0.0)) -> CandidateFit:
-    """Fit one effect on top of `eq` (weak form, or multiple shooting for delay/lag)."""
-    if name in SHOOTING:
+    """Fit one effect on top of `eq` (weak form; multiple shooting for delay, lag, presliding)."""
+    if name in SHOOTING or name == "presliding":
         return _fit_shooting(name, wd, eq, select_until=select_until, q=q, Fs=Fs)
     return _fit_candidate(name, wd, eq)

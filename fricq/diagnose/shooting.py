@@ -6,6 +6,12 @@ is seeded from a non-causal smoothed state. The cart is driven by the measured p
 ``beta i + F_rod(theta, omega)`` with the effective mass ``M + M_rod(theta)`` of
 :func:`fricq.physics.rod_terms`, and a Karnopp friction with exact stick. The cost is the
 mean squared error in encoder counts; its floor under quantisation alone is 1/12.
+
+With ``sigma0 > 0`` the friction is a LuGre bristle model instead (the ``presliding``
+candidate): ``dz/dt = v - sigma0 |v| z / g(v)``, ``F = sigma0 z + sigma1 dz/dt + Fv v`` with
+``g(v) = Fc + (Fs - Fc) exp(-(v / vs)^2)``, ``sigma1 = 2 sqrt(sigma0 m)`` (critical damping
+of the contact) and ``vs`` = :data:`LUGRE_VS`, integrated at :data:`LUGRE_SUBSTEPS` steps
+per sample (z implicit, so stiff bristles stay stable).
 """
 
 from __future__ import annotations
@@ -21,6 +27,11 @@ from fricq.physics.cartpole import rod_terms
 from fricq.rig import Mechanics
 
 __all__ = ["CartModel", "kstep_errors", "fit_percent_kstep", "segment_starts"]
+
+#: Stribeck velocity of the LuGre predictor [m/s] (below the velocity resolution).
+LUGRE_VS = 0.005
+#: Integration steps per sample of the LuGre predictor.
+LUGRE_SUBSTEPS = 4
 
 ExtraForce = Callable[[FloatArray, FloatArray, np.ndarray], FloatArray]
 
@@ -51,6 +62,8 @@ class CartModel:
         Extra pivot viscous [N m s/rad] and Coulomb [N m] torque.
     extra : callable
         ``extra(x, v, k) -> F`` [N], an additional resisting force at sample `k`.
+    sigma0 : float
+        Bristle stiffness [N/m] of a LuGre friction; 0 (default): Karnopp with exact stick.
     """
 
     Fc_pos: float
@@ -64,6 +77,7 @@ class CartModel:
     pivot_b: float = 0.0
     pivot_c: float = 0.0
     extra: ExtraForce = field(default=_no_force)
+    sigma0: float = 0.0
 
 
 def segment_starts(wd: WeakData, horizon: int, *, t0: float, t1: float,
@@ -88,6 +102,8 @@ def _push(wd: WeakData, mech: Mechanics, model: CartModel) -> tuple[FloatArray, 
 def _simulate(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
               push: FloatArray, m_eff: FloatArray, model: CartModel, dt: float
               ) -> FloatArray:
+    if model.sigma0 > 0:
+        return _simulate_lugre(starts, horizon, x0, v0, push, m_eff, model, dt)
     x, v = x0.copy(), v0.copy()
     out = np.empty((starts.size, horizon))
     for j in range(horizon):
@@ -105,6 +121,34 @@ def _simulate(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
                          np.where(breaks, v_new, 0.0))
         x = x + 0.5 * dt * (v + v_new)
         v = v_new
+    return out
+
+
+def _simulate_lugre(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
+                    push: FloatArray, m_eff: FloatArray, model: CartModel, dt: float
+                    ) -> FloatArray:
+    s0 = model.sigma0
+    x, v = x0.copy(), v0.copy()
+
+    def g(vel: FloatArray) -> FloatArray:
+        fc = np.where(vel >= 0, model.Fc_pos, model.Fc_neg)
+        fs = np.where(vel >= 0, model.Fs_pos, model.Fs_neg)
+        return np.maximum(fc + (fs - fc) * np.exp(-((vel / LUGRE_VS) ** 2)), 1e-6)
+
+    z = np.sign(v) * g(v) / s0  # a sliding start: the bristles at their steady state
+    h = dt / LUGRE_SUBSTEPS
+    out = np.empty((starts.size, horizon))
+    for j in range(horizon):
+        out[:, j] = x
+        k = starts + j
+        m = m_eff[k]
+        s1 = 2.0 * np.sqrt(s0 * m)
+        for _ in range(LUGRE_SUBSTEPS):
+            z_new = (z + h * v) / (1.0 + h * s0 * np.abs(v) / g(v))
+            f = s0 * z_new + s1 * (z_new - z) / h + model.Fv * v
+            v = v + h * (push[k] - model.extra(x, v, k) - f) / m
+            x = x + h * v
+            z = z_new
     return out
 
 

@@ -13,6 +13,8 @@ def _params(p: dict[str, float]) -> str:
 
 def _where(w: dict[str, Any]) -> str:
     parts = [f"the {w.get('equation', 'cart')} equation"]
+    if w.get("segment_type") == "stick":
+        parts.append("stick segments ending in a break-away")
     if w.get("speed_band_m_s"):
         lo, hi = w["speed_band_m_s"]
         parts.append(f"|v| {1e3 * lo:.0f}-{1e3 * hi:.0f} mm/s")

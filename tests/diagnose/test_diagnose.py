@@ -71,6 +71,19 @@ def test_concealed_effect_is_named_with_its_parameter_within_30_percent(case, ef
     assert found.fit_after["kstep_100ms_pct"] >= found.fit_before["kstep_100ms_pct"] - 0.05
 
 
+def test_presliding_is_named_with_sigma0_within_a_factor_of_2():
+    result, truth = _diagnosis("B2")
+    found = _named(result, "presliding")
+    assert found is not None, [f.effect for f in result.findings]
+    true = truth["parameters"]["sigma0"]
+    assert 0.5 * true <= found.parameters["sigma0"] <= 2.0 * true
+    assert found.where["segment_type"] == "stick"
+    # the null's own stiff bristles (Fc/sigma0 a third of a count) stay below gate G1
+    null, _ = _diagnosis("B0")
+    fit = null.candidates["presliding"]
+    assert not fit["gates"]["effect_size"] and fit["effect_size"] < fit["floor"]
+
+
 def test_rail_tilt_is_reported_as_ambiguous_with_asymmetric_coulomb():
     result, truth = _diagnosis("B5")
     found = _named(result, "rail_tilt")
