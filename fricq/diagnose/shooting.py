@@ -129,11 +129,17 @@ def _simulate_lugre(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatA
                     ) -> FloatArray:
     s0 = model.sigma0
     x, v = x0.copy(), v0.copy()
+    # the innermost loop of a diagnosis: scalars hoisted, g(v) written out
+    fc_pos, fc_neg = model.Fc_pos, model.Fc_neg
+    ds_pos, ds_neg = model.Fs_pos - fc_pos, model.Fs_neg - fc_neg
+    inv_vs = 1.0 / LUGRE_VS
+    has_extra = model.extra is not _no_force
 
     def g(vel: FloatArray) -> FloatArray:
-        fc = np.where(vel >= 0, model.Fc_pos, model.Fc_neg)
-        fs = np.where(vel >= 0, model.Fs_pos, model.Fs_neg)
-        return np.maximum(fc + (fs - fc) * np.exp(-((vel / LUGRE_VS) ** 2)), 1e-6)
+        up = vel >= 0
+        e = np.exp(-((vel * inv_vs) ** 2))
+        return np.maximum(np.where(up, fc_pos, fc_neg) + np.where(up, ds_pos, ds_neg) * e,
+                          1e-6)
 
     z = np.sign(v) * g(v) / s0  # a sliding start: the bristles at their steady state
     h = dt / LUGRE_SUBSTEPS
@@ -142,11 +148,14 @@ def _simulate_lugre(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatA
         out[:, j] = x
         k = starts + j
         m = m_eff[k]
-        s1 = 2.0 * np.sqrt(s0 * m)
+        s1_h = 2.0 * np.sqrt(s0 * m) / h
+        h_m = h / m
+        p_k = push[k]
         for _ in range(LUGRE_SUBSTEPS):
             z_new = (z + h * v) / (1.0 + h * s0 * np.abs(v) / g(v))
-            f = s0 * z_new + s1 * (z_new - z) / h + model.Fv * v
-            v = v + h * (push[k] - model.extra(x, v, k) - f) / m
+            f = s0 * z_new + s1_h * (z_new - z) + model.Fv * v
+            f_app = p_k - model.extra(x, v, k) if has_extra else p_k
+            v = v + h_m * (f_app - f)
             x = x + h * v
             z = z_new
     return out
