@@ -19,7 +19,7 @@ import numpy as np
 from fricq._typing import FloatArray
 from fricq.diagnose.catalogue import DDPHI, EFFECTS, SHOOTING, Context
 from fricq.diagnose.residuals import WeakData, rod_windows
-from fricq.diagnose.shooting import CartModel, kstep_errors, segment_starts
+from fricq.diagnose.shooting import CartModel, kstep_errors, no_force, segment_starts
 from fricq.rig import Mechanics
 
 __all__ = ["CandidateFit", "Equations", "N_FOLDS", "build_equations", "cart_model", "fit_one",
@@ -356,7 +356,7 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
     return CartModel(Fc_pos=Fc_pos, Fc_neg=Fc_neg, Fv=float(c[2]),
                      Fs_pos=max(Fs[0], Fc_pos), Fs_neg=max(Fs[1], Fc_neg),
                      current=eq.ctx.current if current is None else current,
-                     extra=extra, **kw)
+                     extra=extra if signals else no_force, **kw)
 
 
 def slide_segments(wd: WeakData, horizon: int, *, t0: float, t1: float,
@@ -407,7 +407,7 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
         # bristles let it creep by F/sigma0 (DIAGNOSE.md 2, "Pre-sliding")
         starts, horizon = stick_breakaway_segments(wd, t0=0.0, t1=select_until)
         base_model = cart_model(eq, wd, Fs=Fs)
-        models = [replace(base_model, sigma0=float(s0)) for s0 in eff.grid(wd, eq.ctx)]
+        models = []
     else:
         horizon = max(10, int(round(SHOOT_S / wd.dt)))
         starts = slide_segments(wd, horizon, t0=0.0, t1=select_until)
@@ -423,7 +423,14 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
                             unit=unit)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // max(starts.size, 1))
     base = _segment_costs(wd, eq, base_model, starts, horizon, q)
-    costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q) for m in models])
+    if name == "presliding":
+        # the whole sigma0 profile in one run: every segment once per grid value
+        s0 = np.repeat(np.asarray(grid, dtype=float), starts.size)
+        costs = _segment_costs(wd, eq, replace(base_model, sigma0=s0),
+                               np.tile(starts, len(grid)), horizon, q
+                               ).reshape(len(grid), starts.size)
+    else:
+        costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q) for m in models])
     test_new, test_old = np.zeros(N_FOLDS), np.zeros(N_FOLDS)
     for f in range(N_FOLDS):
         train, test = folds != f, folds == f

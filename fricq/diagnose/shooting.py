@@ -26,7 +26,7 @@ from fricq.diagnose.residuals import WeakData
 from fricq.physics.cartpole import rod_terms
 from fricq.rig import Mechanics
 
-__all__ = ["CartModel", "kstep_errors", "fit_percent_kstep", "segment_starts"]
+__all__ = ["CartModel", "fit_percent_kstep", "kstep_errors", "no_force", "segment_starts"]
 
 #: Stribeck velocity of the LuGre predictor [m/s] (below the velocity resolution).
 LUGRE_VS = 0.005
@@ -36,7 +36,9 @@ LUGRE_SUBSTEPS = 4
 ExtraForce = Callable[[FloatArray, FloatArray, np.ndarray], FloatArray]
 
 
-def _no_force(x: FloatArray, _v: FloatArray, _k: np.ndarray) -> FloatArray:
+def no_force(x: FloatArray, _v: FloatArray, _k: np.ndarray) -> FloatArray:
+    """The default :attr:`CartModel.extra`: no additional force [N] (recognised by identity,
+    so the predictors skip calling it)."""
     return np.zeros_like(x)
 
 
@@ -62,8 +64,9 @@ class CartModel:
         Extra pivot viscous [N m s/rad] and Coulomb [N m] torque.
     extra : callable
         ``extra(x, v, k) -> F`` [N], an additional resisting force at sample `k`.
-    sigma0 : float
+    sigma0 : float or ndarray
         Bristle stiffness [N/m] of a LuGre friction; 0 (default): Karnopp with exact stick.
+        An array gives one stiffness per simulated segment (a whole profile in one run).
     """
 
     Fc_pos: float
@@ -76,8 +79,8 @@ class CartModel:
     delta_M: float = 0.0
     pivot_b: float = 0.0
     pivot_c: float = 0.0
-    extra: ExtraForce = field(default=_no_force)
-    sigma0: float = 0.0
+    extra: ExtraForce = field(default=no_force)
+    sigma0: float | FloatArray = 0.0
 
 
 def segment_starts(wd: WeakData, horizon: int, *, t0: float, t1: float,
@@ -102,7 +105,7 @@ def _push(wd: WeakData, mech: Mechanics, model: CartModel) -> tuple[FloatArray, 
 def _simulate(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
               push: FloatArray, m_eff: FloatArray, model: CartModel, dt: float
               ) -> FloatArray:
-    if model.sigma0 > 0:
+    if np.any(np.asarray(model.sigma0) > 0):
         return _simulate_lugre(starts, horizon, x0, v0, push, m_eff, model, dt)
     x, v = x0.copy(), v0.copy()
     out = np.empty((starts.size, horizon))
@@ -133,7 +136,7 @@ def _simulate_lugre(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatA
     fc_pos, fc_neg = model.Fc_pos, model.Fc_neg
     ds_pos, ds_neg = model.Fs_pos - fc_pos, model.Fs_neg - fc_neg
     inv_vs = 1.0 / LUGRE_VS
-    has_extra = model.extra is not _no_force
+    has_extra = model.extra is not no_force
 
     def g(vel: FloatArray) -> FloatArray:
         up = vel >= 0
@@ -150,11 +153,11 @@ def _simulate_lugre(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatA
         m = m_eff[k]
         s1_h = 2.0 * np.sqrt(s0 * m) / h
         h_m = h / m
-        p_k = push[k]
+        # the extra force is sampled like the push: once per controller tick
+        f_app = push[k] - model.extra(x, v, k) if has_extra else push[k]
         for _ in range(LUGRE_SUBSTEPS):
             z_new = (z + h * v) / (1.0 + h * s0 * np.abs(v) / g(v))
             f = s0 * z_new + s1_h * (z_new - z) + model.Fv * v
-            f_app = p_k - model.extra(x, v, k) if has_extra else p_k
             v = v + h_m * (f_app - f)
             x = x + h * v
             z = z_new
