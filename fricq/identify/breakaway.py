@@ -233,8 +233,6 @@ class BreakawayMethod:
             return None  # no start from rest: the cart creeps on, a count per "phase"
         w0 = max(start, int(np.searchsorted(t, times[0] - self.max_dating_s)))
         w1 = int(np.searchsorted(t, times[-1])) + 1
-        if w1 - w0 < 8:
-            return None
         direction = np.sign(x[end] - x[start])
         tw = t[w0:w1]
         raw = direction * self._push(rec, rig, w0, w1)
@@ -258,8 +256,7 @@ class BreakawayMethod:
         mech = rig.mechanics
         if rec.theta is None:
             return mech.M
-        theta = unwrap_angle(rec.theta[k: k + 1])
-        return float(mech.M + rod_terms(mech, theta, np.zeros(1))[0][0])
+        return float(mech.M + rod_terms(mech, rec.theta[k: k + 1], np.zeros(1))[0][0])
 
     @staticmethod
     def _push(rec: Recording, rig: Rig, start: int, stop: int) -> FloatArray:
