@@ -82,9 +82,7 @@ def resample_uniform(
     """
     times = _check_time(t)
     check_positive(fs, "output sampling frequency fs [Hz]")
-    n_new = int(np.floor(round((times[-1] - times[0]) * fs, 9))) + 1
-    t_new = times[0] + np.arange(n_new, dtype=np.float64) / fs
-    t_read = np.minimum(t_new, times[-1])
+    t_new, t_read = _output_grid(times, fs)
     if antialias is None:
         # The relative slack keeps an exact factor of two (stamps k / 200, fs 100) in.
         spacing = float(np.median(np.diff(times))) * fs * _AUTO_BOX_FACTOR
@@ -216,11 +214,24 @@ def _box_mean_even(t: FloatArray, v: FloatArray, t_read: FloatArray, half: Float
     # the few shrunk boxes at the ends: the exact integral over just their samples (on the
     # whole record each would cost a cumulative sum of every sample)
     for j in np.flatnonzero(~full):
-        lo = max(int(np.searchsorted(t, t_read[j] - half[j], side="right")) - 2, 0)
-        hi = min(int(np.searchsorted(t, t_read[j] + half[j], side="left")) + 2, v.size)
-        hi = max(hi, lo + 2)
+        lo, hi = _box_window(t, t_read[j], half[j])
         out[j] = _box_mean(t[lo:hi], v[lo:hi], t_read[j:j + 1], half[j:j + 1], zoh=False)[0]
     return out
+
+
+def _output_grid(times: FloatArray, fs: float) -> tuple[FloatArray, FloatArray]:
+    """The uniform output grid ``t[0] + k / fs`` and where it is read (clipped to the
+    record)."""
+    n_new = int(np.floor(round((times[-1] - times[0]) * fs, 9))) + 1
+    t_new = times[0] + np.arange(n_new, dtype=np.float64) / fs
+    return t_new, np.minimum(t_new, times[-1])
+
+
+def _box_window(t: FloatArray, t_read: float, half: float) -> tuple[int, int]:
+    """Samples ``[lo, hi)`` that hold the box around `t_read`, with a margin of two."""
+    lo = max(int(np.searchsorted(t, t_read - half, side="right")) - 2, 0)
+    hi = min(int(np.searchsorted(t, t_read + half, side="left")) + 2, t.size)
+    return lo, max(hi, lo + 2)
 
 
 def resample_derivatives(t: npt.ArrayLike, signals: Mapping[str, tuple[npt.ArrayLike, int]],
@@ -260,8 +271,8 @@ def resample_derivatives(t: npt.ArrayLike, signals: Mapping[str, tuple[npt.Array
     if ratio is None or times.size < 8:
         return None
     n = times.size
-    n_new = int(np.floor(round((times[-1] - times[0]) * fs, 9))) + 1
-    t_read = np.minimum(times[0] + np.arange(n_new, dtype=np.float64) / fs, times[-1])
+    _t_new, t_read = _output_grid(times, fs)
+    n_new = t_read.size
     half = _box_half_widths(times, t_read, 0.5 / fs)
     fs_in = 1.0 / (times[1] - times[0])
     r2 = ratio // 2
@@ -287,9 +298,7 @@ def resample_derivatives(t: npt.ArrayLike, signals: Mapping[str, tuple[npt.Array
         res = np.empty(n_new)
         res[inner] = (s_b - s_a) * fs_in / (2.0 * ratio)
         for j in np.flatnonzero(~inner):
-            lo = max(int(np.searchsorted(times, t_read[j] - half[j], side="right")) - 2, 0)
-            hi = min(int(np.searchsorted(times, t_read[j] + half[j], side="left")) + 2, n)
-            hi = max(hi, lo + 2)
+            lo, hi = _box_window(times, t_read[j], half[j])
             d = _derivative_window(x, lo, hi, fs_in, order)
             res[j] = _box_mean(times[lo:hi], d, t_read[j:j + 1], half[j:j + 1], zoh=False)[0]
         out[name] = res
