@@ -7,6 +7,7 @@ or ``OSError`` as well.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from enum import IntEnum
 
 __all__ = [
@@ -20,6 +21,8 @@ __all__ = [
     "MethodError",
     "RigError",
     "SafetyTrip",
+    "UsageError",
+    "check_choice",
 ]
 
 
@@ -58,6 +61,27 @@ class RigError(FricqError, ValueError):
     def __init__(self, message: str, *, key: str | None = None, source: str | None = None):
         self.key = key
         super().__init__(f"{key}: {message}" if key else message, source=source)
+
+
+class UsageError(FricqError, ValueError):
+    """A bad value given on the command line or to an API: an unknown method, compensator,
+    effect or option name, or an option value out of range."""
+
+    exit_code = ExitCode.USAGE
+
+
+def check_choice(kind: str, name: str, known: Iterable[str]) -> str:
+    """Return `name` if it is one of `known`; else raise :class:`UsageError`.
+
+    The one registry check for every name a user picks (methods, compensators, effects,
+    options): ``check_choice("method", "elipse", METHODS)`` raises
+    ``unknown method 'elipse' (known: karnopp_ls, ellipse, ...)``.
+    """
+    choices = list(known)
+    if name not in choices:
+        msg = f"unknown {kind} {name!r} (known: {', '.join(choices)})"
+        raise UsageError(msg)
+    return name
 
 
 class MethodError(FricqError, RuntimeError):
