@@ -38,14 +38,22 @@ class ExitCode(IntEnum):
 
 
 class FricqError(Exception):
-    """Base of every error fricq raises on purpose; ``str(err)`` is one line."""
+    """Base of every error fricq raises on purpose; ``str(err)`` is one line.
+
+    ``str(err)`` reads ``source: key: message`` (each part only when given): `source` names
+    the file, `key` the setting in it or the command-line option, `message` the problem.
+    The fields stay separate so a caller can re-raise with another `source` without
+    repeating the key.
+    """
 
     exit_code: ExitCode = ExitCode.INPUT_FAILED
 
-    def __init__(self, message: str, *, source: str | None = None) -> None:
+    def __init__(self, message: str, *, source: str | None = None,
+                 key: str | None = None) -> None:
         self.source = source
+        self.key = key
         self.message = message
-        text = f"{source}: {message}" if source else message
+        text = ": ".join(part for part in (source, key, message) if part)
         super().__init__(" ".join(text.split("\n")))
 
 
@@ -54,23 +62,21 @@ class InputError(FricqError, ValueError):
 
 
 class RigError(FricqError, ValueError):
-    """A bad rig, mapping or model file key or value."""
-
-    exit_code = ExitCode.USAGE
-
-    def __init__(self, message: str, *, key: str | None = None, source: str | None = None):
-        self.key = key
-        super().__init__(f"{key}: {message}" if key else message, source=source)
+    """A bad rig, mapping or model file key or value: a file that cannot be processed
+    (exit code 2, like an unusable log). A bad command-line value is a :class:`UsageError`.
+    """
 
 
 class UsageError(FricqError, ValueError):
     """A bad value given on the command line or to an API: an unknown method, compensator,
-    effect or option name, or an option value out of range."""
+    effect or option name, an option value out of range, or an optional dependency the
+    chosen option needs but that is not installed (exit code 3). `key` names the option
+    (``--jobs``) or setting (``cr.wn``)."""
 
     exit_code = ExitCode.USAGE
 
 
-def check_choice(kind: str, name: str, known: Iterable[str]) -> str:
+def check_choice(kind: str, name: str, known: Iterable[str], *, key: str | None = None) -> str:
     """Return `name` if it is one of `known`; else raise :class:`UsageError`.
 
     The one registry check for every name a user picks (methods, compensators, effects,
@@ -79,8 +85,8 @@ def check_choice(kind: str, name: str, known: Iterable[str]) -> str:
     """
     choices = list(known)
     if name not in choices:
-        msg = f"unknown {kind} {name!r} (known: {', '.join(choices)})"
-        raise UsageError(msg)
+        msg = f"unknown {kind} {name!r} (known: {', '.join(choices) or 'none'})"
+        raise UsageError(msg, key=key)
     return name
 
 

@@ -24,7 +24,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from fricq.errors import RigError
+from fricq.errors import UsageError
 
 __all__ = ["Gate", "GateError", "parse_gate"]
 
@@ -41,7 +41,7 @@ _COMPARE: dict[str, Callable[[Any, Any], bool]] = {
 }
 
 
-class GateError(RigError):
+class GateError(UsageError):
     """A gate that cannot be parsed, or evaluated on a result row."""
 
 

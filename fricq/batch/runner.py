@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import re
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -16,7 +14,8 @@ from typing import Any
 
 from fricq import __version__
 from fricq.batch.gates import Gate, GateError
-from fricq.errors import ExitCode, FricqError
+from fricq.errors import ExitCode, FricqError, UsageError
+from fricq.parallel import imap_jobs, limit_threads
 
 __all__ = ["BatchReport", "Job", "flatten", "job_key", "run_batch"]
 
@@ -217,7 +216,7 @@ def run_batch(
     gates : sequence of Gate
         ``--fail-if`` expressions, evaluated on every processed log.
     n_jobs : int
-        Local worker processes (1: in this process).
+        Local worker processes (1: in this process; ``--jobs``, see :mod:`fricq.parallel`).
     cache_dir : Path, optional
         Where results are kept by content hash; a re-run skips unchanged logs.
     scheduler : str, optional
@@ -260,19 +259,9 @@ def run_batch(
                        seconds=time.perf_counter() - t0)
 
 
-def _process_with_threads(job: Job, numba_threads: int) -> dict[str, Any]:
-    """:func:`process` with one BLAS thread and `numba_threads` compiled-kernel threads.
-
-    One log's arrays are small: OpenBLAS's own threads cost more than they give, and with
-    several workers they oversubscribe the cores (measured on 2 cores, 100 logs:
-    ``--jobs 2`` took 165 s against 156 s for ``--jobs 1``; with one BLAS thread per worker
-    it is 1.97x faster than ``--jobs 1``).
-    """
-    import numba
-    from threadpoolctl import threadpool_limits
-
-    numba.set_num_threads(max(1, min(numba_threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
-    with threadpool_limits(limits=1, user_api="blas"):
+def _process_one_thread(job: Job) -> dict[str, Any]:
+    """:func:`process` with one BLAS and one numba thread (a Dask worker's share)."""
+    with limit_threads(blas=1, numba_threads=1):
         return process(job)
 
 
@@ -283,17 +272,15 @@ def _execute(todo: list[tuple[int, Job, str]], n_jobs: int, scheduler: str | Non
     if scheduler is not None:
         yield from _execute_dask(todo, scheduler)
         return
-    cores = os.cpu_count() or 1
     if n_jobs <= 1 or len(todo) == 1:
-        for k, job, _ in todo:
-            yield k, _process_with_threads(job, cores)
+        # one log's arrays are small: OpenBLAS's own threads cost more than they give
+        # (see fricq.parallel for the measurement); numba keeps every core
+        with limit_threads(blas=1):
+            for k, job, _ in todo:
+                yield k, process(job)
         return
-    workers = min(n_jobs, len(todo), cores)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(_process_with_threads, job, max(1, cores // workers)): k
-                   for k, job, _ in todo}
-        for fut in as_completed(futures):
-            yield futures[fut], fut.result()
+    for pos, row in imap_jobs(process, [job for _, job, _ in todo], jobs=n_jobs):
+        yield todo[pos][0], row
 
 
 def _execute_dask(todo: list[tuple[int, Job, str]], scheduler: str
@@ -302,15 +289,15 @@ def _execute_dask(todo: list[tuple[int, Job, str]], scheduler: str
         from distributed import Client
         from distributed import as_completed as dask_completed
     except ImportError as err:
-        msg = "--scheduler needs Dask: pip install 'fricq[dask]'"
-        raise FricqError(msg) from err
+        msg = "needs Dask, which is not installed: pip install 'fricq[dask]'"
+        raise UsageError(msg, key="--scheduler") from err
     try:
         client = Client(scheduler, timeout=10)
     except OSError as err:
         msg_0 = f"cannot reach the Dask scheduler at {scheduler} ({err})"
         raise FricqError(msg_0) from err
     with client:
-        futures = {client.submit(_process_with_threads, job, 1, pure=False): k
+        futures = {client.submit(_process_one_thread, job, pure=False): k
                    for k, job, _ in todo}
         for fut in dask_completed(list(futures)):
             yield futures[fut], fut.result()

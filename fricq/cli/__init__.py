@@ -4,45 +4,122 @@ Each command module parses its options, calls library functions, renders through
 :mod:`fricq.report` and returns an :class:`~fricq.errors.ExitCode`. :func:`main` turns every
 :class:`~fricq.errors.FricqError` and click usage error into one ``error: ...`` line on
 stderr and the documented exit code; ``--debug`` shows tracebacks instead.
+
+Start-up is kept short: this module imports only click and :mod:`fricq.errors`. The
+command modules (and through them numpy, scipy, numba, matplotlib) are imported only when
+their command runs, or its ``--help`` is asked for (:class:`LazyGroup`); ``fricq --help``
+lists the commands from :data:`COMMANDS` without importing any of them.
 """
 
 from __future__ import annotations
 
 import importlib
 import sys
+from dataclasses import dataclass
 
 import click
 
 from fricq import __version__
 from fricq.errors import ExitCode, FricqError
 
-__all__ = ["cli", "main"]
-
-#: Command modules; each defines ``register(group)``.
-_COMMAND_MODULES = (
-    "fricq.cli.rig_cmds",
-    "fricq.cli.simulate_cmds",
-    "fricq.cli.ingest_cmds",
-    "fricq.cli.identify_cmds",
-    "fricq.cli.batch_cmds",
-    "fricq.cli.validate_cmds",
-    "fricq.cli.compensate_cmds",
-    "fricq.cli.diagnose_cmds",
-    "fricq.cli.run_cmds",
-)
+__all__ = ["COMMANDS", "SECTIONS", "LazyGroup", "cli", "main"]
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@dataclass(frozen=True, slots=True)
+class CommandEntry:
+    """Where a command lives and how ``fricq --help`` lists it.
+
+    Attributes
+    ----------
+    module : str
+        Module defining ``register(group)``, which adds the command under its name.
+    section : str
+        One of :data:`SECTIONS`.
+    summary : str
+        The one-line summary of ``fricq --help`` (it fits: <= 60 characters).
+    """
+
+    module: str
+    section: str
+    summary: str
+
+
+#: Sections of ``fricq --help``, in order.
+SECTIONS = ("analysis", "simulation", "real time", "tools")
+
+#: Every command: name -> where it lives, its section and summary.
+COMMANDS: dict[str, CommandEntry] = {
+    "identify": CommandEntry("fricq.cli.identify_cmds", "analysis",
+                             "Friction per direction from closed-loop logs."),
+    "diagnose": CommandEntry("fricq.cli.diagnose_cmds", "analysis",
+                             "Name the physics a friction model leaves out."),
+    "validate": CommandEntry("fricq.cli.validate_cmds", "analysis",
+                             "Simulate friction models against a recording."),
+    "batch": CommandEntry("fricq.cli.batch_cmds", "analysis",
+                          "Identify many logs in parallel, with CI gates."),
+    "trend": CommandEntry("fricq.cli.batch_cmds", "analysis",
+                          "Friction drift across a batch, with a change test."),
+    "simulate": CommandEntry("fricq.cli.simulate_cmds", "simulation",
+                             "Write a simulated log and its truth."),
+    "compensate": CommandEntry("fricq.cli.compensate_cmds", "simulation",
+                               "Compare friction compensators in closed loop."),
+    "run": CommandEntry("fricq.cli.run_cmds", "real time",
+                        "State feedback (+ compensator) on a cart, safely."),
+    "rig": CommandEntry("fricq.cli.rig_cmds", "tools",
+                        "Show a rig file or design its feedback gains."),
+    "inspect": CommandEntry("fricq.cli.ingest_cmds", "tools",
+                            "What a log holds, and a mapping to start from."),
+    "convert": CommandEntry("fricq.cli.ingest_cmds", "tools",
+                            "Write a log as the canonical SI table."),
+    "fake-driver": CommandEntry("fricq.cli.run_cmds", "tools",
+                                "Serve a simulated cart over UDP (for tests)."),
+}
+
+
+class LazyGroup(click.Group):
+    """A click group that imports a command's module only when the command is used."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        """Every command name (none imported)."""
+        return sorted(set(COMMANDS) | set(self.commands))
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        """The command `cmd_name`, importing its module on first use."""
+        if cmd_name in self.commands:
+            return self.commands[cmd_name]
+        entry = COMMANDS.get(cmd_name)
+        if entry is None:
+            return None
+        staging = click.Group()
+        importlib.import_module(entry.module).register(staging)
+        for name, command in staging.commands.items():
+            if command.short_help is None and name in COMMANDS:
+                command.short_help = COMMANDS[name].summary
+            self.add_command(command, name)
+        return self.commands.get(cmd_name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The commands by section, each with its one-line summary."""
+        width = max(len(name) for name in COMMANDS)  # one column across the sections
+        for section in SECTIONS:
+            rows = [(name.ljust(width), entry.summary) for name, entry in COMMANDS.items()
+                    if entry.section == section]
+            if rows:
+                with formatter.section(f"{section.capitalize()} commands"):
+                    formatter.write_dl(rows)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="fricq")
 @click.option("--debug", is_flag=True, help="Show tracebacks instead of one-line errors.")
 @click.pass_context
 def cli(ctx: click.Context, debug: bool) -> None:
-    """Measure friction in electro-mechanical positioning systems from their logs."""
+    """Measure friction in electro-mechanical positioning systems from their logs.
+
+    Exit codes: 0 ok, 1 a gate failed, 2 a file (log, rig, map, model) could not be
+    processed, 3 a bad command-line value, 4 safety stop, 130 interrupted.
+    """
     ctx.obj = {"debug": debug}
-
-
-for _name in _COMMAND_MODULES:
-    importlib.import_module(_name).register(cli)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -57,12 +134,12 @@ def main(argv: list[str] | None = None) -> int:
         code = ExitCode.INTERRUPTED
     except click.exceptions.Exit as exc:
         code = int(exc.exit_code)
-    except click.UsageError as exc:
+    except click.FileError as exc:  # click could not open a file it was given
         if debug:
             raise
         click.echo(f"error: {exc.format_message()}", err=True)
-        code = ExitCode.USAGE
-    except click.ClickException as exc:
+        code = ExitCode.INPUT_FAILED
+    except click.ClickException as exc:  # UsageError, BadParameter, ...: a bad value
         if debug:
             raise
         click.echo(f"error: {exc.format_message()}", err=True)

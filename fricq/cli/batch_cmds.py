@@ -1,33 +1,40 @@
 """``fricq batch`` and ``fricq trend``: many logs for CI and fleets.
 
 Exit codes of ``fricq batch``: 0 all good, 1 a gate failed, 2 some logs could not be
-processed (takes precedence over 1), 3 usage error.
+processed (takes precedence over 1), 3 usage error. The output folder is
+:mod:`fricq.batch.output`'s contract.
 """
 
 from __future__ import annotations
 
 import glob
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
 import click
 
-from fricq.batch import Job, parse_gate, run_batch, trends
-from fricq.cli._common import json_option, map_option, rig_option, write_json
-from fricq.errors import ExitCode, InputError
-from fricq.identify import DEFAULT_METHODS, METHODS
-from fricq.report.batch import batch_markdown, junit_xml, write_table
-from fricq.report.html import batch_html
-from fricq.report.plots import save
-from fricq.report.trend_plots import plot_trends
-from fricq.rig import dump_rig, load_rig
+from fricq.cli._common import (
+    Command,
+    deprecated_option,
+    html_option,
+    jobs_option,
+    json_option,
+    map_option,
+    output_option,
+    plots_option,
+    report_option,
+    rig_option,
+    write_json,
+)
+from fricq.errors import ExitCode, UsageError, check_choice
 
 __all__ = ["register"]
 
-_SUMMARY_FIELDS = ("karnopp_ls.Fc_pos", "karnopp_ls.Fc_neg", "karnopp_ls.Fv_pos",
-                   "karnopp_ls.Fv_neg", "model.Fs_pos", "model.Fs_neg")
+# fricq.identify's METHODS and DEFAULT_METHODS, written out so that --help does not import
+# identify (numpy, scipy); tests/cli/test_vocabulary.py keeps them equal
+METHODS_HELP = "ellipse, karnopp_ls, breakaway, ramp"
+DEFAULT_METHODS_HELP = "ellipse,karnopp_ls,breakaway"
 
 
 def _expand(patterns: tuple[str, ...]) -> list[str]:
@@ -36,81 +43,75 @@ def _expand(patterns: tuple[str, ...]) -> list[str]:
         hits = sorted(glob.glob(pat, recursive=True)) if glob.has_magic(pat) else [pat]
         if not hits:
             msg = f"no file matches {pat!r}"
-            raise click.UsageError(msg)
+            raise UsageError(msg)
         paths.extend(hits)
     return list(dict.fromkeys(paths))
 
 
-@click.command("batch")
+@click.command("batch", cls=Command, renamed={"--out": "--output"})
 @click.argument("patterns", nargs=-1, required=True)
 @rig_option
 @map_option
-@click.option("--method", "method_text", default=",".join(DEFAULT_METHODS), show_default=True,
-              help=f"Comma-separated methods ({', '.join(METHODS)}).")
-@click.option("--jobs", type=int, default=2, show_default=True, help="Local worker processes.")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path),
-              default=Path("fricq-batch"), show_default=True,
-              help="Folder for results.csv/.json, junit.xml, summary.md and the cache.")
+@click.option("--method", "method_text", default=None,
+              help=f"Comma-separated methods ({METHODS_HELP}; default: "
+              f"{DEFAULT_METHODS_HELP}).")
+@jobs_option("Local worker processes")
+@output_option("Folder for results.csv/.json, junit.xml, summary.md and the cache.",
+               default=Path("fricq-batch"), dir_okay=True, file_okay=False)
 @json_option("the results")
 @click.option("--junit", "junit_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="JUnit XML path (default: OUT/junit.xml).")
-@click.option("--html", "html_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Write a self-contained HTML report (with figures).")
+              default=None, help="JUnit XML path (default: OUTPUT/junit.xml).")
+@report_option("the Markdown summary (default: OUTPUT/summary.md)")
+@html_option("a self-contained HTML report (with figures)")
 @click.option("--fail-if", "gates", multiple=True,
               help='Gate, e.g. "karnopp_ls.Fc_neg > 12" (repeatable).')
 @click.option("--diagnose", "run_diagnose", is_flag=True,
               help="Also run fricq diagnose on every log (diagnose.verdict, .findings).")
 @click.option("--no-cache", is_flag=True, help="Recompute every log.")
-@click.option("--scheduler", default=None, help="Dask scheduler tcp://HOST:PORT.")
+@click.option("--scheduler", default=None,
+              help="Dask scheduler tcp://HOST:PORT (needs the dask extra).")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path | None,
-              method_text: str, jobs: int, out_dir: Path, json_path: str | None,
-              junit_path: Path | None, html_path: Path | None, gates: tuple[str, ...],
-              run_diagnose: bool, no_cache: bool, scheduler: str | None, quiet: bool) -> int:
-    """Identify friction in every log matching PATTERNS, in parallel."""
+              method_text: str | None, jobs: int, output: Path, json_path: str | None,
+              junit_path: Path | None, report_path: Path | None, html_path: Path | None,
+              gates: tuple[str, ...], run_diagnose: bool, no_cache: bool,
+              scheduler: str | None, quiet: bool) -> int:
+    """Identify friction in every log matching PATTERNS, in parallel.
+
+    Writes the output folder (results.csv, results.json, junit.xml, summary.md) and
+    prints the summary; exit code 1 if a gate failed, 2 if a log could not be processed.
+    """
+    from fricq.batch import Job, figures_dir, parse_gate, run_batch, write_outputs
+    from fricq.identify import DEFAULT_METHODS, METHODS
+    from fricq.rig import dump_rig, load_rig
+
     rig = load_rig(rig_path)
     parsed = [parse_gate(g) for g in gates]
-    methods = tuple(m.strip() for m in method_text.split(",") if m.strip())
-    unknown = [m for m in methods if m not in METHODS]
-    if unknown:
-        msg = f"unknown method {unknown[0]!r} (known: {', '.join(METHODS)})"
-        raise click.UsageError(msg)
-    if jobs < 1:
-        msg = "must be >= 1"
-        raise click.BadParameter(msg, param_hint="--jobs")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    figures = str(out_dir / "figures") if html_path is not None else None
+    text = method_text if method_text is not None else ",".join(DEFAULT_METHODS)
+    methods = tuple(check_choice("method", m.strip(), METHODS, key="--method")
+                    for m in text.split(",") if m.strip())
+    figures = str(figures_dir(output)) if html_path is not None else None
     job_list = [Job(log=p, rig_text=dump_rig(rig), map_path=str(map_path) if map_path else None,
                     methods=methods, figures_dir=figures, diagnose=run_diagnose)
                 for p in _expand(patterns)]
     bar: Any = None
     if not quiet:
-        bar = click.progressbar(length=len(job_list), label="identifying",
-                                file=sys.stderr)
+        bar = click.progressbar(length=len(job_list), label="identifying", file=sys.stderr)
 
     def progress(done: int, total: int) -> None:
         if bar is not None:
             bar.update(done - bar.pos)
 
     report = run_batch(job_list, gates=parsed, n_jobs=jobs, scheduler=scheduler,
-                       cache_dir=None if no_cache else out_dir / ".cache", progress=progress)
+                       cache_dir=None if no_cache else output / ".cache", progress=progress)
     if bar is not None:
         bar.render_finish()
-    data = report.to_dict()
-    write_table(report.rows, out_dir / "results.csv")
-    write_json(data, out_dir / "results.json")
-    (junit_path or out_dir / "junit.xml").write_text(junit_xml(data), encoding="utf-8")
-    summary = batch_markdown(data, fields=_SUMMARY_FIELDS)
-    (out_dir / "summary.md").write_text(summary, encoding="utf-8")
-    if html_path is not None:
-        tr = [t for t in trends(report.rows) if t.field in _SUMMARY_FIELDS]
-        figs = [save(plot_trends(tr), out_dir / "figures" / "trends.png")] if tr else []
-        html_path.write_text(batch_html(data, fields=_SUMMARY_FIELDS, trend_figures=figs),
-                             encoding="utf-8")
+    written = write_outputs(report, output, junit=junit_path, summary=report_path,
+                            html=html_path)
     if json_path is not None:
-        write_json(data, json_path)
+        write_json(report.to_dict(), json_path)
     if json_path != "-":
-        click.echo(summary)
+        click.echo(written.markdown)
     return report.exit_code
 
 
@@ -118,29 +119,32 @@ def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path |
 @click.argument("results", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--by", type=click.Choice(["time", "file"]), default="time", show_default=True,
               help="Order logs by their time (content, name or mtime) or by file name.")
-@click.option("--plot", "plot_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Write the trend figure here.")
+@plots_option("trends.png")
+@deprecated_option("--plot", "plot_path", use="--plots DIR",
+                   type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--level", type=float, default=0.01, show_default=True,
               help="Significance level of the drift test.")
 @json_option("the trends")
-def trend_cmd(results: Path, by: str, plot_path: Path | None, level: float,
-              json_path: str | None) -> int:
+def trend_cmd(results: Path, by: str, plots_dir: Path | None, plot_path: Path | None,
+              level: float, json_path: str | None) -> int:
     """Each parameter of a batch's results.json against time, with a drift test."""
-    try:
-        data = json.loads(results.read_text(encoding="utf-8"))
-        rows = data["rows"]
-    except (OSError, ValueError, KeyError, TypeError) as err:
-        msg = f"not a fricq batch results.json ({err})"
-        raise InputError(msg, source=str(results)) from err
-    found = trends(rows, by=by, level=level)  # type: ignore[arg-type]
-    for t in found:
-        flag = (f"CHANGE {t.size:+.4g} at {t.at} (p = {t.p_value:.3g})" if t.change
-                else f"no significant change (p = {t.p_value:.3g})")
-        finite = [v for v in t.values if v == v]
-        last = f"{finite[-1]:.4g}" if finite else "-"
-        click.echo(f"{t.field:28s} last {last:>10s}  {flag}")
-    if plot_path is not None and found:
-        save(plot_trends(found), plot_path)
+    from fricq.batch import read_results, trends
+
+    found = trends(read_results(results)["rows"], by=by, level=level)  # type: ignore[arg-type]
+    if json_path != "-":
+        for t in found:
+            flag = (f"CHANGE {t.size:+.4g} at {t.at} (p = {t.p_value:.3g})" if t.change
+                    else f"no significant change (p = {t.p_value:.3g})")
+            finite = [v for v in t.values if v == v]
+            last = f"{finite[-1]:.4g}" if finite else "-"
+            click.echo(f"{t.field:28s} last {last:>10s}  {flag}")
+    targets = [p for p in (plots_dir / "trends.png" if plots_dir else None, plot_path) if p]
+    if targets and found:
+        from fricq.report.plots import save
+        from fricq.report.trend_plots import plot_trends
+
+        for target in targets:
+            click.echo(f"wrote {save(plot_trends(found), target)}", err=True)
     if json_path is not None:
         write_json([t.to_dict() for t in found], json_path)
     return ExitCode.OK

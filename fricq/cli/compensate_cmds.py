@@ -8,8 +8,16 @@ from typing import Any
 
 import click
 
-from fricq.cli._common import json_option, plots_option, rig_option, write_json
-from fricq.cli.run_cmds import DriverArgs, driver_options, run_on_driver
+from fricq.cli._common import (
+    Command,
+    jobs_option,
+    json_option,
+    parse_options,
+    plots_option,
+    rig_option,
+    write_json,
+)
+from fricq.cli.run_cmds import RENAMED, DriverArgs, driver_options, run_on_driver
 from fricq.compensate import COMPENSATORS, load_model
 from fricq.compensate.evaluate import (
     INDICES,
@@ -19,70 +27,31 @@ from fricq.compensate.evaluate import (
     sweep,
     tune,
 )
-from fricq.errors import ExitCode, RigError
-from fricq.report.compensate_report import (
-    format_indices_table,
-    plot_comparison,
-    plot_sweep_indices,
-)
+from fricq.errors import ExitCode, UsageError, check_choice
+from fricq.report.compensate_report import format_indices_table
 from fricq.rig import load_rig
 
 __all__ = ["register"]
 
 
-def _value(text: str) -> Any:
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return text
-
-
-def _dotted(text: str, flag: str) -> tuple[str, str, str]:
-    name, sep, rest = text.partition(".")
-    key, eq, value = rest.partition("=")
-    if not (sep and eq and name and key and value):
-        msg = f"expected COMPENSATOR.OPTION=VALUE, got {text!r}"
-        raise RigError(msg, key=flag)
-    if name not in COMPENSATORS:
-        msg = f"unknown compensator {name!r} (known: {', '.join(COMPENSATORS)})"
-        raise RigError(msg, key=flag)
-    return name, key, value
-
-
-def _options(items: Sequence[str]) -> dict[str, dict[str, Any]]:
-    out: dict[str, dict[str, Any]] = {}
-    for item in items:
-        name, key, value = _dotted(item, "--option")
-        out.setdefault(name, {})[key] = _value(value)
-    return out
-
-
 def _grid(items: Sequence[str]) -> tuple[str, dict[str, list[Any]]]:
-    names, grid = set(), {}
-    for item in items:
-        name, key, values = _dotted(item, "--sweep")
-        parts = [v.strip() for v in values.split(",")]
-        if not all(parts):
-            msg = f"empty value in {item!r}"
-            raise RigError(msg, key="--sweep")
-        names.add(name)
-        grid[key] = [_value(v) for v in parts]
-    if len(names) > 1:
-        msg = f"one compensator per sweep, got {', '.join(sorted(names))}"
-        raise RigError(msg, key="--sweep")
-    return names.pop(), grid
+    """``--sweep NAME.OPTION=V1,V2,...`` items: one compensator and its grid."""
+    parsed = parse_options(items, names=COMPENSATORS, kind="compensator", flag="--sweep",
+                           lists=True)
+    if len(parsed) > 1:
+        msg = f"one compensator per sweep, got {', '.join(sorted(parsed))}"
+        raise UsageError(msg, key="--sweep")
+    return next(iter(parsed.items()))
 
 
-@click.command("compensate")
+@click.command("compensate", cls=Command,
+               renamed={"--workers": "--jobs", "--compare": None, **RENAMED},
+               renamed_notes={"--compare": "comparing is the default mode"})
 @rig_option
 @click.option("--model", "model_path", default=None,
               help="The compensators' model: fricq identify --json output, a rig TOML, or "
               "'seed' (the seed's chapter 4 parameters); default: the rig's own friction "
               "(perfect knowledge).")
-@click.option("--compare", "do_compare", is_flag=True,
-              help="Every compensator and none (seed Table 4.4); the default mode.")
 @click.option("--sweep", "sweeps", multiple=True, metavar="NAME.OPTION=V1,V2,...",
               help="Parameter study (seed Tables 4.1-4.3); repeat for a grid.")
 @click.option("--robustness", "do_robust", is_flag=True,
@@ -99,45 +68,46 @@ def _grid(items: Sequence[str]) -> tuple[str, dict[str, list[Any]]]:
               help="Simulated time per run [s].")
 @click.option("--window", type=float, default=10.0, show_default=True,
               help="Scored window at the end of each run [s].")
-@click.option("--workers", type=int, default=2, show_default=True,
-              help="Processes for sweeps, robustness and tuning.")
+@jobs_option("Worker processes for sweeps, robustness and tuning")
 @json_option("the results")
-@plots_option("the figures of --compare (and a sweep)")
+@plots_option("the comparison's figures (and a sweep's)")
 @driver_options
-def compensate_cmd(rig_path: Path | None, model_path: str | None, do_compare: bool,
-                   sweeps: tuple[str, ...], do_robust: bool, tune_name: str | None,
+def compensate_cmd(rig_path: Path | None, model_path: str | None, sweeps: tuple[str, ...],
+                   do_robust: bool, tune_name: str | None,
                    index: str, maxiter: int, option_items: tuple[str, ...], duration: float,
-                   window: float, workers: int, json_path: str | None,
+                   window: float, jobs: int, json_path: str | None,
                    plots_dir: Path | None, runner: DriverArgs) -> int:
     """Compare friction compensators in closed-loop simulation of the rig, or run one on the
-    cart with --driver (see fricq run)."""
+    cart with --driver (see fricq run).
+
+    Without --sweep, --robustness or --tune: every compensator and none (seed Table 4.4).
+    """
     rig = load_rig(rig_path)
     model = load_model(model_path) if model_path is not None else None
-    options = _options(option_items)
+    options = parse_options(option_items, names=COMPENSATORS, kind="compensator")
     if runner.driver is not None:
         return run_on_driver(runner, rig=rig, model=model,
                              options=options.get(runner.compensator or "", {}),
                              duration=duration, json_path=json_path)
     config = EvalConfig(duration=duration, window=window).check()
     grid = _grid(sweeps) if sweeps else None
-    if tune_name is not None and tune_name not in COMPENSATORS:
-        msg = f"unknown compensator {tune_name!r} (known: {', '.join(COMPENSATORS)})"
-        raise RigError(msg, key="--tune")
-    do_compare = do_compare or not (grid or do_robust or tune_name)
+    if tune_name is not None:
+        check_choice("compensator", tune_name, COMPENSATORS, key="--tune")
+    do_compare = not (grid or do_robust or tune_name)
     parts = []
     if do_compare:
         parts.append(_compare_part(rig, model, options, config, plots_dir))
     if grid is not None:
-        parts.append(_sweep_part(rig, model, grid, options, config, workers, plots_dir))
+        parts.append(_sweep_part(rig, model, grid, options, config, jobs, plots_dir))
     if do_robust:
-        rb = robustness(rig, model, options=options, config=config, workers=workers)
+        rb = robustness(rig, model, options=options, config=config, jobs=jobs)
         title = "robustness (compensator model off, plant unchanged)"
         parts.append(({"robustness": rb.to_dict()},
                       format_indices_table(title, [(f"{r.name} {r.label}", r)
                                                    for r in rb.rows])))
     if tune_name is not None:
         tr = tune(rig, tune_name, model, index=index, options=options.get(tune_name),
-                  maxiter=maxiter, config=config, workers=workers)
+                  maxiter=maxiter, config=config, jobs=jobs)
         best = ", ".join(f"{k}={v:.4g}" for k, v in tr.parameters.items())
         title = f"tune {tune_name} for {index} ({tr.n_evaluations} runs): {best}"
         parts.append(({"tune": tr.to_dict()},
@@ -156,18 +126,22 @@ def _compare_part(rig: Any, model: Any, options: dict[str, dict[str, Any]],
              f"{config.duration:g}] s)")
     text = format_indices_table(title, [(r.name, r) for r in cmp.results])
     if plots_dir is not None:
+        from fricq.report.compensate_report import plot_comparison
+
         text += "\nfigures: " + ", ".join(str(p) for p in plot_comparison(cmp, plots_dir))
     return cmp.to_dict(), text
 
 
 def _sweep_part(rig: Any, model: Any, grid: tuple[str, dict[str, list[Any]]],
-                options: dict[str, dict[str, Any]], config: EvalConfig, workers: int,
+                options: dict[str, dict[str, Any]], config: EvalConfig, jobs: int,
                 plots_dir: Path | None) -> tuple[dict[str, Any], str]:
     name, values = grid
     sw = sweep(rig, name, values, model, options=options.get(name), config=config,
-               workers=workers)
+               jobs=jobs)
     text = format_indices_table(f"sweep of {name}", [(r.label, r) for r in sw.rows])
     if plots_dir is not None:
+        from fricq.report.compensate_report import plot_sweep_indices
+
         text += f"\nfigure: {plot_sweep_indices(sw, plots_dir)}"
     return {"sweep": sw.to_dict()}, text
 

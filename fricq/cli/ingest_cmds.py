@@ -2,31 +2,54 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import click
 
-from fricq.cli._common import map_option
-from fricq.errors import ExitCode
+from fricq.cli._common import Command, json_option, map_option, output_option, write_json
+from fricq.errors import ExitCode, UsageError
 
 __all__ = ["register"]
 
-@click.command("inspect")
+# ``inspect --json`` was a switch (print JSON); it now takes PATH|- like every --json.
+# The bare switch still works for one release: a lone ``--json`` (last, or before another
+# option) becomes ``--json -`` with a deprecation warning.
+_BARE_JSON = "--json"
+
+
+class _InspectCommand(Command):
+    def rewrite(self, args: list[str] | tuple[str, ...]) -> list[str]:  # type: ignore[override]
+        out = list(super().rewrite(args))
+        for k, arg in enumerate(out):
+            if arg == "--":
+                break
+            if arg == _BARE_JSON and (k + 1 == len(out) or out[k + 1].startswith("-")
+                                      and out[k + 1] != "-"):
+                click.echo("warning: inspect --json without a path is deprecated; "
+                           "use --json -", err=True)
+                out.insert(k + 1, "-")
+                break
+        return out
+
+
+@click.command("inspect", cls=_InspectCommand)
 @click.argument("log", type=click.Path(path_type=Path))
 @map_option
-@click.option("--json", "as_json", is_flag=True, help="Print the inventory as JSON.")
-def inspect_cmd(log: Path, map_path: Path | None, as_json: bool) -> int:
+@json_option("the inventory")
+def inspect_cmd(log: Path, map_path: Path | None, json_path: str | None) -> int:
     """List what LOG holds and print a mapping file to start from.
 
     With --map, also read LOG through the mapping and summarise the recording.
     """
     from fricq.io import inspect_log, read_log
 
+    if json_path not in (None, "-") and Path(json_path).resolve() == log.resolve():
+        msg = "the JSON would overwrite the input log"
+        raise UsageError(msg, key="--json")
     inv = inspect_log(log)
-    if as_json:
-        click.echo(json.dumps(inv.to_dict(), indent=2, default=str))
-    else:
+    if json_path is not None:
+        write_json(inv.to_dict(), json_path, default=str)
+    if json_path != "-":
         click.echo(inv.to_text())
         click.echo("")
         click.echo(inv.suggest_mapping(), nl=False)
@@ -34,7 +57,8 @@ def inspect_cmd(log: Path, map_path: Path | None, as_json: bool) -> int:
         rec = read_log(log, map_path)
         click.echo(
             f"# with {map_path}: {rec.n_samples} samples, {rec.duration:.6g} s,"
-            f" median dt {rec.sample_time:.6g} s, signals {', '.join(rec.signals())}"
+            f" median dt {rec.sample_time:.6g} s, signals {', '.join(rec.signals())}",
+            err=json_path == "-",
         )
     return ExitCode.OK
 
@@ -42,14 +66,7 @@ def inspect_cmd(log: Path, map_path: Path | None, as_json: bool) -> int:
 @click.command("convert")
 @click.argument("log", type=click.Path(path_type=Path))
 @map_option
-@click.option(
-    "-o",
-    "--output",
-    "out",
-    type=click.Path(path_type=Path),
-    required=True,
-    help="Output table: OUT.csv or OUT.parquet.",
-)
+@output_option("Output table: OUT.csv or OUT.parquet.", required=True, dest="out")
 @click.option(
     "--min-samples",
     type=int,
@@ -63,7 +80,7 @@ def convert_cmd(log: Path, map_path: Path | None, out: Path, min_samples: int) -
 
     if out.resolve() == log.resolve():
         msg = "the output would overwrite the input log"
-        raise click.UsageError(msg)
+        raise UsageError(msg, key="--output")
     rec = read_log(log, map_path, min_samples=min_samples)
     fmt = write_recording(rec, out)
     notes = "; ".join(rec.meta.get("notes", []))

@@ -7,9 +7,7 @@ from pathlib import Path
 import click
 
 from fricq.cli._common import rig_option
-from fricq.errors import ExitCode, RigError
-from fricq.physics.cartpole import closed_loop_poles, lqr_gains, place_gains
-from fricq.report.text import format_gains, format_rig
+from fricq.errors import ExitCode, UsageError
 from fricq.rig import load_rig
 
 __all__ = ["register"]
@@ -20,7 +18,7 @@ def _parse_poles(text: str) -> list[complex]:
         return [complex(p.strip().replace(" ", "")) for p in text.split(",") if p.strip()]
     except ValueError as err:
         msg = f"cannot parse {text!r}; use e.g. '-3.8+0.87j,-3.8-0.87j,-10,-10'"
-        raise RigError(msg, key="--poles") from err
+        raise UsageError(msg, key="--poles") from err
 
 
 def _parse_floats(text: str, key: str) -> list[float]:
@@ -28,24 +26,27 @@ def _parse_floats(text: str, key: str) -> list[float]:
         return [float(v) for v in text.split(",")]
     except ValueError as err:
         msg = f"expected comma-separated numbers, got {text!r}"
-        raise RigError(msg, key=key) from err
+        raise UsageError(msg, key=key) from err
 
 
 @click.group("rig")
 def rig_group() -> None:
-    """Show a rig file or design its state-feedback gains."""
+    """Show a rig file or design its state-feedback gains (see README: The rig file)."""
 
 
-@rig_group.command("show")
+@rig_group.command("show", short_help="Print the resolved rig as TOML, with its poles.")
 @rig_option
 def show(rig_path: Path | None) -> int:
     """Print the resolved rig (defaults filled in) as TOML."""
+    from fricq.physics.cartpole import closed_loop_poles
+    from fricq.report.text import format_rig
+
     rig = load_rig(rig_path)
     click.echo(format_rig(rig, closed_loop_poles(rig.mechanics, rig.controller.K)), nl=False)
     return ExitCode.OK
 
 
-@rig_group.command("design")
+@rig_group.command("design", short_help="State-feedback gains by pole placement or LQR.")
 @rig_option
 @click.option("--poles", default=None,
               help="Closed-loop poles, e.g. '-3.8+0.87j,-3.8-0.87j,-10,-10'.")
@@ -56,6 +57,9 @@ def show(rig_path: Path | None) -> int:
 def design(rig_path: Path | None, poles: str | None, lqr: bool, q_text: str,
            r_weight: float) -> int:
     """Compute K (u = -K X, newtons) from the linearised rig."""
+    from fricq.physics.cartpole import closed_loop_poles, lqr_gains, place_gains
+    from fricq.report.text import format_gains
+
     if (poles is None) == (not lqr):
         msg = "give exactly one of --poles or --lqr"
         raise click.UsageError(msg)

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import math
@@ -17,11 +18,18 @@ from typing import Any
 
 import click
 
-from fricq.cli._common import json_option, rig_option, write_json
+from fricq.cli._common import Command, json_option, parse_options, rig_option, write_json
 from fricq.compensate import COMPENSATORS, load_model
-from fricq.errors import ExitCode, RigError
+from fricq.errors import ExitCode, UsageError
 from fricq.report.runner_text import format_runner_stats
 from fricq.rig import FrictionParams, Rig, load_rig
+from fricq.rt.safety import WATCHDOG_MS, SafetyLimits
+
+# the one set of safety defaults (fricq.rt.safety), shown in --help
+_LIMITS = SafetyLimits()
+
+#: Old spellings of the runner's options (for ``cls=Command``).
+RENAMED = {"--log": "--output"}
 
 __all__ = ["DriverArgs", "driver_options", "register", "run_on_driver"]
 
@@ -73,8 +81,9 @@ _DRIVER_OPTIONS = [
                  type=click.Choice(list(COMPENSATORS)), help="Compensator on the cart."),
     click.option("--rate", type=float, default=None,
                  help="Tick rate [Hz] (default: 1 / the rig's controller.sample_time)."),
-    click.option("--log", "log_path", type=click.Path(dir_okay=False, path_type=Path),
-                 default=None, help="Tick log to write (.frqlog; fricq identify reads it)."),
+    click.option("-o", "--output", "log_path",
+                 type=click.Path(dir_okay=False, path_type=Path), default=None,
+                 help="Tick log to write (.frqlog; fricq identify reads it)."),
     click.option("--clock", type=click.Choice(["auto", "virtual", "wall"]), default="auto",
                  show_default=True,
                  help="virtual: lock-step simulated time (sim only); auto: virtual for sim."),
@@ -86,17 +95,20 @@ _DRIVER_OPTIONS = [
                  help="Clear a latched driver fault (watchdog trip) before arming."),
     click.option("--current-limit", type=float, default=None,
                  help="Command clamp [A] (default: the rig's, else the driver's)."),
-    click.option("--theta-max", type=float, default=0.3, show_default=True,
+    click.option("--theta-max", type=float, default=_LIMITS.theta_max, show_default=True,
                  help="Rod-angle kill [rad]."),
-    click.option("--x-soft", type=float, default=0.33, show_default=True,
+    click.option("--x-soft", type=float, default=_LIMITS.x_soft, show_default=True,
                  help="Rail soft limit [m]."),
-    click.option("--max-misses", type=int, default=10, show_default=True,
+    click.option("--max-misses", type=int, default=_LIMITS.max_consecutive_misses,
+                 show_default=True,
                  help="Safe stop after this many consecutive missed ticks."),
-    click.option("--max-late-ratio", type=float, default=0.05, show_default=True,
+    click.option("--max-late-ratio", type=float, default=_LIMITS.max_late_ratio,
+                 show_default=True,
                  help="Safe stop above this fraction of skipped ticks in one second."),
-    click.option("--sensor-timeout-ms", type=float, default=20.0, show_default=True,
+    click.option("--sensor-timeout-ms", type=float, default=1e3 * _LIMITS.sensor_timeout_s,
+                 show_default=True,
                  help="Safe stop after this long without a fresh sample [ms]."),
-    click.option("--wd-ms", type=int, default=20, show_default=True,
+    click.option("--wd-ms", type=int, default=WATCHDOG_MS, show_default=True,
                  help="Driver command watchdog to request [ms]."),
     click.option("--read-budget-us", type=float, default=None,
                  help="Wait for the driver's answer up to this long after a deadline [us] "
@@ -142,15 +154,15 @@ def _status_line(stream: Any) -> Callable[[Any], None]:
 
 def _run_config(runner: DriverArgs, *, rig: Rig, model: FrictionParams | None,
                 compensator: str, options: Mapping[str, Any], duration: float) -> Any:
-    from fricq.rt import RunConfig, SafetyLimits
+    from fricq.rt import RunConfig
 
     x0 = None
     if runner.theta0 is not None:
         x0 = (0.0, float(runner.theta0), 0.0, 0.0)
-    limits = SafetyLimits(
-        current_limit=runner.current_limit, theta_max=runner.theta_max, x_soft=runner.x_soft,
-        max_consecutive_misses=runner.max_misses, max_late_ratio=runner.max_late_ratio,
-        sensor_timeout_s=runner.sensor_timeout_ms * 1e-3)
+    limits = dataclasses.replace(
+        _LIMITS, current_limit=runner.current_limit, theta_max=runner.theta_max,
+        x_soft=runner.x_soft, max_consecutive_misses=runner.max_misses,
+        max_late_ratio=runner.max_late_ratio, sensor_timeout_s=runner.sensor_timeout_ms * 1e-3)
     return RunConfig(
         driver=runner.driver or "sim", rig=rig, compensator=compensator, model=model,
         compensator_options=dict(options), rate_hz=runner.rate, duration_s=duration,
@@ -194,8 +206,7 @@ def run_on_driver(runner: DriverArgs, *, rig: Rig, model: FrictionParams | None,
     name = runner.compensator or default_compensator
     if name is None:
         msg = f"needed with --driver (known: {', '.join(COMPENSATORS)})"
-        raise RigError(msg,
-                       key="--compensator")
+        raise UsageError(msg, key="--compensator")
     config = _run_config(runner, rig=rig, model=model, compensator=name,
                          options=options or {}, duration=duration)
     err = sys.stderr
@@ -216,28 +227,22 @@ def run_on_driver(runner: DriverArgs, *, rig: Rig, model: FrictionParams | None,
 
 
 def _compensator_options(items: tuple[str, ...], name: str) -> dict[str, Any]:
-    """``OPTION=VALUE`` or ``NAME.OPTION=VALUE`` items for compensator `name`."""
-    out: dict[str, Any] = {}
-    for item in items:
-        key, eq, value = item.partition("=")
-        owner, dot, option = key.rpartition(".")
-        if not eq or not key or not value or (dot and owner != name):
-            msg = f"expected OPTION=VALUE for the {name} compensator, got {item!r}"
-            raise RigError(msg, key="--option")
-        try:  # numbers and booleans as JSON reads them; anything else is a string
-            out[option] = json.loads(value)
-        except json.JSONDecodeError:
-            out[option] = value
-    return out
+    """``NAME.OPTION=VALUE`` items (NAME the run's compensator) as ``{OPTION: value}``."""
+    parsed = parse_options(items, names=COMPENSATORS, kind="compensator", default_name=name)
+    for other in parsed:
+        if other != name:
+            msg = f"{other}.* options are not for the {name} compensator of this run"
+            raise UsageError(msg, key="--option")
+    return parsed.get(name, {})
 
 
-@click.command("run")
+@click.command("run", cls=Command, renamed=RENAMED)
 @rig_option
 @click.option("--model", "model_path", default=None,
               help="The compensator's model: fricq identify --json output, a rig TOML, or "
               "'seed'; default: the rig's own friction.")
-@click.option("--option", "option_items", multiple=True, metavar="OPTION=VALUE",
-              help="A compensator option, e.g. direction=delta (or cr.direction=delta).")
+@click.option("--option", "option_items", multiple=True, metavar="NAME.KEY=VALUE",
+              help="A compensator option, e.g. cr.direction=delta (NAME: --compensator).")
 @click.option("--duration", type=float, default=30.0, show_default=True,
               help="Run length [s].")
 @json_option("the statistics")
@@ -258,17 +263,17 @@ def run_cmd(rig_path: Path | None, model_path: str | None, option_items: tuple[s
                          json_path=json_path, default_compensator="none")
 
 
-@click.command("fake-driver")
+@click.command("fake-driver", cls=Command, renamed={"--i-max": "--current-limit"})
 @click.option("--udp", "address", default="127.0.0.1:0", show_default=True,
               metavar="HOST:PORT", help="Address to serve (port 0: a free one, printed).")
 @rig_option
 @click.option("--rate", type=float, default=None,
               help="Plant rate [Hz] (one period per command; default: the rig's).")
-@click.option("--wd-ms", type=int, default=20, show_default=True,
+@click.option("--wd-ms", type=int, default=WATCHDOG_MS, show_default=True,
               help="Default command watchdog [ms] (ARM may request 5-1000).")
 @click.option("--theta0", type=float, default=None,
               help="Initial rod lean [rad] (default 0.1 deg).")
-@click.option("--i-max", type=float, default=None,
+@click.option("--current-limit", type=float, default=None,
               help="Driver current limit [A] (default: the rig's, else 5).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the faults.")
 @click.option("--drop-prob", type=float, default=0.0, help="Lose each datagram with this "
@@ -289,7 +294,7 @@ def run_cmd(rig_path: Path | None, model_path: str | None, option_items: tuple[s
               help="Exit after this long without a datagram [s] (0: never).")
 @click.option("--stay", is_flag=True, help="Serve the next session after BYE.")
 def fake_driver_cmd(address: str, rig_path: Path | None, rate: float | None, wd_ms: int,
-                    theta0: float | None, i_max: float | None, silence_exit: float,
+                    theta0: float | None, current_limit: float | None, silence_exit: float,
                     stay: bool, **faults: Any) -> int:
     """Serve the simulated cart over FRQ1/UDP with a latching watchdog and seeded faults.
 
@@ -308,7 +313,7 @@ def fake_driver_cmd(address: str, rig_path: Path | None, rate: float | None, wd_
         sys.stdout.flush()
 
     cart = FakeCart(rig, rate_hz=rate, wd_ms=wd_ms, faults=FaultConfig(**faults), x0=x0,
-                    i_max_hw=i_max, on_event=emit)
+                    i_max_hw=current_limit, on_event=emit)
 
     def ready(h: str, p: int) -> None:
         emit({"event": "listening", "url": f"udp://{h}:{p}", "port": p,

@@ -21,7 +21,7 @@ from fricq.compensate.knocker import Knocker
 from fricq.compensate.lugre import LuGreObserver
 from fricq.compensate.model import SEED_MODEL, load_model, model_from_dict
 from fricq.compensate.none import NoCompensation
-from fricq.errors import RigError
+from fricq.errors import check_choice
 from fricq.rig import FrictionParams, Mechanics
 
 __all__ = [
@@ -76,22 +76,17 @@ def make_compensator(name: str, params: FrictionParams, mechanics: Mechanics,
 
     Raises
     ------
-    RigError
+    UsageError
         On an unknown compensator or option name, or a bad option value.
     """
     options = dict(options or {})
     known = compensator_options(name)
     for key in options:
-        if key not in known:
-            msg = f"unknown option (known: {', '.join(known) or 'none'})"
-            raise RigError(msg, key=f"{name}.{key}")
+        check_choice("option", key, known, key=f"{name}.{key}")
     comp: Compensator = _lookup(name).from_model(  # type: ignore[attr-defined]
         params, mechanics, **options)
     return comp
 
 
 def _lookup(name: str) -> type[Compensator]:
-    if name not in COMPENSATORS:
-        msg = f"unknown compensator {name!r} (known: {', '.join(COMPENSATORS)})"
-        raise RigError(msg, key="compensator")
-    return COMPENSATORS[name]
+    return COMPENSATORS[check_choice("compensator", name, COMPENSATORS)]

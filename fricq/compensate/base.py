@@ -17,7 +17,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from fricq._typing import FloatArray
-from fricq.errors import RigError
+from fricq.errors import UsageError
 from fricq.physics import _kernels as _ck
 
 __all__ = ["DIRECTIONS", "Compensator"]
@@ -103,17 +103,17 @@ class Compensator:
 
 def number(name: str, key: str, value: Any, *, minimum: float | None = None,
            strict: bool = False) -> float:
-    """Return `value` as a finite float, or raise a :class:`RigError` naming ``name.key``."""
+    """Return `value` as a finite float, or raise a :class:`UsageError` naming ``name.key``."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
         msg = f"expected a number, got {value!r}"
-        raise RigError(msg, key=f"{name}.{key}")
+        raise UsageError(msg, key=f"{name}.{key}")
     out = float(value)
     if not math.isfinite(out):
         msg = f"must be finite, got {value!r}"
-        raise RigError(msg, key=f"{name}.{key}")
+        raise UsageError(msg, key=f"{name}.{key}")
     if minimum is not None and (out <= minimum if strict else out < minimum):
         msg = f"must be {'>' if strict else '>='} {minimum:g}, got {value!r}"
-        raise RigError(msg, key=f"{name}.{key}")
+        raise UsageError(msg, key=f"{name}.{key}")
     return out
 
 
@@ -121,7 +121,7 @@ def direction_code(name: str, value: Any) -> float:
     """Kernel code of a direction rule (``control`` or ``delta``)."""
     if value not in DIRECTIONS:
         msg = f"unknown direction {value!r} (known: {', '.join(DIRECTIONS)})"
-        raise RigError(msg, key=f"{name}.direction")
+        raise UsageError(msg, key=f"{name}.direction")
     return DIRECTIONS[value]
 
 
@@ -131,7 +131,7 @@ def friction_settings(name: str, params: Any, keys: tuple[str, ...],
 
     Raises
     ------
-    RigError
+    UsageError
         If a value is not a finite number >= 0.
     """
     out = {}

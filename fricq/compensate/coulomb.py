@@ -49,7 +49,7 @@ class CoulombCompensator(Compensator):
 
         Raises
         ------
-        RigError
+        UsageError
             If a level is negative or not a number.
         """
         s = friction_settings("coulomb", params, ("Fc_pos", "Fc_neg"),

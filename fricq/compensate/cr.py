@@ -27,7 +27,7 @@ from fricq.compensate.base import (
     parameter_array,
     scaled_levels,
 )
-from fricq.errors import RigError
+from fricq.errors import UsageError
 from fricq.physics import _kernels as _ck
 from fricq.rig import FrictionParams, Mechanics
 
@@ -73,7 +73,7 @@ class ConstantReinforcement(Compensator):
 
         Raises
         ------
-        RigError
+        UsageError
             If a value is out of range.
         """
         s, code = model_free_settings("cr", params, Fs_pos, Fs_neg, amplitude, direction)
@@ -81,10 +81,10 @@ class ConstantReinforcement(Compensator):
         s["fs_filter"] = number("cr", "fs_filter", fs_filter, minimum=0.0, strict=True)
         if s["wn"] >= 1.0:
             msg = f"must be below 1 (the Nyquist frequency), got {wn!r}"
-            raise RigError(msg, key="cr.wn")
+            raise UsageError(msg, key="cr.wn")
         if isinstance(order, bool) or order not in range(1, 9):
             msg = f"must be an integer 1 to 8, got {order!r}"
-            raise RigError(msg, key="cr.order")
+            raise UsageError(msg, key="cr.order")
         s["order"] = int(order)
         sos = (scipy.signal.butter(s["order"], s["wn"], output="sos") if s["wn"] > 0
                else np.zeros((0, 6)))

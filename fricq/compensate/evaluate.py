@@ -21,11 +21,10 @@ reports its indices as None instead of numbers from a diverging loop.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
-import multiprocessing
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -33,7 +32,8 @@ import numpy as np
 import scipy.optimize
 
 from fricq.compensate import COMPENSATORS, make_compensator
-from fricq.errors import RigError
+from fricq.errors import UsageError
+from fricq.parallel import check_jobs, in_worker, map_jobs, worker_pool
 from fricq.physics.simulate import SimulationResult, simulate
 from fricq.rig import FrictionParams, Rig
 
@@ -98,15 +98,15 @@ class EvalConfig:
     n_sub: int = 8
 
     def check(self) -> EvalConfig:
-        """Return self, or raise :class:`RigError` naming the first impossible field."""
+        """Return self, or raise :class:`UsageError` naming the first impossible field."""
         for key in ("duration", "window", "theta_limit", "x_limit"):
             value = getattr(self, key)
             if not (math.isfinite(value) and value > 0):
                 msg = f"must be a positive number, got {value!r}"
-                raise RigError(msg, key=key)
+                raise UsageError(msg, key=key)
         if self.window > self.duration:
             msg = f"window ({self.window:g} s) longer than the run ({self.duration:g} s)"
-            raise RigError(msg, key="window")
+            raise UsageError(msg, key="window")
         return self
 
 
@@ -308,32 +308,10 @@ def _evaluate(task: _Task) -> Indices:
                label=task.label).indices
 
 
-def _map(fn: Callable[[Any], Any], tasks: Sequence[Any], workers: int) -> list[Any]:
-    """``[fn(t) for t in tasks]``, over `workers` processes when there is more than one.
-
-    Processes, not threads: the simulator kernel holds the GIL.
-    """
-    if workers < 1:
-        msg = f"must be >= 1, got {workers!r}"
-        raise RigError(msg, key="workers")
-    if workers == 1 or len(tasks) < 2:
-        return [fn(t) for t in tasks]
-    with _pool(min(workers, len(tasks))) as pool:
-        chunk = max(1, len(tasks) // (4 * workers))
-        return list(pool.map(fn, tasks, chunksize=chunk))
-
-
-def _pool(workers: int) -> ProcessPoolExecutor:
-    """A process pool that starts by ``fork`` where there is one.
-
-    A forked child inherits the loaded kernels and starts in milliseconds; ``spawn`` costs
-    about a second per child and cannot run from an interactive or stdin ``__main__``.
-    numba's default threading layers (workqueue, TBB) are fork-safe, so a parent that has
-    run ``simulate_batch`` forks safely too.
-    """
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+def _map(fn: Callable[[Any], Any], tasks: Sequence[Any], jobs: int) -> list[Any]:
+    """``[fn(t) for t in tasks]`` over `jobs` worker processes (the simulator kernel holds
+    the GIL); the pool policy is :mod:`fricq.parallel`'s."""
+    return map_jobs(fn, tasks, jobs=check_jobs(jobs, key="jobs"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -366,7 +344,7 @@ class SweepResult:
 
 def sweep(rig: Rig, name: str, grid: Mapping[str, Sequence[Any]],
           model: FrictionParams | None = None, *, options: Mapping[str, Any] | None = None,
-          config: EvalConfig = EvalConfig(), workers: int = 2) -> SweepResult:
+          config: EvalConfig = EvalConfig(), jobs: int = 2) -> SweepResult:
     """Score compensator `name` at every point of the Cartesian `grid` of its options.
 
     Parameters
@@ -383,8 +361,8 @@ def sweep(rig: Rig, name: str, grid: Mapping[str, Sequence[Any]],
         Fixed options for every point (e.g. ``{"k": 0.1}``).
     config : EvalConfig
         Run length, window, limits.
-    workers : int
-        Processes to spread the runs over.
+    jobs : int
+        Worker processes for the runs (:func:`fricq.parallel.map_jobs`).
 
     Returns
     -------
@@ -392,12 +370,12 @@ def sweep(rig: Rig, name: str, grid: Mapping[str, Sequence[Any]],
 
     Raises
     ------
-    RigError
+    UsageError
         On an empty grid, an unknown option, or a bad value (checked before any run).
     """
     if not grid or any(len(v) == 0 for v in grid.values()):
         msg = "needs at least one option with at least one value"
-        raise RigError(msg, key="sweep")
+        raise UsageError(msg, key="sweep")
     keys = tuple(grid)
     points = list(itertools.product(*(grid[k] for k in keys)))
     tasks = []
@@ -406,7 +384,7 @@ def sweep(rig: Rig, name: str, grid: Mapping[str, Sequence[Any]],
         make_compensator(name, rig.friction if model is None else model, rig.mechanics, opts)
         label = ", ".join(f"{k}={v}" for k, v in zip(keys, point, strict=True))
         tasks.append(_Task(rig, name, model, opts, config.check(), label))
-    rows = _map(_evaluate, tasks, workers)
+    rows = _map(_evaluate, tasks, jobs)
     return SweepResult(name=name, parameters=keys, values=tuple(points), rows=tuple(rows))
 
 
@@ -432,7 +410,7 @@ class RobustnessResult:
 def robustness(rig: Rig, model: FrictionParams | None = None, *,
                names: Sequence[str] | None = None, options: Options | None = None,
                cases: Mapping[str, tuple[float, float]] = ROBUSTNESS_CASES,
-               config: EvalConfig = EvalConfig(), workers: int = 2) -> RobustnessResult:
+               config: EvalConfig = EvalConfig(), jobs: int = 2) -> RobustnessResult:
     """Score each compensator with its model's ``Fc±`` and ``Fs±`` scaled per case.
 
     Parameters
@@ -449,8 +427,8 @@ def robustness(rig: Rig, model: FrictionParams | None = None, *,
         The model errors.
     config : EvalConfig
         Run length, window, limits.
-    workers : int
-        Processes to spread the runs over.
+    jobs : int
+        Worker processes for the runs (:func:`fricq.parallel.map_jobs`).
 
     Returns
     -------
@@ -464,7 +442,7 @@ def robustness(rig: Rig, model: FrictionParams | None = None, *,
         for label, (fc, fs) in cases.items():
             off = nominal.scaled(Fc_pos=fc, Fc_neg=fc, Fs_pos=fs, Fs_neg=fs)
             tasks.append(_Task(rig, name, off, dict(options.get(name, {})), config, label))
-    return RobustnessResult(rows=tuple(_map(_evaluate, tasks, workers)))
+    return RobustnessResult(rows=tuple(_map(_evaluate, tasks, jobs)))
 
 
 @dataclass(frozen=True, slots=True)
@@ -528,7 +506,7 @@ class _Objective:
 def tune(rig: Rig, name: str, model: FrictionParams | None = None, *,
          index: str = "position_iae", bounds: Mapping[str, tuple[float, float]] | None = None,
          options: Mapping[str, Any] | None = None, maxiter: int = 10, popsize: int = 6,
-         seed: int = 0, config: EvalConfig = EvalConfig(), workers: int = 2) -> TuneResult:
+         seed: int = 0, config: EvalConfig = EvalConfig(), jobs: int = 2) -> TuneResult:
     """Minimise one index over a compensator's options by differential evolution.
 
     The indices of a stick-slip loop jump with the limit cycle's pattern, so a gradient or
@@ -557,8 +535,8 @@ def tune(rig: Rig, name: str, model: FrictionParams | None = None, *,
         Seed of the optimiser.
     config : EvalConfig
         Run length, window, limits.
-    workers : int
-        Processes evaluating each generation.
+    jobs : int
+        Worker processes evaluating each generation (:mod:`fricq.parallel`).
 
     Returns
     -------
@@ -566,12 +544,12 @@ def tune(rig: Rig, name: str, model: FrictionParams | None = None, *,
 
     Raises
     ------
-    RigError
+    UsageError
         On an unknown index, compensator or option, or an empty box.
     """
     if index not in INDICES:
         msg = f"unknown index {index!r} (known: {', '.join(INDICES)})"
-        raise RigError(msg, key="index")
+        raise UsageError(msg, key="index")
     model = rig.friction if model is None else model
     options = dict(options or {})
     start = run(rig, name, model, options=options, config=config).indices
@@ -581,21 +559,21 @@ def tune(rig: Rig, name: str, model: FrictionParams | None = None, *,
                   for k, (lo, hi) in tunable.items()}
     if not bounds or any(not lo < hi for lo, hi in bounds.values()):
         msg = f"{name} has nothing to tune in {dict(bounds)}"
-        raise RigError(msg, key="bounds")
+        raise UsageError(msg, key="bounds")
     keys = tuple(bounds)
     make_compensator(name, model, rig.mechanics, {**options, **{k: bounds[k][0] for k in keys}})
     objective = _Objective(rig, name, model, options, keys, index, config)
     x0 = [start.settings[k] for k in keys]
     inside = all(bounds[k][0] <= v <= bounds[k][1] for k, v in zip(keys, x0, strict=True))
-    pool = _pool(workers) if workers > 1 else None
-    try:
-        opt = scipy.optimize.differential_evolution(
-            objective, [bounds[k] for k in keys], maxiter=maxiter, popsize=popsize,
-            seed=seed, polish=False, updating="deferred", x0=x0 if inside else None,
-            workers=pool.map if pool is not None else 1)
-    finally:
-        if pool is not None:
-            pool.shutdown()
+    search = functools.partial(
+        scipy.optimize.differential_evolution, objective, [bounds[k] for k in keys],
+        maxiter=maxiter, popsize=popsize, seed=seed, polish=False, updating="deferred",
+        x0=x0 if inside else None)
+    if check_jobs(jobs, key="jobs") > 1 and not in_worker():
+        with worker_pool(jobs) as pool:
+            opt = search(workers=pool.map)
+    else:
+        opt = search(workers=1)
     best_opts = {**options, **dict(zip(keys, map(float, opt.x), strict=True))}
     best = run(rig, name, model, options=best_opts, config=config).indices
     return TuneResult(name=name, index=index,

@@ -63,7 +63,7 @@ class KarnoppCompensator(Compensator):
 
         Raises
         ------
-        RigError
+        UsageError
             If a value is negative or not a number.
         """
         given = {"Fs_pos": Fs_pos, "Fs_neg": Fs_neg, "Fc_pos": Fc_pos, "Fc_neg": Fc_neg,

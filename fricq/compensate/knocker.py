@@ -26,7 +26,7 @@ from fricq.compensate.base import (
     parameter_array,
     scaled_levels,
 )
-from fricq.errors import RigError
+from fricq.errors import UsageError
 from fricq.physics import _kernels as _ck
 from fricq.rig import FrictionParams, Mechanics
 
@@ -76,7 +76,7 @@ class Knocker(Compensator):
 
         Raises
         ------
-        RigError
+        UsageError
             If a value is out of range, or both `hk` and `n` are given.
         """
         s, code = model_free_settings("knocker", params, Fs_pos, Fs_neg, amplitude,
@@ -84,7 +84,7 @@ class Knocker(Compensator):
         s["tau"] = number("knocker", "tau", tau, minimum=0.0, strict=True)
         if hk is not None and n is not None:
             msg = "give hk or n (hk = n tau), not both"
-            raise RigError(msg, key="knocker.hk")
+            raise UsageError(msg, key="knocker.hk")
         if n is not None:
             hk = number("knocker", "n", n, minimum=1.0) * s["tau"]
         s["hk"] = number("knocker", "hk", SEED_HK if hk is None else hk, minimum=s["tau"])

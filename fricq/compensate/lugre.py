@@ -84,7 +84,7 @@ class LuGreObserver(Compensator):
 
         Raises
         ------
-        RigError
+        UsageError
             If a value is out of range or not a number.
         """
         given = {"Fs_pos": Fs_pos, "Fs_neg": Fs_neg, "Fc_pos": Fc_pos, "Fc_neg": Fc_neg,

@@ -1,23 +1,46 @@
-"""Physics core: friction models, cart-pendulum mechanics and the simulator."""
+"""Physics core: friction models, cart-pendulum mechanics and the simulator.
 
-from fricq.physics.cartpole import (
-    closed_loop_poles,
-    hanging_period,
-    holding_force,
-    linearise,
-    lqr_gains,
-    place_gains,
-    rod_terms,
-)
-from fricq.physics.friction import FrictionModel, FrictionParams, friction_model
-from fricq.physics.simulate import (
-    BatchResult,
-    RampProfile,
-    SimulationResult,
-    simulate,
-    simulate_batch,
-    simulate_cart_velocity,
-)
+The names below load on first use (PEP 562), so ``from fricq.physics.cartpole import ...``
+does not pull in numba and the simulator: ``fricq rig show`` starts in a fraction of a
+second.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from fricq.physics.cartpole import (
+        closed_loop_poles,
+        hanging_period,
+        holding_force,
+        linearise,
+        lqr_gains,
+        place_gains,
+        rod_terms,
+    )
+    from fricq.physics.friction import FrictionModel, FrictionParams, friction_model
+    from fricq.physics.simulate import (
+        BatchResult,
+        RampProfile,
+        SimulationResult,
+        simulate,
+        simulate_batch,
+        simulate_cart_velocity,
+    )
+
+_WHERE = {
+    "closed_loop_poles": "cartpole", "hanging_period": "cartpole",
+    "holding_force": "cartpole", "linearise": "cartpole", "lqr_gains": "cartpole",
+    "place_gains": "cartpole", "rod_terms": "cartpole",
+    "FrictionModel": "friction", "FrictionParams": "friction", "friction_model": "friction",
+    "BatchResult": "simulate", "RampProfile": "simulate", "SimulationResult": "simulate",
+    "simulate": "simulate", "simulate_batch": "simulate",
+    "simulate_cart_velocity": "simulate",
+}
 
 __all__ = [
     "BatchResult",
@@ -37,3 +60,33 @@ __all__ = [
     "simulate_batch",
     "simulate_cart_velocity",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _WHERE.get(name)
+    if module is None:
+        msg = f"module 'fricq.physics' has no attribute {name!r}"
+        raise AttributeError(msg)
+    value = getattr(importlib.import_module(f"fricq.physics.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])
+
+
+class _Physics(types.ModuleType):
+    # ``simulate`` names both a submodule and its main function; importing the submodule
+    # binds the module over the package attribute. Keep the function there, as the eager
+    # ``from fricq.physics.simulate import simulate`` of earlier versions did.
+    @property
+    def simulate(self) -> Any:
+        return importlib.import_module("fricq.physics.simulate").simulate
+
+    @simulate.setter
+    def simulate(self, _value: Any) -> None:
+        pass
+
+
+sys.modules[__name__].__class__ = _Physics

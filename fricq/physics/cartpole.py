@@ -20,7 +20,6 @@ from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg
 
 from fricq._typing import FloatArray
 from fricq.errors import RigError
@@ -118,6 +117,8 @@ def lqr_gains(
         msg = "Q needs 4 non-negative weights and R > 0"
         raise RigError(msg, key="lqr")
     A, B = linearise(mech)
+    import scipy.linalg  # here: rig show and the simulator never need it
+
     P = scipy.linalg.solve_continuous_are(A, B, np.diag(Q), np.array([[R]]))
     return (B.T @ P / R).ravel()
 

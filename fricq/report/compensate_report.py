@@ -10,12 +10,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from fricq.compensate.evaluate import INDICES
-from fricq.report.plots import (
-    plot_compensation_overview,
-    plot_compensation_run,
-    plot_sweep,
-    save,
-)
 
 if TYPE_CHECKING:
     from fricq.compensate.evaluate import Comparison, Indices, SweepResult
@@ -77,6 +71,8 @@ def plot_comparison(cmp: Comparison, folder: str | Path) -> list[Path]:
         velocity [m/s], angle [deg] and compensation current [A]: the start of the scored
         window, or for an unstable run the seconds before it left the limits.
     """
+    from fricq.report.plots import plot_compensation_overview, plot_compensation_run, save
+
     out = []
     t0 = cmp.config.duration - cmp.config.window
     for name, res in cmp.runs.items():
@@ -114,6 +110,8 @@ def plot_sweep_indices(sw: SweepResult, folder: str | Path) -> Path:
         The figure written; units of the indices as in :func:`format_indices_table`, an
         unstable point marked by a red cross.
     """
+    from fricq.report.plots import plot_sweep, save
+
     fig = plot_sweep([r.label for r in sw.rows],
                      {k: [getattr(r, k) for r in sw.rows] for k in INDICES},
                      title=f"sweep of {sw.name}")

@@ -34,16 +34,17 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from fricq.errors import RigError
+from fricq.errors import UsageError
 from fricq.rig import Rig
 from fricq.rt import protocol as _p
 from fricq.rt.clock import VirtualClock
+from fricq.rt.safety import WATCHDOG_MS, WATCHDOG_RANGE_MS
 from fricq.rt.sim import DEFAULT_I_MAX_HW, SimCart
 
 __all__ = ["FakeCart", "FaultConfig", "MemoryLink", "serve_udp"]
 
 #: Watchdog range the fake driver accepts [ms] (requests are clamped into it).
-WD_RANGE_MS = (5, 1000)
+WD_RANGE_MS = WATCHDOG_RANGE_MS
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,7 +86,7 @@ class FaultConfig:
     fault_after_s: float | None = None
 
     def check(self) -> FaultConfig:
-        """Return self, or raise a :class:`RigError` naming the bad knob (its option)."""
+        """Return self, or raise a :class:`UsageError` naming the bad knob (its option)."""
         def option(key: str) -> str:
             return "--" + key.removesuffix("_s").replace("_", "-")
 
@@ -93,13 +94,13 @@ class FaultConfig:
             v = getattr(self, key)
             if not 0.0 <= v <= 1.0:
                 msg = f"must be a probability in [0, 1], got {v!r}"
-                raise RigError(msg, key=option(key))
+                raise UsageError(msg, key=option(key))
         for key in ("delay_us", "jitter_us", "freeze_after_s", "nan_after_s", "stall_after_s",
                     "fault_after_s"):
             v = getattr(self, key)
             if v is not None and not (math.isfinite(v) and v >= 0):
                 msg = f"must be >= 0, got {v!r}"
-                raise RigError(msg, key=option(key))
+                raise UsageError(msg, key=option(key))
         return self
 
     def to_dict(self) -> dict[str, Any]:
@@ -138,7 +139,7 @@ class FakeCart:
         ``received``, ``applied``, ``answered`` and each fault's count.
     """
 
-    def __init__(self, rig: Rig, *, rate_hz: float | None = None, wd_ms: int = 20,
+    def __init__(self, rig: Rig, *, rate_hz: float | None = None, wd_ms: int = WATCHDOG_MS,
                  faults: FaultConfig = FaultConfig(), x0: Sequence[float] | None = None,
                  i_max_hw: float | None = None, name: str = "fricq-fake",
                  on_event: Callable[[dict[str, Any]], None] | None = None) -> None:

@@ -30,14 +30,14 @@ from typing import Any
 
 from fricq import __version__
 from fricq.compensate import Compensator, make_compensator
-from fricq.errors import DriverError, RigError
+from fricq.errors import DriverError, UsageError
 from fricq.io import frqlog as _f
 from fricq.rig import FrictionParams, Rig
 from fricq.rt.clock import Clock, MonotonicClock, VirtualClock
 from fricq.rt.driver import CartDriver, DriverInfo, DriverRequest, open_driver, split_driver
 from fricq.rt.estimator import Estimator
 from fricq.rt.rtsetup import RtSession, apply_rt, environment
-from fricq.rt.safety import SafetyLimits, SafetySupervisor
+from fricq.rt.safety import WATCHDOG_MS, WATCHDOG_RANGE_MS, SafetyLimits, SafetySupervisor
 from fricq.rt.scheduler import PeriodicScheduler
 from fricq.rt.stats import Histogram, RunStats, Status
 from fricq.rt.ticklog import TickLogWriter
@@ -111,7 +111,7 @@ class RunConfig:
     cpu: int | None = None
     spin_s: float | None = None
     read_budget_s: float | None = None
-    wd_ms: int = 20
+    wd_ms: int = WATCHDOG_MS
     clear_fault: bool = False
     arm: bool = False
     driver_options: dict[str, Any] = field(default_factory=dict)
@@ -130,29 +130,30 @@ class RunConfig:
         return self.clock == "virtual"
 
     def check(self) -> RunConfig:
-        """Return self, or raise a :class:`RigError` naming the bad setting."""
+        """Return self, or raise a :class:`UsageError` naming the bad setting."""
         if self.rate_hz is not None and not (math.isfinite(self.rate_hz)
                                              and 0 < self.rate_hz <= 100_000):
             msg = f"must be in (0, 100000] Hz, got {self.rate_hz!r}"
-            raise RigError(msg, key="--rate")
+            raise UsageError(msg, key="--rate")
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
             msg = f"must be > 0 s, got {self.duration_s!r}"
-            raise RigError(msg, key="--duration")
+            raise UsageError(msg, key="--duration")
         if self.clock not in _CLOCKS:
             msg = f"unknown clock {self.clock!r} (known: {', '.join(_CLOCKS)})"
-            raise RigError(msg,
+            raise UsageError(msg,
                            key="--clock")
         if not 1 <= self.rt_priority <= 99:
             msg = f"must be 1-99, got {self.rt_priority!r}"
-            raise RigError(msg, key="--rt-priority")
+            raise UsageError(msg, key="--rt-priority")
         for key in ("spin_s", "read_budget_s"):
             v = getattr(self, key)
             if v is not None and not (math.isfinite(v) and v >= 0):
                 msg = f"must be >= 0, got {v!r}"
-                raise RigError(msg, key=key)
-        if not 5 <= self.wd_ms <= 1000:
-            msg = f"must be 5-1000 ms, got {self.wd_ms!r}"
-            raise RigError(msg, key="--wd-ms")
+                raise UsageError(msg, key=key)
+        lo, hi = WATCHDOG_RANGE_MS
+        if not lo <= self.wd_ms <= hi:
+            msg = f"must be {lo}-{hi} ms, got {self.wd_ms!r}"
+            raise UsageError(msg, key="--wd-ms")
         self.limits.check()
         return self
 
@@ -332,7 +333,7 @@ def run(config: RunConfig, *, driver: CartDriver | None = None, clock: Clock | N
     ------
     DriverError
         If the driver cannot be opened or armed.
-    RigError
+    UsageError
         On a bad setting or a driver/configuration mismatch.
     """
     cfg = config.check()
@@ -375,7 +376,7 @@ def _prepare(loop: _Loop) -> None:
     info = loop.info = drv.open()
     problem = _check_driver(cfg, info)
     if problem:
-        raise RigError(problem, key="--driver")
+        raise UsageError(problem, key="--driver")
     i_limit = _resolve_limit(cfg, info)
     loop.sup = SafetySupervisor(cfg.limits, period_ns=cfg.period_ns, i_limit=i_limit)
     loop.est = Estimator(cfg.rig.sensors.velocity_filter_hz)

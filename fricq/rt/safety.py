@@ -28,11 +28,18 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from fricq.errors import RigError
+from fricq.errors import UsageError
 from fricq.rt import protocol as _p
 from fricq.rt.driver import DriverInfo
 
-__all__ = ["TRIP_REASONS", "SafetyLimits", "SafetySupervisor"]
+__all__ = ["TRIP_REASONS", "WATCHDOG_MS", "WATCHDOG_RANGE_MS", "SafetyLimits",
+           "SafetySupervisor"]
+
+#: Command watchdog [ms] a runner requests at ARM and a driver keeps by default: with no
+#: valid command for this long an armed driver zeroes the current and latches a fault.
+WATCHDOG_MS = 20
+#: Watchdog times [ms] an ARM may request (FRQ1, docs/protocol.md).
+WATCHDOG_RANGE_MS = (5, 1000)
 
 TRIP_REASONS = ("angle_limit", "rail_limit", "velocity_limit", "limit_switch", "driver_fault",
                 "nonfinite", "sensor_timeout", "consecutive_misses", "late_ratio",
@@ -45,6 +52,9 @@ _LIMIT_BITS = _p.LIMIT_NEG | _p.LIMIT_POS
 @dataclass(frozen=True, slots=True)
 class SafetyLimits:
     """Limits of the safety supervisor (REALTIME.md section 3; defaults for an IP02 cart).
+
+    These defaults are the only ones: ``fricq run`` and ``fricq compensate --driver`` take
+    their option defaults from ``SafetyLimits()``.
 
     Attributes
     ----------
@@ -89,23 +99,23 @@ class SafetyLimits:
     zero_ticks: int = 3
 
     def check(self) -> SafetyLimits:
-        """Return self, or raise a :class:`RigError` naming a bad limit."""
+        """Return self, or raise a :class:`UsageError` naming a bad limit."""
         for key, value in asdict(self).items():
             if value is None:
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float) or not (
                     math.isfinite(value) and value >= 0):
                 msg = f"must be a finite number >= 0, got {value!r}"
-                raise RigError(msg,
+                raise UsageError(msg,
                                key=f"safety.{key}")
         for key in ("x_soft", "theta_max", "v_max", "omega_max", "sensor_timeout_s",
                     "late_window_s"):
             if getattr(self, key) <= 0:
                 msg = "must be > 0"
-                raise RigError(msg, key=f"safety.{key}")
+                raise UsageError(msg, key=f"safety.{key}")
         if self.max_consecutive_misses < 1:
             msg = "must be >= 1"
-            raise RigError(msg, key="safety.max_consecutive_misses")
+            raise UsageError(msg, key="safety.max_consecutive_misses")
         return self
 
     def to_dict(self) -> dict[str, Any]:

@@ -19,7 +19,7 @@ import select
 import socket
 from typing import Any, Protocol
 
-from fricq.errors import DriverError, RigError
+from fricq.errors import DriverError, UsageError
 from fricq.rt import protocol as _p
 from fricq.rt.clock import Clock
 from fricq.rt.driver import DriverInfo, DriverRequest, Sample
@@ -45,13 +45,13 @@ def parse_address(text: str) -> tuple[str, int]:
 
     Raises
     ------
-    RigError
+    UsageError
         If the port is missing or not a number in 0-65535.
     """
     host, sep, port = text.rpartition(":")
     if not sep or not host or not port.isdigit() or int(port) > 65535:
         msg = f"expected HOST:PORT, got {text!r}"
-        raise RigError(msg, key="--driver")
+        raise UsageError(msg, key="--driver")
     return host.strip("[]"), int(port)
 
 
@@ -308,12 +308,12 @@ def make_udp_driver(request: DriverRequest) -> Frq1Driver:
 
     Raises
     ------
-    RigError
+    UsageError
         On a bad address, or a virtual clock (UDP waits are real).
     """
     if request.clock.virtual:
         msg = "the udp driver runs against the wall clock (use --clock wall)"
-        raise RigError(msg,
+        raise UsageError(msg,
                        key="--clock")
     host, port = parse_address(request.target)
     return Frq1Driver(UdpTransport(host, port, request.clock), clock=request.clock,

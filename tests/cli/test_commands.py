@@ -34,12 +34,14 @@ def test_rig_design_reproduces_the_pole_placement_gains(capsys):
     assert code == 0 and "-220.3" in out and "509.4" in out or "509.5" in out
 
 
-def test_bad_rig_key_is_one_line_error_with_usage_exit_code(capsys, tmp_path):
+def test_bad_rig_key_is_one_line_error_with_the_input_exit_code(capsys, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[rig]\nM = -3\n")
     code, out, err = run(capsys, "rig", "show", "--rig", bad)
-    assert code == 3
-    assert err.count("\n") == 1 and "rig.M" in err and "Traceback" not in err
+    assert code == 2  # a file that cannot be processed
+    assert err.count("\n") == 1 and "Traceback" not in err
+    # the file, then the key once, then the problem
+    assert err == f"error: {bad}: rig.M: must be >= 0, got -3\n"
 
 
 def test_simulate_writes_log_and_truth(capsys, tmp_path):

@@ -9,7 +9,7 @@ import scipy.integrate
 import scipy.signal
 
 from fricq.compensate import COMPENSATORS, make_compensator
-from fricq.errors import RigError
+from fricq.errors import UsageError
 from fricq.physics import holding_force, simulate
 from fricq.rig import FrictionParams, Mechanics, Rig
 
@@ -201,5 +201,5 @@ def test_the_simulator_runs_the_same_kernel_as_step(name):
     ("knocker", {"hk": 0.2, "n": 2}, "knocker.hk"),
 ])
 def test_bad_options_raise_a_rig_error_naming_the_option(name, options, key):
-    with pytest.raises(RigError, match=key):
+    with pytest.raises(UsageError, match=key):
         build(name, **options)

@@ -17,7 +17,7 @@ from fricq.compensate.evaluate import (
     sweep,
     tune,
 )
-from fricq.errors import RigError
+from fricq.errors import UsageError
 from fricq.physics.simulate import SimulationResult
 from fricq.rig import Rig
 
@@ -107,8 +107,8 @@ def test_lugre_with_the_seed_unstable_gain_is_detected():
 
 def test_a_parallel_sweep_equals_the_serial_one():
     grid = {"tau": [0.05, 0.1], "n": [2, 3]}
-    a = sweep(Rig(), "knocker", grid, config=SHORT, workers=2)
-    b = sweep(Rig(), "knocker", grid, config=SHORT, workers=1)
+    a = sweep(Rig(), "knocker", grid, config=SHORT, jobs=2)
+    b = sweep(Rig(), "knocker", grid, config=SHORT, jobs=1)
     assert a.rows == b.rows and len(a.rows) == 4
     assert a.values == ((0.05, 2), (0.05, 3), (0.1, 2), (0.1, 3))
     assert a.rows[3].settings["hk"] == pytest.approx(0.3)
@@ -116,14 +116,14 @@ def test_a_parallel_sweep_equals_the_serial_one():
 
 
 def test_a_sweep_checks_every_point_before_running():
-    with pytest.raises(RigError, match="knocker.tau"):
-        sweep(Rig(), "knocker", {"tau": [0.05, -1.0]}, config=SHORT, workers=1)
-    with pytest.raises(RigError, match="knocker.sigma0"):
-        sweep(Rig(), "knocker", {"sigma0": [1.0]}, config=SHORT, workers=1)
+    with pytest.raises(UsageError, match="knocker.tau"):
+        sweep(Rig(), "knocker", {"tau": [0.05, -1.0]}, config=SHORT, jobs=1)
+    with pytest.raises(UsageError, match="knocker.sigma0"):
+        sweep(Rig(), "knocker", {"sigma0": [1.0]}, config=SHORT, jobs=1)
 
 
 def test_robustness_scales_the_model_not_the_plant():
-    rb = robustness(Rig(), names=["coulomb"], config=SHORT, workers=1)
+    rb = robustness(Rig(), names=["coulomb"], config=SHORT, jobs=1)
     assert [r.label for r in rb.rows] == ["reference", *ROBUSTNESS_CASES]
     by = {r.label: r for r in rb.rows}
     assert by["Fc -20%"].settings["Fc_pos"] == pytest.approx(0.8 * Rig().friction.Fc_pos)
@@ -133,17 +133,17 @@ def test_robustness_scales_the_model_not_the_plant():
 
 def test_tune_is_never_worse_than_the_start():
     tr = tune(Rig(), "cr", index="position_iae", maxiter=1, popsize=2, config=SHORT,
-              workers=1)
+              jobs=1)
     assert set(tr.parameters) == set(COMPENSATORS["cr"].TUNABLE)
     assert tr.best.position_iae <= tr.start.position_iae
     assert tr.n_evaluations >= 4
 
 
 def test_tune_rejects_an_unknown_index():
-    with pytest.raises(RigError, match="index"):
-        tune(Rig(), "cr", index="overshoot", config=SHORT, workers=1)
+    with pytest.raises(UsageError, match="index"):
+        tune(Rig(), "cr", index="overshoot", config=SHORT, jobs=1)
 
 
 def test_a_window_longer_than_the_run_is_refused():
-    with pytest.raises(RigError, match="window"):
+    with pytest.raises(UsageError, match="window"):
         run(Rig(), "none", config=EvalConfig(duration=5.0, window=10.0))

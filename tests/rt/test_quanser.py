@@ -102,9 +102,9 @@ def test_with_the_package_it_opens_in_order_and_reloads_the_watchdog_each_tick(s
 
 
 def test_a_hardware_driver_needs_arm_confirmation(stub):
-    from fricq.errors import RigError
+    from fricq.errors import UsageError
 
-    with pytest.raises(RigError, match="--arm"):
+    with pytest.raises(UsageError, match="--arm"):
         run(RunConfig(**{**CONFIG, "arm": False}))
     assert names(stub.instances[0])[-1] == "close"
 

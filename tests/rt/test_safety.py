@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from fricq.errors import ExitCode, RigError
+from fricq.errors import ExitCode, UsageError
 from fricq.rt import DriverInfo, RunStats, SafetyLimits, SafetySupervisor, Sample
 from fricq.rt import protocol as p
 
@@ -111,7 +111,7 @@ def test_arming_inside_the_windows_and_a_cleared_fault_is_allowed():
 
 
 def test_bad_limits_are_rejected_naming_the_key():
-    with pytest.raises(RigError, match="safety.theta_max"):
+    with pytest.raises(UsageError, match="safety.theta_max"):
         SafetyLimits(theta_max=-1.0).check()
-    with pytest.raises(RigError, match="max_consecutive_misses"):
+    with pytest.raises(UsageError, match="max_consecutive_misses"):
         SafetyLimits(max_consecutive_misses=0).check()
