@@ -112,6 +112,9 @@ def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path |
         write_json(report.to_dict(), json_path)
     if json_path != "-":
         click.echo(written.markdown)
+    if report.n_failed_logs:
+        click.echo(f"error: {report.n_failed_logs} of {len(report.rows)} logs could not be "
+                   f"processed (see {written.summary})", err=True)
     return report.exit_code
 
 

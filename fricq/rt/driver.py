@@ -21,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any, NamedTuple, Protocol
 
-from fricq.errors import DriverError
+from fricq.errors import UsageError
 from fricq.rig import Rig
 from fricq.rt.clock import Clock
 
@@ -268,18 +268,19 @@ def open_driver(text: str, request: DriverRequest) -> CartDriver:
 
     Raises
     ------
-    DriverError
-        On an unknown scheme or a driver whose package does not import here.
+    UsageError
+        On an unknown scheme, or a driver whose package does not import here (a missing
+        optional dependency is a usage problem: exit code 3).
     """
     scheme, target = split_driver(text)
     spec = DRIVERS.get(scheme)
     if spec is None:
         msg = f"unknown driver {text!r} (known: sim, udp://HOST:PORT, quanser)"
-        raise DriverError(msg)
+        raise UsageError(msg, key="--driver")
     ok, reason = spec.available()
     if not ok:
         msg_0 = f"driver {scheme!r} is unavailable: {reason}"
-        raise DriverError(msg_0)
+        raise UsageError(msg_0, key="--driver")
     fields = {k: getattr(request, k) for k in request.__dataclass_fields__}
     fields["target"] = target
     return spec.build()(DriverRequest(**fields))

@@ -26,7 +26,7 @@ def run(capsys, *args):
 
 def test_batch_reports_a_broken_log_and_carries_on(capsys, logs, tmp_path):
     out = tmp_path / "out"
-    code, text, _ = run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "--out", out,
+    code, text, _ = run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "-o", out,
                         "--quiet", "--jobs", "1")
     assert code == 2  # some logs could not be processed
     data = json.loads((out / "results.json").read_text())
@@ -45,30 +45,30 @@ def test_batch_reports_a_broken_log_and_carries_on(capsys, logs, tmp_path):
 def test_gates_set_exit_code_1_and_appear_in_junit(capsys, logs, tmp_path):
     (logs / "broken.csv").unlink()
     out = tmp_path / "out"
-    code, _, _ = run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "--out", out,
+    code, _, _ = run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "-o", out,
                      "--quiet", "--fail-if", "karnopp_ls.Fc_neg > 5", "--fail-if",
                      "karnopp_ls.Fc_neg > 50")
     assert code == 1
     junit = (out / "junit.xml").read_text()
     assert junit.count("<failure") == 1 and 'failures="1"' in junit
-    code, _, _ = run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "--out", out,
+    code, _, _ = run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "-o", out,
                      "--quiet", "--fail-if", "karnopp_ls.Fc_neg > 50")
     assert code == 0
 
 
 def test_usage_errors_exit_3(capsys, logs, tmp_path):
-    code, _, err = run(capsys, "batch", f"{logs}/*", "--fail-if", "Fc >", "--out", tmp_path)
+    code, _, err = run(capsys, "batch", f"{logs}/*", "--fail-if", "Fc >", "-o", tmp_path)
     assert code == 3 and "--fail-if" in err
-    code, _, err = run(capsys, "batch", str(tmp_path / "nothing*.csv"), "--out", tmp_path)
+    code, _, err = run(capsys, "batch", str(tmp_path / "nothing*.csv"), "-o", tmp_path)
     assert code == 3 and "no file matches" in err
 
 
 def test_a_rerun_is_served_from_the_cache(capsys, logs, tmp_path):
     (logs / "broken.csv").unlink()
     out = tmp_path / "out"
-    run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "--out", out, "--quiet")
+    run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "-o", out, "--quiet")
     first = json.loads((out / "results.json").read_text())
-    run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "--out", out, "--quiet")
+    run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "-o", out, "--quiet")
     second = json.loads((out / "results.json").read_text())
     assert first["cached"] == 0 and second["cached"] == 1
     assert second["rows"] == first["rows"]  # timing: benchmarks/bench_batch.py
@@ -77,9 +77,13 @@ def test_a_rerun_is_served_from_the_cache(capsys, logs, tmp_path):
 def test_trend_command_reads_batch_results(capsys, logs, tmp_path):
     (logs / "broken.csv").unlink()
     out = tmp_path / "out"
-    run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "--out", out, "--quiet")
-    code, text, _ = run(capsys, "trend", out / "results.json", "--plot", tmp_path / "t.png")
+    run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "-o", out, "--quiet")
+    code, text, _ = run(capsys, "trend", out / "results.json", "--plots", tmp_path / "fig")
     assert code == 0 and "karnopp_ls.Fc_neg" in text
+    assert (tmp_path / "fig" / "trends.png").stat().st_size > 1000
+    # the old --plot FILE still writes that file, with a one-line warning
+    code, _, err = run(capsys, "trend", out / "results.json", "--plot", tmp_path / "t.png")
+    assert code == 0 and "warning: --plot is deprecated; use --plots DIR" in err
     assert (tmp_path / "t.png").stat().st_size > 1000
     bad = tmp_path / "bad.json"
     bad.write_text("{}")
@@ -90,7 +94,7 @@ def test_trend_command_reads_batch_results(capsys, logs, tmp_path):
 def test_diagnose_adds_its_verdict_to_each_row(capsys, logs, tmp_path):
     (logs / "broken.csv").unlink()
     out = tmp_path / "out"
-    code, _, _ = run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "--out", out,
+    code, _, _ = run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "-o", out,
                      "--quiet", "--diagnose", "--method", "karnopp_ls",
                      "--fail-if", 'diagnose.verdict == "no such verdict"')
     row = json.loads((out / "results.json").read_text())["rows"][0]

@@ -27,7 +27,7 @@ def test_html_report_loads_in_a_real_browser_and_its_figures_render(capsys, tmp_
     shutil.copy(FIX / "seed_rig_40s.csv.gz", logs / "run.csv.gz")
     (logs / "broken.csv").write_text("nonsense\n")
     page = tmp_path / "report.html"
-    code = main(["batch", f"{logs}/*", "--rig", str(FIX / "rig.toml"), "--out",
+    code = main(["batch", f"{logs}/*", "--rig", str(FIX / "rig.toml"), "-o",
                  str(tmp_path / "out"), "--html", str(page), "--quiet"])
     capsys.readouterr()
     assert code == 2

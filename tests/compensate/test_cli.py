@@ -30,7 +30,7 @@ def model_file(tmp_path):
 
 def test_compare_prints_the_table_and_writes_the_json_contract(capsys, tmp_path, model_file):
     out_json = tmp_path / "c.json"
-    code, out, err = run(capsys, "compensate", "--compare", "--model", model_file,
+    code, out, err = run(capsys, "compensate", "--model", model_file,
                          "--duration", "12", "--window", "4", "--json", out_json,
                          "--plots", tmp_path / "fig")
     assert code == 0, err
@@ -51,14 +51,14 @@ def test_compare_prints_the_table_and_writes_the_json_contract(capsys, tmp_path,
 def test_a_sweep_prints_one_row_per_value(capsys):
     code, out, _ = run(capsys, "compensate", "--sweep", "cr.wn=0.1,0.25", "--option",
                        "cr.direction=delta", "--duration", "8", "--window", "3",
-                       "--workers", "1")
+                       "--jobs", "1")
     assert code == 0
     assert "wn=0.1 " in out and "wn=0.25 " in out
 
 
 def test_json_to_stdout_is_only_json(capsys):
     code, out, _ = run(capsys, "compensate", "--sweep", "knocker.amplitude=1,1.2",
-                       "--duration", "6", "--window", "2", "--workers", "1", "--json", "-")
+                       "--duration", "6", "--window", "2", "--jobs", "1", "--json", "-")
     assert code == 0
     assert json.loads(out)["sweep"]["parameters"] == ["amplitude"]
 

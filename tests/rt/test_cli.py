@@ -43,7 +43,7 @@ def test_live_status_goes_to_stderr(capsys):
 
 
 @pytest.mark.parametrize(("args", "text"), [
-    (["--option", "nonsense"], "expected OPTION=VALUE"),
+    (["--option", "nonsense"], "expected COMPENSATOR.KEY=VALUE"),
     (["--compensator", "cr", "--option", "knocker.period=1"], "for the cr compensator"),
     (["--compensator", "cr", "--option", "bogus=1"], "cr.bogus: unknown option"),
     (["--driver", "serial://x"], "unknown driver"),

@@ -15,7 +15,7 @@ WIRED = any("--driver" in param.opts for param in compensate_cmd.params)
 def test_compensate_on_a_driver_runs_the_runner_and_writes_the_contract(tmp_path, capsys):
     out = tmp_path / "s.json"
     code = main(["compensate", "--driver", "sim", "--compensator", "cr", "--duration", "1",
-                 "--quiet", "--log", str(tmp_path / "c.frqlog"), "--json", str(out)])
+                 "--quiet", "-o", str(tmp_path / "c.frqlog"), "--json", str(out)])
     assert code == 0, capsys.readouterr().err
     stats = json.loads(out.read_text())
     assert stats["stop_reason"] == "completed" and stats["ticks"] == 2003

@@ -23,7 +23,7 @@ def test_run_identify_compensate_recovers_the_friction_and_shrinks_the_limit_cyc
     plain, ident, comp = tmp_path / "plain.frqlog", tmp_path / "id.json", tmp_path / "cr.frqlog"
     # 1. plain state feedback for 30 s: the friction limit cycle appears
     assert main(["run", "--compensator", "none", "--duration", "30", "--quiet",
-                 "--log", str(plain)]) == 0
+                 "-o", str(plain)]) == 0
     rec = read_log(plain)
     late = rec.t > 10.0
     assert np.ptp(rec.x[late]) > 0.02  # tens of millimetres of stick-slip oscillation
@@ -46,7 +46,7 @@ def test_run_identify_compensate_recovers_the_friction_and_shrinks_the_limit_cyc
 
     # 3. CR compensation with the identified model, on the same runner
     assert main(["run", "--compensator", "cr", "--model", str(ident), "--duration", "30",
-                 "--quiet", "--log", str(comp)]) == 0
+                 "--quiet", "-o", str(comp)]) == 0
     capsys.readouterr()
     before, after = position_iae(plain), position_iae(comp)
     assert after < 0.8 * before  # measured: 269 -> 147 mm s

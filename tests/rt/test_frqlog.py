@@ -93,7 +93,7 @@ def test_a_runner_killed_with_sigkill_leaves_a_log_readable_to_its_last_block(tm
     path = tmp_path / "killed.frqlog"
     with child(["run", "--clock", "wall", "--rate", "1000", "--duration", "60", "--quiet",
                 "--max-misses", "100000", "--max-late-ratio", "1", "--sensor-timeout-ms",
-                "100000", "--log", str(path)]) as c:
+                "100000", "-o", str(path)]) as c:
         end = time.monotonic() + 30
         while time.monotonic() < end and (not path.exists()
                                           or path.stat().st_size < 3 * 256 * RECORD.size):

@@ -5,7 +5,7 @@ import types
 
 import pytest
 
-from fricq.errors import DriverError
+from fricq.errors import DriverError, UsageError
 from fricq.rt import DRIVERS, RunConfig, driver_status, run
 
 
@@ -75,7 +75,7 @@ def test_without_the_vendor_package_the_driver_is_listed_unavailable(monkeypatch
     monkeypatch.delitem(sys.modules, "quanser.hardware", raising=False)
     ok, reason = driver_status()["quanser"]
     assert not ok and "quanser.hardware does not import" in reason
-    with pytest.raises(DriverError, match="unavailable"):
+    with pytest.raises(UsageError, match="unavailable"):
         run(RunConfig(driver="quanser", arm=True))
 
 
@@ -102,7 +102,6 @@ def test_with_the_package_it_opens_in_order_and_reloads_the_watchdog_each_tick(s
 
 
 def test_a_hardware_driver_needs_arm_confirmation(stub):
-    from fricq.errors import UsageError
 
     with pytest.raises(UsageError, match="--arm"):
         run(RunConfig(**{**CONFIG, "arm": False}))
