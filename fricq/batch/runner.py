@@ -194,7 +194,7 @@ def _evaluate(rows: Iterable[dict[str, Any]], gates: Sequence[Gate]) -> list[Gat
             try:
                 out.append(GateResult(row["log"], gate.text, gate.fails(row)))
             except GateError as err:
-                out.append(GateResult(row["log"], gate.text, True, err.message))
+                out.append(GateResult(row["log"], gate.text, True, str(err)))
     return out
 
 

@@ -134,6 +134,9 @@ def main(argv: list[str] | None = None) -> int:
         code = ExitCode.INTERRUPTED
     except click.exceptions.Exit as exc:
         code = int(exc.exit_code)
+    except click.exceptions.NoArgsIsHelpError as exc:  # a group without its command
+        click.echo(exc.format_message(), err=True)
+        code = ExitCode.USAGE
     except click.FileError as exc:  # click could not open a file it was given
         if debug:
             raise

@@ -52,7 +52,7 @@ def _grid(items: Sequence[str]) -> tuple[str, dict[str, list[Any]]]:
               help="The compensators' model: fricq identify --json output, a rig TOML, or "
               "'seed' (the seed's chapter 4 parameters); default: the rig's own friction "
               "(perfect knowledge).")
-@click.option("--sweep", "sweeps", multiple=True, metavar="NAME.OPTION=V1,V2,...",
+@click.option("--sweep", "sweeps", multiple=True, metavar="NAME.KEY=V1,V2,...",
               help="Parameter study (seed Tables 4.1-4.3); repeat for a grid.")
 @click.option("--robustness", "do_robust", is_flag=True,
               help="Models off by +-20 % on Fc and Fs.")
@@ -62,7 +62,7 @@ def _grid(items: Sequence[str]) -> tuple[str, dict[str, list[Any]]]:
               type=click.Choice(list(INDICES)), help="Index minimised by --tune.")
 @click.option("--maxiter", type=int, default=10, show_default=True,
               help="--tune: generations of the differential evolution.")
-@click.option("--option", "option_items", multiple=True, metavar="NAME.OPTION=VALUE",
+@click.option("--option", "option_items", multiple=True, metavar="NAME.KEY=VALUE",
               help="A compensator option, e.g. lugre.k=0.1 or cr.direction=delta.")
 @click.option("--duration", type=float, default=30.0, show_default=True,
               help="Simulated time per run [s].")

@@ -45,7 +45,7 @@ def test_live_status_goes_to_stderr(capsys):
 @pytest.mark.parametrize(("args", "text"), [
     (["--option", "nonsense"], "expected COMPENSATOR.KEY=VALUE"),
     (["--compensator", "cr", "--option", "knocker.period=1"], "for the cr compensator"),
-    (["--compensator", "cr", "--option", "bogus=1"], "cr.bogus: unknown option"),
+    (["--compensator", "cr", "--option", "cr.bogus=1"], "cr.bogus: unknown option"),
     (["--driver", "serial://x"], "unknown driver"),
     (["--driver", "udp://127.0.0.1:9", "--clock", "virtual"], "wall clock"),
     (["--driver", "udp://nowhere"], "expected HOST:PORT"),
@@ -53,7 +53,7 @@ def test_live_status_goes_to_stderr(capsys):
 ])
 def test_bad_options_are_one_line_errors(capsys, args, text):
     code, _, err = cli(capsys, "run", "--duration", "0.1", "--quiet", *args)
-    assert code in (ExitCode.USAGE, ExitCode.INPUT_FAILED)
+    assert code == ExitCode.USAGE  # every one is a bad command-line value
     assert err.startswith("error: ") and text in err and err.count("\n") == 1
 
 

@@ -54,13 +54,13 @@ def test_validate_json_to_stdout_is_pure_json(capsys, files):
     ('{"source": "a", "methods": {}}', "holds no usable friction model"),
     ('{"model": "karnopp", "Fz_pos": 1}', "friction.Fz_pos: unknown key"),
 ])
-def test_bad_model_files_are_one_line_errors_with_the_usage_code(capsys, files, tmp_path,
+def test_bad_model_files_are_one_line_errors_with_the_input_code(capsys, files, tmp_path,
                                                                  content, message):
     path = tmp_path / "m.json"
     if content is not None:
         path.write_text(content)
     code, out, err = run(capsys, "validate", files / "lc.csv", "--model", path)
-    assert code == 3
+    assert code == 2  # a model file that cannot be processed
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
 
 
