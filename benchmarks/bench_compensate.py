@@ -34,8 +34,8 @@ def main() -> None:
     grid = {"sigma0": [500.0 + 100.0 * i for i in range(10)],
             "k": [-0.01 * j for j in range(10)]}
     config = EvalConfig()  # 30 s runs, the comparison's
-    serial = best_of(lambda: sweep(rig, "lugre", grid, config=config, workers=1), repeat=2)
-    parallel = best_of(lambda: sweep(rig, "lugre", grid, config=config, workers=2), repeat=2)
+    serial = best_of(lambda: sweep(rig, "lugre", grid, config=config, jobs=1), repeat=2)
+    parallel = best_of(lambda: sweep(rig, "lugre", grid, config=config, jobs=2), repeat=2)
     print(f"sweep of 100 LuGre settings x 30 s: {serial:.2f} s serial, {parallel:.2f} s on 2 "
           f"processes ({serial / parallel:.2f}x, {100 * 30.0 / parallel:.0f}x real time "
           f"aggregate, {os.cpu_count()} cores)")

@@ -54,5 +54,5 @@ def test_examples_use_only_the_current_names():
             words = line.split()
             command = words[1] if len(words) > 1 else ""
             for old, where in RETIRED.items():
-                if old in words and (where is None or command in where):
-                    raise AssertionError(f"{page}: {line!r} uses {old}")
+                assert not (old in words and (where is None or command in where)), (
+                    f"{page}: {line!r} uses {old}")
