@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import importlib
 import sys
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import click
 
@@ -25,9 +25,9 @@ from fricq.errors import ExitCode, FricqError
 __all__ = ["COMMANDS", "SECTIONS", "LazyGroup", "cli", "main"]
 
 
-@dataclass(frozen=True, slots=True)
-class CommandEntry:
-    """Where a command lives and how ``fricq --help`` lists it.
+class CommandEntry(NamedTuple):
+    """Where a command lives and how ``fricq --help`` lists it (a NamedTuple, not a
+    dataclass: importing :mod:`dataclasses` costs ``fricq --help`` a fifth of its time).
 
     Attributes
     ----------
