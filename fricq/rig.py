@@ -3,14 +3,27 @@
 The TOML layout is a public contract (SI units, every key optional, defaults are the seed's
 rig, METHODS.md section 1)::
 
-    [rig]         M, m, L, J, g, beta, pivot_viscous, pivot_coulomb
+    [rig]         kind, M, m, L, J, g, beta, pivot_viscous, pivot_coulomb, mgl
+    [actuator]    kind, input, kt, R, supply
     [sensors]     x_resolution, theta_resolution, velocity_filter_hz, current_noise
-    [controller]  K = [kx, ktheta, kxdot, kthetadot], sample_time, current_limit
+    [controller]  kind, K = [kx, ktheta, kxdot, kthetadot], kp, ki, kd, sample_time,
+                  current_limit
     [friction]    model, Fs_pos, Fs_neg, Fc_pos, Fc_neg, Fv_pos, Fv_neg, DV, vs,
                   sigma0, sigma1
 
-Unknown keys and impossible values are rejected with a :class:`~fricq.errors.RigError`
-naming the key.
+Rig kinds (``docs/models.md``): ``[rig] kind`` is ``cart`` (a cart with a pendulum rod,
+the seed), ``axis`` (a plain linear axis, ``m = 0``) or ``rotary`` (a joint of inertia
+``J`` with a gravity load ``mgl sin x``, ``x`` in rad from hanging down); without it a rig
+with ``m > 0`` is a cart and one with ``m = 0`` an axis, so older files keep their meaning.
+``[actuator] kind`` is ``current`` (force ``beta u``, today) or ``voltage`` (a DC motor
+fed a voltage or a PWM duty of ``supply``, force ``kt (V - kt v) / R`` with its back-EMF).
+``[controller] kind`` is ``state_feedback`` (``u = -K X``, today), ``pid`` (a position loop
+``u = kp e + ki int(e) - kd v`` on a logged reference ``x_ref``, ``e = x_ref - x``) or
+``none`` (open loop: the logged command is replayed). On a linear axis, forces are in N and
+positions in m; on a rotary joint they are torques in N m and angles in rad.
+
+Unknown keys, unknown combinations and impossible values are rejected with a
+:class:`~fricq.errors.RigError` naming the key.
 """
 
 from __future__ import annotations
@@ -21,10 +34,18 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from fricq.errors import RigError
 
 __all__ = [
+    "ACTUATOR_INPUTS",
+    "ACTUATOR_KINDS",
+    "CONTROLLER_KINDS",
     "FRICTION_MODELS",
+    "MAX_TICKS",
+    "RIG_KINDS",
+    "Actuator",
     "Controller",
     "FrictionParams",
     "Mechanics",
@@ -38,24 +59,41 @@ __all__ = [
 #: Friction model names accepted in ``[friction] model``.
 FRICTION_MODELS = ("coulomb", "coulomb_static", "stribeck", "karnopp", "lugre")
 
+#: Mechanics kinds accepted in ``[rig] kind``.
+RIG_KINDS = ("cart", "axis", "rotary")
+#: Actuator kinds accepted in ``[actuator] kind``.
+ACTUATOR_KINDS = ("current", "voltage")
+#: What the logged command of a voltage-driven actuator is (``[actuator] input``).
+ACTUATOR_INPUTS = ("voltage", "duty")
+#: Controller kinds accepted in ``[controller] kind``.
+CONTROLLER_KINDS = ("state_feedback", "pid", "none")
+#: Shortest and longest controller period [s] (1 MHz; one tick per minute): a sample
+#: time outside asks a simulation for absurd numbers of ticks.
+SAMPLE_TIME_RANGE = (1e-6, 60.0)
+#: Most controller ticks one simulation may hold (12 float64 channels: about 2 GB).
+MAX_TICKS = 20_000_000
+
 #: The seed's state-feedback gains (METHODS.md section 1), u = -K X in newtons.
 SEED_K = (-220.23, 514.11, -169.67, 106.34)
 
 
 @dataclass(frozen=True, slots=True)
 class Mechanics:
-    """Cart and rod mechanics (seed Table 2.1).
+    """Cart and rod mechanics (seed Table 2.1), or a plain axis or a rotary joint.
 
     Attributes
     ----------
+    kind : str
+        One of :data:`RIG_KINDS`; empty: ``cart`` when ``m > 0``, else ``axis``.
     M : float
-        Cart mass [kg].
+        Cart (axis) mass [kg]; unused on a rotary joint.
     m : float
         Rod mass [kg]; 0 means a plain axis without pendulum.
     L : float
         Pivot to rod centre of gravity [m].
     J : float
-        Rod inertia about its centre of gravity [kg m^2].
+        Rod inertia about its centre of gravity [kg m^2]; on a rotary joint the inertia of
+        everything that turns, about the joint axis [kg m^2].
     g : float
         Gravity [m/s^2].
     beta : float
@@ -64,8 +102,12 @@ class Mechanics:
         Rod pivot viscous friction [N m s/rad]; default 0.
     pivot_coulomb : float
         Rod pivot Coulomb friction [N m]; default 0.
+    mgl : float
+        Gravity load of a rotary joint, torque ``-mgl sin(x)`` [N m] (``x = 0`` hanging
+        down); 0 elsewhere.
     """
 
+    kind: str = ""
     M: float = 3.22
     m: float = 0.23
     L: float = 0.3302
@@ -74,11 +116,52 @@ class Mechanics:
     beta: float = 32.396
     pivot_viscous: float = 0.0
     pivot_coulomb: float = 0.0
+    mgl: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.kind:
+            # frozen dataclass: the inferred kind is set once, here
+            object.__setattr__(self, "kind", "cart" if self.m > 0.0 else "axis")
 
     @property
     def has_rod(self) -> bool:
         """True when the axis carries a pendulum."""
         return self.m > 0.0
+
+    @property
+    def inertia(self) -> float:
+        """Mass [kg] (cart, axis) or inertia [kg m^2] (rotary) of the driven coordinate x,
+        without the rod."""
+        return self.J if self.kind == "rotary" else self.M
+
+
+@dataclass(frozen=True, slots=True)
+class Actuator:
+    """How the logged command becomes a force (or torque on a rotary joint).
+
+    Attributes
+    ----------
+    kind : str
+        ``current``: force ``beta u`` (``[rig] beta``; a current-controlled drive, or any
+        drive with a static gain such as EMPS's voltage command to a current amplifier).
+        ``voltage``: a DC motor fed the voltage ``V`` (``u`` itself, or ``u supply`` for a
+        PWM duty), force ``kt (V - kt v) / R`` with the back-EMF ``kt v``.
+    input : str
+        For ``voltage``: ``voltage`` (u in V) or ``duty`` (u a PWM duty in [-1, 1]).
+    kt : float
+        Torque (force) constant [N m/A or N/A], equal to the back-EMF constant in SI
+        [V s/rad or V s/m].
+    R : float
+        Winding resistance [ohm].
+    supply : float
+        Supply voltage behind a PWM duty [V].
+    """
+
+    kind: str = "current"
+    input: str = "voltage"
+    kt: float = 0.0
+    R: float = 0.0
+    supply: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,19 +188,30 @@ class Sensors:
 
 @dataclass(frozen=True, slots=True)
 class Controller:
-    """Discrete state feedback ``u = -K X`` with a zero-order hold.
+    """The rig's controller, sampled with a zero-order hold.
 
     Attributes
     ----------
+    kind : str
+        ``state_feedback`` (``u = -K X``), ``pid`` (``u = kp e + ki int(e) - kd xdot`` with
+        ``e = x_ref - x`` on the logged reference, the derivative on the measurement) or
+        ``none`` (open loop: the logged command is replayed).
     K : tuple of 4 float
         Gains on ``[x, theta, xdot, thetadot]`` [N/m, N/rad, N s/m, N s/rad].
+    kp, ki, kd : float
+        PID gains [u/m, u/(m s), u s/m] (u the command's unit; rad for m on a joint).
+        EMPS's ``vir = kv (kp (qg - qm) - dq)`` is ``kp = kp kv``, ``kd = kv``.
     sample_time : float
         Controller period [s].
     current_limit : float
-        Symmetric command limit [A]; 0 = none.
+        Symmetric command limit in the command's unit (A, V, duty); 0 = none.
     """
 
+    kind: str = "state_feedback"
     K: tuple[float, float, float, float] = SEED_K
+    kp: float = 0.0
+    ki: float = 0.0
+    kd: float = 0.0
     sample_time: float = 0.5e-3
     current_limit: float = 0.0
 
@@ -169,20 +263,39 @@ class FrictionParams:
 
 @dataclass(frozen=True, slots=True)
 class Rig:
-    """A complete rig: mechanics, sensors, controller, friction of the plant."""
+    """A complete rig: mechanics, actuator, sensors, controller, friction of the plant."""
 
     mechanics: Mechanics = field(default_factory=Mechanics)
     sensors: Sensors = field(default_factory=Sensors)
     controller: Controller = field(default_factory=Controller)
     friction: FrictionParams = field(default_factory=FrictionParams)
     source: str = "<defaults>"
+    actuator: Actuator = field(default_factory=Actuator)
+
+    @property
+    def kind(self) -> str:
+        """``"<mechanics>/<actuator>/<controller>"``, e.g. ``cart/current/state_feedback``."""
+        return f"{self.mechanics.kind}/{self.actuator.kind}/{self.controller.kind}"
+
+    @property
+    def is_seed_kind(self) -> bool:
+        """True for what the cart kernel simulates: a cart or axis, a current-driven
+        actuator, state feedback or open loop."""
+        return (self.mechanics.kind in ("cart", "axis") and self.actuator.kind == "current"
+                and self.controller.kind in ("state_feedback", "none"))
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """Return the rig as nested TOML tables (SI units)."""
         ctrl = asdict(self.controller)
         ctrl["K"] = list(self.controller.K)
+        mech = asdict(self.mechanics)
+        if self.mechanics.kind == "rotary":
+            del mech["M"]  # a rotary joint's inertia is J; M is refused there
         return {
-            "rig": asdict(self.mechanics),
+            "rig": mech,
+            # a current drive's gain is [rig] beta; its table holds only the kind
+            "actuator": (asdict(self.actuator) if self.actuator.kind == "voltage"
+                         else {"kind": "current"}),
             "sensors": asdict(self.sensors),
             "controller": ctrl,
             "friction": self.friction.to_dict(),
@@ -192,21 +305,75 @@ class Rig:
         """Return a copy of the rig with another plant friction."""
         return replace(self, friction=friction)
 
+    def drive_force(self, u: Any, velocity: Any) -> Any:
+        """Force [N] (torque [N m] on a rotary joint) the actuator applies for command `u`.
+
+        Parameters
+        ----------
+        u : float or ndarray
+            Logged command in its unit (A, V or a PWM duty).
+        velocity : float or ndarray
+            Axis velocity [m/s or rad/s] (the back-EMF of a voltage-driven motor).
+
+        Returns
+        -------
+        float or ndarray
+            ``beta u`` (current), or ``kt (V - kt v) / R`` with ``V = u`` or ``u supply``.
+        """
+        act = self.actuator
+        if act.kind == "current":
+            return self.mechanics.beta * u
+        volts = u * act.supply if act.input == "duty" else u
+        return act.kt * (volts - act.kt * velocity) / act.R
+
+    def applied_force(self, u: Any, x: Any, velocity: Any) -> Any:
+        """Every modelled force but friction and the rod's: the drive plus a rotary
+        joint's gravity ``-mgl sin(x)`` [N or N m] (x [m or rad], velocity [m/s, rad/s])."""
+        f = self.drive_force(u, velocity)
+        if self.mechanics.kind == "rotary" and self.mechanics.mgl != 0.0:
+            f = f - self.mechanics.mgl * np.sin(x)
+        return f
+
+    def force_rig(self) -> Rig:
+        """The current-driven view of this rig (:func:`fricq.physics.plant.force_view`).
+
+        ``beta = 1`` and a current actuator, so a recording whose ``i`` holds the applied
+        force [N or N m] reads as a current; a rotary joint becomes an axis whose mass is
+        the joint's inertia (identification does not care that x is an angle). A cart is
+        returned unchanged apart from its actuator.
+        """
+        mech = self.mechanics
+        if mech.kind == "rotary":
+            mech = replace(mech, kind="axis", M=mech.J, m=0.0, beta=1.0, mgl=0.0)
+        elif self.actuator.kind != "current":
+            mech = replace(mech, beta=1.0)
+        return replace(self, mechanics=mech, actuator=Actuator())
+
+    def needs_force_view(self) -> bool:
+        """True when identification must see the applied force (a voltage drive, or a
+        rotary joint; :func:`fricq.physics.plant.force_view`) instead of the log as is."""
+        return self.actuator.kind != "current" or self.mechanics.kind == "rotary"
+
 
 _TABLES: dict[str, type] = {
     "rig": Mechanics,
+    "actuator": Actuator,
     "sensors": Sensors,
     "controller": Controller,
     "friction": FrictionParams,
 }
 _NONNEGATIVE = {
     "rig": ("M", "m", "L", "J", "pivot_viscous", "pivot_coulomb"),
+    "actuator": ("kt", "R", "supply"),
     "sensors": ("x_resolution", "theta_resolution", "velocity_filter_hz", "current_noise"),
-    "controller": ("current_limit",),
+    "controller": ("current_limit", "kp", "ki", "kd"),
     "friction": ("Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV", "vs",
                  "sigma0", "sigma1"),
 }
-_POSITIVE = {"rig": ("M", "g"), "controller": ("sample_time",)}
+_POSITIVE = {"rig": ("M", "g", "beta"), "controller": ("sample_time",)}
+_CHOICES = {("rig", "kind"): RIG_KINDS, ("actuator", "kind"): ACTUATOR_KINDS,
+            ("actuator", "input"): ACTUATOR_INPUTS, ("controller", "kind"): CONTROLLER_KINDS,
+            ("friction", "model"): FRICTION_MODELS}
 
 
 def _check_number(table: str, key: str, value: Any) -> float:
@@ -222,6 +389,11 @@ def _check_number(table: str, key: str, value: Any) -> float:
     if key in _POSITIVE.get(table, ()) and value <= 0:
         msg = f"must be > 0, got {value!r}"
         raise RigError(msg, key=f"{table}.{key}")
+    if table == "controller" and key == "sample_time":
+        lo, hi = SAMPLE_TIME_RANGE
+        if not lo <= value <= hi:
+            msg = f"must be between {lo:g} and {hi:g} s, got {value!r}"
+            raise RigError(msg, key="controller.sample_time")
     return float(value)
 
 
@@ -233,16 +405,19 @@ def _build_table(table: str, values: dict[str, Any]) -> Any:
         if key not in known:
             msg = f"unknown key (known: {', '.join(sorted(known))})"
             raise RigError(msg, key=f"{table}.{key}")
-        if table == "friction" and key == "model":
-            if value not in FRICTION_MODELS:
-                msg = f"unknown model {value!r} (known: {', '.join(FRICTION_MODELS)})"
-                raise RigError(msg, key="friction.model")
+        choices = _CHOICES.get((table, key))
+        if choices is not None:
+            if value not in choices:
+                msg = f"unknown {key} {value!r} (known: {', '.join(choices)})"
+                raise RigError(msg, key=f"{table}.{key}")
             kwargs[key] = value
         elif table == "controller" and key == "K":
             if not isinstance(value, list | tuple) or len(value) != 4:
                 msg = "expected a list of 4 gains [kx, ktheta, kxdot, kthetadot]"
                 raise RigError(msg, key="controller.K")
             kwargs[key] = tuple(_check_number(table, key, v) for v in value)
+        elif table == "rig" and key == "mgl":
+            kwargs[key] = _check_number(table, key, value)  # any sign: arm up or down
         else:
             kwargs[key] = _check_number(table, key, value)
     return cls(**kwargs)
@@ -262,6 +437,73 @@ def _check_friction(fr: FrictionParams) -> None:
         raise RigError(msg_0, key="friction.sigma0")
 
 
+def _check_mechanics(mech: Mechanics, given: dict[str, Any]) -> None:
+    """The physics each kind needs (issue 18: no division by a zero length later)."""
+    if mech.kind == "cart":
+        if not mech.m > 0:
+            msg = "a cart carries a rod: m must be > 0 (use kind = \"axis\" for none)"
+            raise RigError(msg, key="rig.m")
+        if not mech.L > 0:
+            msg = f"the rod needs a length > 0, got {mech.L!r}"
+            raise RigError(msg, key="rig.L")
+    elif mech.m != 0:
+        msg = f"a {mech.kind} rig has no rod: m must be 0, got {mech.m!r}"
+        raise RigError(msg, key="rig.m")
+    if mech.kind == "rotary":
+        if "M" in given:
+            msg = "a rotary joint has no mass M; its inertia is J [kg m^2]"
+            raise RigError(msg, key="rig.M")
+        if "J" not in given or not mech.J > 0:
+            msg = "a rotary joint needs its inertia J > 0 [kg m^2] about the joint axis"
+            raise RigError(msg, key="rig.J")
+    elif mech.mgl != 0:
+        msg = "the gravity load mgl is for kind = \"rotary\" only"
+        raise RigError(msg, key="rig.mgl")
+
+
+def _check_actuator(act: Actuator, mech: Mechanics, given: dict[str, Any]) -> None:
+    if act.kind == "current":
+        extra = sorted(k for k in given if k in ("input", "kt", "R", "supply"))
+        if extra:
+            msg = "a current-driven actuator uses [rig] beta; kt, R, supply, input are for " \
+                  "kind = \"voltage\""
+            raise RigError(msg, key=f"actuator.{extra[0]}")
+        return
+    for key in ("kt", "R"):
+        if not getattr(act, key) > 0:
+            msg = f"a voltage-driven actuator needs {key} > 0"
+            raise RigError(msg, key=f"actuator.{key}")
+    if act.input == "duty" and not act.supply > 0:
+        msg = "a PWM duty input needs the supply voltage > 0 [V]"
+        raise RigError(msg, key="actuator.supply")
+    if mech.kind == "cart":
+        msg = "a cart (with rod) runs on a current-driven actuator only"
+        raise RigError(msg, key="actuator.kind")
+
+
+def _check_controller(ctrl: Controller, mech: Mechanics, act: Actuator) -> None:
+    if ctrl.kind == "state_feedback" and (mech.kind == "rotary" or act.kind != "current"):
+        msg = (f"state feedback u = -K X is for a current-driven cart or axis, not a "
+               f"{mech.kind} driven by {act.kind} (use kind = \"pid\" or \"none\")")
+        raise RigError(msg, key="controller.kind")
+    if ctrl.kind == "pid":
+        if mech.kind == "cart":
+            msg = "a cart with a rod is balanced by state feedback, not a position PID"
+            raise RigError(msg, key="controller.kind")
+        if ctrl.kp == 0 and ctrl.kd == 0 and ctrl.ki == 0:
+            msg = "a pid controller needs a gain: kp, ki or kd > 0"
+            raise RigError(msg, key="controller.kp")
+
+
+def _reraise(err: RigError, source: str) -> RigError:
+    """`err` with the file named: its message without the key it already carries (the
+    key goes back in once, through ``key=``)."""
+    message = err.message
+    if err.key and message.startswith(f"{err.key}: "):
+        message = message[len(err.key) + 2:]
+    return RigError(message, key=err.key, source=source)
+
+
 def rig_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Rig:
     """Build and validate a :class:`Rig` from nested tables (a parsed TOML file).
 
@@ -269,7 +511,9 @@ def rig_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Rig:
     ------
     RigError
         On an unknown table or key, a non-number, a non-finite or impossible value
-        (negative mass, ``Fs < Fc``), naming the key.
+        (negative mass, a rod of zero length, ``beta <= 0``, ``Fs < Fc``, a sample time
+        outside :data:`SAMPLE_TIME_RANGE`) or an unknown combination of kinds (a rotary
+        joint under state feedback), naming the key.
     """
     parts: dict[str, Any] = {}
     for table, values in data.items():
@@ -279,22 +523,26 @@ def rig_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Rig:
         if not isinstance(values, dict):
             msg_0 = "expected a table"
             raise RigError(msg_0, key=table, source=source)
+        if (table == "rig" and values.get("kind") in ("axis", "rotary")
+                and "m" not in values):
+            values = {**values, "m": 0.0}  # no rod: not the seed's 0.23 kg by default
         try:
             parts[table] = _build_table(table, values)
         except RigError as err:
-            raise RigError(err.message, key=err.key, source=source) from err
+            raise _reraise(err, source) from err
     friction = parts.get("friction", FrictionParams())
+    mech = parts.get("rig", Mechanics())
+    act = parts.get("actuator", Actuator())
+    ctrl = parts.get("controller", Controller())
     try:
         _check_friction(friction)
+        _check_mechanics(mech, data.get("rig", {}))
+        _check_actuator(act, mech, data.get("actuator", {}))
+        _check_controller(ctrl, mech, act)
     except RigError as err:
-        raise RigError(err.message, key=err.key, source=source) from err
-    return Rig(
-        mechanics=parts.get("rig", Mechanics()),
-        sensors=parts.get("sensors", Sensors()),
-        controller=parts.get("controller", Controller()),
-        friction=friction,
-        source=source,
-    )
+        raise _reraise(err, source) from err
+    return Rig(mechanics=mech, sensors=parts.get("sensors", Sensors()), controller=ctrl,
+               friction=friction, source=source, actuator=act)
 
 
 def load_rig(path: str | Path | None) -> Rig:
@@ -303,15 +551,25 @@ def load_rig(path: str | Path | None) -> Rig:
     Raises
     ------
     RigError
-        If the file is missing, is not TOML, or holds a bad key or value.
+        If the file is missing, not a regular file, not UTF-8 text, not TOML, or holds a
+        bad key or value.
     """
     if path is None:
         return Rig()
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        if p.exists() and not p.is_file():
+            msg = "not a regular file (a rig file is a TOML text file)"
+            raise RigError(msg, source=str(p))
+        raw = p.read_bytes()
     except OSError as err:
         msg = f"cannot read rig file ({err.strerror})"
+        raise RigError(msg, source=str(p)) from err
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        msg = (f"not UTF-8 text (byte 0x{raw[err.start]:02x} at offset {err.start}); a rig "
+               "file is TOML in UTF-8")
         raise RigError(msg, source=str(p)) from err
     try:
         data = tomllib.loads(text)
