@@ -19,12 +19,18 @@ __all__ = ["UNITS", "to_si"]
 #: Accepted units per canonical signal, with the factor to SI (None: needs a resolution).
 UNITS: dict[str, dict[str, float | None]] = {
     "t": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9},
-    "x": {"m": 1.0, "mm": 1e-3, "um": 1e-6, "counts": None},
+    # "rad"/"deg": the coordinate of a rotary joint (rig kind "rotary") is an angle
+    "x": {"m": 1.0, "mm": 1e-3, "um": 1e-6, "counts": None, "rad": 1.0,
+          "deg": math.pi / 180.0},
     "theta": {"rad": 1.0, "deg": math.pi / 180.0, "counts": None},
     # "V" keeps the number: a voltage-driven axis has beta in N/V instead of N/A.
-    "i": {"A": 1.0, "mA": 1e-3, "V": 1.0},
-    "xdot": {"m/s": 1.0, "mm/s": 1e-3},
+    # a PWM duty (voltage actuator, input "duty") and a logged torque or force (beta = 1)
+    # keep their numbers too
+    "i": {"A": 1.0, "mA": 1e-3, "V": 1.0, "duty": 1.0, "N m": 1.0, "N": 1.0},
+    "xdot": {"m/s": 1.0, "mm/s": 1e-3, "rad/s": 1.0, "deg/s": math.pi / 180.0},
     "thetadot": {"rad/s": 1.0, "deg/s": math.pi / 180.0},
+    "x_ref": {"m": 1.0, "mm": 1e-3, "um": 1e-6, "counts": None, "rad": 1.0,
+              "deg": math.pi / 180.0},
 }
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from types import ModuleType
 
 from fricq.errors import InputError
-from fricq.io import csv, frqlog, mat, mcap, parquet, rosbag
+from fricq.io import csv, frqlog, jsonlog, mat, mcap, parquet, rosbag
 from fricq.io.inventory import Channel, LogInventory
 from fricq.io.mapping import Mapping, load_mapping, parse_mapping
 from fricq.io.recording import SIGNALS, Recording, check_recording
@@ -45,6 +45,7 @@ FORMATS: dict[str, ModuleType] = {
     "mat": mat,
     "parquet": parquet,
     "frqlog": frqlog,
+    "json": jsonlog,
     "csv": csv,
 }
 
@@ -74,7 +75,7 @@ def detect_format(path: str | Path) -> str:
             return name
     msg = (
         "unknown log format (expected .csv/.tsv[.gz|.bz2|.xz], .mat, .bag, .db3, .mcap,"
-        " .parquet or a ROS 2 bag folder)"
+        " .parquet, .json or a ROS 2 bag folder)"
     )
     raise InputError(msg, source=str(p))
 

@@ -52,6 +52,9 @@ def to_canonical(
     (after any resampling), in :func:`_finish`. With `inplace` (a float64 array the caller
     owns) the conversion overwrites `raw` instead of allocating new arrays.
     """
+    if wrap := mapping.wrap.get(name):
+        raw = np.where(raw >= wrap / 2, raw - wrap, raw)  # two's complement register
+        inplace = True
     v = _si(raw, name, mapping, inplace=inplace)
     inplace = inplace or v is not raw  # a fresh array from the unit conversion is ours
     k = mapping.sign.get(name, 1.0) * mapping.scale.get(name, 1.0)

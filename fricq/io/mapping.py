@@ -136,6 +136,10 @@ class Mapping:
         Per-signal ``value = sign * scale * to_si(raw) + offset`` (offset in SI units).
     resolution : dict of str to float
         SI units per encoder count for signals in ``counts`` [m or rad].
+    wrap : dict of str to float
+        Per-signal ``<signal>_wrap = 65536``: a raw value at or above half of it is an
+        unsigned register holding a negative number and reads as ``raw - wrap`` (two's
+        complement, before the unit; e.g. a Dynamixel's 16-bit present PWM).
     gap_factor : float
         An interval longer than this many median intervals is a gap.
     max_nonfinite_fraction : float
@@ -152,6 +156,7 @@ class Mapping:
     offset: dict[str, float] = field(default_factory=dict)
     sign: dict[str, float] = field(default_factory=dict)
     resolution: dict[str, float] = field(default_factory=dict)
+    wrap: dict[str, float] = field(default_factory=dict)
     gap_factor: float = DEFAULT_GAP_FACTOR
     max_nonfinite_fraction: float = DEFAULT_MAX_NONFINITE_FRACTION
     source: str | None = None
@@ -172,6 +177,7 @@ class Mapping:
         for kind in _PER_SIGNAL:
             options.update({f"{k}_{kind}": v for k, v in getattr(self, kind).items()})
         options.update({f"{k}_resolution": v for k, v in self.resolution.items()})
+        options.update({f"{k}_wrap": v for k, v in self.wrap.items()})
         options["gap_factor"] = self.gap_factor
         options["max_nonfinite_fraction"] = self.max_nonfinite_fraction
         return {"signals": dict(self.signals), "units": dict(self.units), "options": options}
@@ -259,7 +265,7 @@ def _check_signal(name: str, table: str, source: str | None) -> None:
 
 
 def _parse_options(options: dict[str, Any], source: str | None) -> dict[str, Any]:
-    out: dict[str, Any] = {k: {} for k in (*_PER_SIGNAL, "resolution")}
+    out: dict[str, Any] = {k: {} for k in (*_PER_SIGNAL, "resolution", "wrap")}
     for key, value in options.items():
         where = f"options.{key}"
         if key in ("time", "theta_zero"):
@@ -272,12 +278,12 @@ def _parse_options(options: dict[str, Any], source: str | None) -> dict[str, Any
         signal, _, kind = key.rpartition("_")
         if key in ("gap_factor", "max_nonfinite_fraction"):
             out[key] = _number(value, where, source)
-        elif kind in (*_PER_SIGNAL, "resolution") and signal in SIGNALS:
+        elif kind in (*_PER_SIGNAL, "resolution", "wrap") and signal in SIGNALS:
             out[kind][signal] = _number(value, where, source)
         else:
             msg = (
                 "unknown option (known: time, theta_zero, gap_factor, max_nonfinite_fraction,"
-                " <signal>_scale|_offset|_sign|_resolution)"
+                " <signal>_scale|_offset|_sign|_resolution|_wrap)"
             )
             raise RigError(msg, key=where, source=source)
     return out
@@ -299,6 +305,10 @@ def _check_numbers(m: Mapping) -> None:
         if not r > 0:
             msg = "must be positive [SI units per count]"
             raise RigError(msg, key=f"options.{signal}_resolution", source=m.source)
+    for signal, w in m.wrap.items():
+        if not (w >= 2 and float(w).is_integer()):
+            msg = "must be an integer >= 2 (the register's range, e.g. 65536)"
+            raise RigError(msg, key=f"options.{signal}_wrap", source=m.source)
     if not m.gap_factor > 1:
         msg_0 = "must be > 1"
         raise RigError(msg_0, key="options.gap_factor", source=m.source)

@@ -14,7 +14,7 @@ from fricq.errors import InputError
 __all__ = ["SIGNALS", "Recording", "check_recording"]
 
 #: Canonical signal names, in column order.
-SIGNALS = ("t", "i", "x", "theta", "xdot", "thetadot")
+SIGNALS = ("t", "i", "x", "theta", "xdot", "thetadot", "x_ref")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -34,6 +34,9 @@ class Recording:
         Rod angle [rad], 0 = upright, wrapped to (-pi, pi]; None on a plain axis.
     xdot, thetadot : ndarray of float, shape (n,) or None
         Velocities [m/s], [rad/s] when the log carries them.
+    x_ref : ndarray of float, shape (n,) or None
+        Position reference [m] of a rig under position control (a ``pid`` controller in
+        the rig file) when the log carries it.
     source : str
         Where the recording came from (file name), used in messages.
     meta : dict
@@ -46,6 +49,7 @@ class Recording:
     theta: FloatArray | None = None
     xdot: FloatArray | None = None
     thetadot: FloatArray | None = None
+    x_ref: FloatArray | None = None
     source: str = "<memory>"
     meta: dict[str, Any] = field(default_factory=dict)
 

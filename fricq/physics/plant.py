@@ -1,0 +1,310 @@
+"""One-coordinate plants: a plain axis or a rotary joint, any actuator, PID or open loop.
+
+The seed's cart kernel (:mod:`fricq.physics._kernels`) simulates a cart with a rod under
+state feedback. Real rigs are often simpler plants with another drive and controller
+(``docs/models.md``)::
+
+    inertia xdd = F_drive(u, v) - mgl sin(x) - F(v)
+
+with the drive ``beta u`` (current) or ``kt (V - kt v) / R`` (voltage or PWM duty, with
+back-EMF), the gravity load of a rotary joint (``x = 0`` hanging down), and one of the
+friction models of :mod:`fricq.physics.friction`. The command ``u`` is the rig's controller
+(``pid`` on a logged reference, ``u = kp e + ki int(e) - kd xdot``) or the logged command
+replayed (``none``), held for one controller period; the plant is integrated by
+semi-implicit Euler with ``n_sub`` sub-steps per period and the same stick test and
+zero-crossing stop as the cart kernel.
+
+:func:`force_view` turns a log of such a rig into the current-driven axis the
+identification methods know (the applied force as ``i``, ``beta = 1``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numba import njit
+
+from fricq._typing import FloatArray
+from fricq.errors import InputError, RigError
+from fricq.io.recording import Recording
+from fricq.physics import _kernels as _k
+from fricq.physics.friction import friction_model
+from fricq.rig import MAX_TICKS, FrictionParams, Rig
+
+__all__ = [
+    "PlantSimulation",
+    "force_view",
+    "k_step_prediction",
+    "measured_velocity",
+    "simulate_plant",
+]
+
+# plant vector layout
+_P_INERTIA, _P_MGL, _P_VOLT, _P_BETA, _P_KT, _P_R, _P_VGAIN = range(7)
+_P_PID, _P_KP, _P_KI, _P_KD, _P_ULIM, _P_XRES, _P_ALPHA = range(7, 14)
+_N_P = 14
+# output rows
+OUT_U, OUT_X, OUT_XD, OUT_XT, OUT_VT, OUT_F, OUT_DRIVE = range(7)
+_N_OUT = 7
+
+
+@njit(cache=True, error_model="numpy")
+def _plant_kernel(pl: np.ndarray, code: int, fp: np.ndarray, T: float, n_sub: int,
+                  n: int, state: np.ndarray, u_log: np.ndarray, x_ref: np.ndarray,
+                  out: np.ndarray) -> None:
+    """Simulate ``n`` controller periods of the one-coordinate plant, filling ``out``.
+
+    ``state`` = ``[x, v, z, vhat, x_prev, integral, started]``, updated in place.
+    """
+    inertia, mgl = pl[_P_INERTIA], pl[_P_MGL]
+    volt, beta, kt, R, vgain = pl[_P_VOLT] > 0.0, pl[_P_BETA], pl[_P_KT], pl[_P_R], pl[_P_VGAIN]
+    pid, kp, ki, kd = pl[_P_PID] > 0.0, pl[_P_KP], pl[_P_KI], pl[_P_KD]
+    ulim, xres, alpha = pl[_P_ULIM], pl[_P_XRES], pl[_P_ALPHA]
+    x, v, z, vhat, x_prev, integ = state[0], state[1], state[2], state[3], state[4], state[5]
+    started = state[6] > 0.0
+    h = T / n_sub
+    for k in range(n):
+        xm = _k._quantize(x, xres)
+        if alpha < 0.0:
+            vhat = v
+        elif started:
+            vhat = alpha * vhat + (1.0 - alpha) * (xm - x_prev) / T
+        x_prev = xm
+        started = True
+        if pid:
+            e = x_ref[k] - xm
+            integ += e * T
+            u = kp * e + ki * integ - kd * vhat
+        else:
+            u = u_log[k]
+        if ulim > 0.0:
+            u = min(max(u, -ulim), ulim)
+        out[OUT_U, k] = u
+        out[OUT_X, k] = xm
+        out[OUT_XD, k] = vhat
+        out[OUT_XT, k] = x
+        out[OUT_VT, k] = v
+        f_sum = 0.0
+        d_sum = 0.0
+        for _ in range(n_sub):
+            drive = kt * (u * vgain - kt * v) / R if volt else beta * u
+            F_req = drive - mgl * math.sin(x)
+            if code == _k.LUGRE:
+                F = _k.lugre_force(fp, z, v)
+                z = _k.lugre_step(fp, z, v, h)
+            else:
+                F = _k.static_friction(code, fp, v, F_req + inertia * v / h)
+            v_new = v + h * (F_req - F) / inertia
+            if code != _k.LUGRE and v * v_new < 0.0:
+                v_new = 0.0  # reversal inside the sub-step: the next stick test decides
+            v = v_new
+            x += h * v
+            f_sum += F
+            d_sum += drive
+        out[OUT_F, k] = f_sum / n_sub
+        out[OUT_DRIVE, k] = d_sum / n_sub
+    state[0], state[1], state[2], state[3], state[4], state[5] = x, v, z, vhat, x_prev, integ
+    state[6] = 1.0
+
+
+def _plant_vector(rig: Rig) -> FloatArray:
+    mech, act, ctrl = rig.mechanics, rig.actuator, rig.controller
+    if mech.kind == "cart":
+        msg = "a cart with a rod is simulated by fricq.physics.simulate, not as a plant"
+        raise RigError(msg, key="rig.kind", source=rig.source)
+    hz = rig.sensors.velocity_filter_hz
+    alpha = math.exp(-2.0 * math.pi * hz * ctrl.sample_time) if hz > 0 else -1.0
+    pl = np.zeros(_N_P)
+    pl[_P_INERTIA] = mech.inertia
+    pl[_P_MGL] = mech.mgl if mech.kind == "rotary" else 0.0
+    pl[_P_VOLT] = 1.0 if act.kind == "voltage" else 0.0
+    pl[_P_BETA] = mech.beta
+    pl[_P_KT], pl[_P_R] = act.kt, act.R
+    pl[_P_VGAIN] = act.supply if act.input == "duty" else 1.0
+    pl[_P_PID] = 1.0 if ctrl.kind == "pid" else 0.0
+    pl[_P_KP], pl[_P_KI], pl[_P_KD] = ctrl.kp, ctrl.ki, ctrl.kd
+    pl[_P_ULIM] = ctrl.current_limit
+    pl[_P_XRES] = rig.sensors.x_resolution
+    pl[_P_ALPHA] = alpha
+    return pl
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class PlantSimulation:
+    """A simulated run of a one-coordinate plant, at the controller ticks.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Tick times [s].
+    u : ndarray, shape (n,)
+        Command [A, V or duty] (the controller's, or the replayed log).
+    x, xdot : ndarray, shape (n,)
+        Measured (quantised) position [m or rad] and its velocity estimate [m/s, rad/s].
+    x_true, v_true : ndarray, shape (n,)
+        True position and velocity at the ticks.
+    friction, drive : ndarray, shape (n,)
+        Mean friction and drive force over each tick [N or N m].
+    """
+
+    t: FloatArray
+    u: FloatArray
+    x: FloatArray
+    xdot: FloatArray
+    x_true: FloatArray
+    v_true: FloatArray
+    friction: FloatArray
+    drive: FloatArray
+
+
+def _ticks(t0: float, t1: float, T: float) -> int:
+    n = int(math.floor((t1 - t0) / T + 1e-9)) + 1
+    if n > MAX_TICKS:
+        msg = (f"{t1 - t0:.6g} s at a sample time of {T:g} s is {n} ticks, more than "
+               f"{MAX_TICKS}; raise controller.sample_time or shorten the run")
+        raise RigError(msg, key="controller.sample_time")
+    return n
+
+
+def _on_ticks(t: FloatArray, y: FloatArray | None, ticks: FloatArray) -> FloatArray:
+    if y is None:
+        return np.zeros(ticks.size)
+    return np.ascontiguousarray(np.interp(ticks, t, y), dtype=np.float64)
+
+
+def simulate_plant(
+    rig: Rig,
+    t: FloatArray,
+    *,
+    u: FloatArray | None = None,
+    x_ref: FloatArray | None = None,
+    x0: float = 0.0,
+    v0: float = 0.0,
+    friction: FrictionParams | None = None,
+    n_sub: int = 8,
+) -> PlantSimulation:
+    """Simulate a plain-axis or rotary rig over the time span of `t`.
+
+    Parameters
+    ----------
+    rig : Rig
+        An ``axis`` or ``rotary`` rig, any actuator, a ``pid`` or ``none`` controller.
+    t : ndarray, shape (n,)
+        Time stamps [s] of the logged signals (increasing); the run covers ``t[0]..t[-1]``
+        on ticks of ``rig.controller.sample_time``.
+    u : ndarray, shape (n,), optional
+        Logged command [A, V or duty], read linearly onto the ticks; needed by ``none``.
+    x_ref : ndarray, shape (n,), optional
+        Logged position reference [m or rad]; needed by ``pid``.
+    x0, v0 : float
+        Initial position [m or rad] and velocity [m/s or rad/s].
+    friction : FrictionParams, optional
+        Plant friction (default ``rig.friction``).
+    n_sub : int
+        Integration sub-steps per controller period.
+
+    Returns
+    -------
+    PlantSimulation
+
+    Raises
+    ------
+    RigError
+        For a cart rig, a missing command or reference, a bad `n_sub`, too many ticks.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    if t.size < 2 or not np.all(np.diff(t) > 0):
+        msg = "needs at least 2 increasing time stamps"
+        raise InputError(msg)
+    if n_sub < 1:
+        msg = "must be >= 1"
+        raise RigError(msg, key="n_sub")
+    pl = _plant_vector(rig)
+    kind = rig.controller.kind
+    if kind == "pid" and x_ref is None:
+        msg = "a pid controller needs the logged reference x_ref (map it in the mapping file)"
+        raise RigError(msg, key="controller.kind", source=rig.source)
+    if kind != "pid" and u is None:
+        msg = f"controller kind {kind!r} replays the logged command: give u"
+        raise RigError(msg, key="controller.kind", source=rig.source)
+    T = rig.controller.sample_time
+    n = _ticks(float(t[0]), float(t[-1]), T)
+    ticks = t[0] + np.arange(n) * T
+    model = friction_model(friction or rig.friction)
+    state = np.array([x0, v0, 0.0, v0, x0, 0.0, 0.0])
+    out = np.empty((_N_OUT, n))
+    _plant_kernel(pl, model.code, model.vector(), T, int(n_sub), n, state,
+                  _on_ticks(t, u, ticks), _on_ticks(t, x_ref, ticks), out)
+    return PlantSimulation(t=ticks, u=out[OUT_U], x=out[OUT_X], xdot=out[OUT_XD],
+                           x_true=out[OUT_XT], v_true=out[OUT_VT], friction=out[OUT_F],
+                           drive=out[OUT_DRIVE])
+
+
+def measured_velocity(rec: Recording) -> FloatArray:
+    """The recording's velocity [m/s or rad/s]: its ``xdot``, else central differences of
+    ``x`` on its own time stamps."""
+    if rec.xdot is not None:
+        return np.asarray(rec.xdot, dtype=np.float64)
+    return np.asarray(np.gradient(rec.x, rec.t), dtype=np.float64)
+
+
+def k_step_prediction(
+    rig: Rig, rec: Recording, k: int, *, friction: FrictionParams | None = None,
+    n_sub: int = 8,
+) -> tuple[FloatArray, FloatArray]:
+    """`k`-sample-ahead predictions of the position from measured states.
+
+    From every `k`-th sample ``j`` the plant starts at the measured position and velocity
+    (:func:`measured_velocity`) and is driven by the logged command (open loop, whatever
+    the rig's controller: this measures the plant model, not the loop) until the time of
+    sample ``j + k``.
+
+    Returns
+    -------
+    measured, predicted : ndarray, shape (m,)
+        ``x[j + k]`` and its prediction [m or rad], one per start.
+    """
+    if k < 1 or rec.t.size <= k:
+        msg = f"k-step prediction needs 1 <= k < {rec.t.size} samples, got {k}"
+        raise InputError(msg, source=rec.source)
+    open_rig = replace(rig, controller=replace(rig.controller, kind="none"))
+    pl = _plant_vector(open_rig)
+    model = friction_model(friction or rig.friction)
+    code, fp = model.code, model.vector()
+    T = rig.controller.sample_time
+    v = measured_velocity(rec)
+    starts = np.arange(0, rec.t.size - k, k)
+    meas, pred = np.empty(starts.size), np.empty(starts.size)
+    for m, j in enumerate(starts):
+        t0, t1 = float(rec.t[j]), float(rec.t[j + k])
+        n = max(1, int(round((t1 - t0) / T)))
+        h = (t1 - t0) / n  # the ticks end exactly at sample j + k
+        pl_seg = pl.copy()
+        pl_seg[_P_ALPHA] = -1.0
+        ticks = t0 + np.arange(n) * h
+        u = np.ascontiguousarray(np.interp(ticks, rec.t, rec.i))
+        state = np.array([rec.x[j], v[j], 0.0, v[j], rec.x[j], 0.0, 0.0])
+        out = np.empty((_N_OUT, n))
+        _plant_kernel(pl_seg, code, fp, h, int(n_sub), n, state, u, u, out)
+        meas[m], pred[m] = rec.x[j + k], state[0]
+    return meas, pred
+
+
+def force_view(rec: Recording, rig: Rig) -> tuple[Recording, Rig]:
+    """`rec` and `rig` as the current-driven axis every identification method knows.
+
+    The command column becomes the applied force [N or N m] of
+    :meth:`fricq.rig.Rig.applied_force` (drive with back-EMF, minus a rotary joint's known
+    gravity load), and the rig becomes :meth:`fricq.rig.Rig.force_rig` (``beta = 1``, a
+    rotary joint's inertia as the axis mass). A rig that needs no conversion is returned
+    with `rec` unchanged.
+    """
+    if not rig.needs_force_view():
+        return rec, rig
+    f = rig.applied_force(rec.i, rec.x, measured_velocity(rec))
+    meta = {**rec.meta, "force_view": f"i = applied force of a {rig.kind} rig"}
+    out = Recording(t=rec.t, i=np.ascontiguousarray(f, dtype=np.float64), x=rec.x,
+                    theta=None, xdot=rec.xdot, thetadot=None, source=rec.source, meta=meta)
+    return out, rig.force_rig()
