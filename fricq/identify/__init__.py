@@ -19,6 +19,7 @@ from fricq.identify.fs_search import search_static_friction
 from fricq.identify.karnopp_ls import KarnoppLS
 from fricq.identify.ramp import RampMethod
 from fricq.io.recording import Recording
+from fricq.physics.plant import force_view
 from fricq.rig import FrictionParams, Rig
 
 __all__ = [
@@ -162,6 +163,8 @@ def identify(
         its reason instead of raising.
     """
     options = options or {}
+    # a voltage drive or a rotary joint: the methods see the applied force on an axis
+    rec, rig = force_view(rec, rig)
     unknown = [m for m in methods if m not in METHODS]
     if unknown:
         msg = f"unknown method {unknown[0]!r} (known: {', '.join(METHODS)})"

@@ -2,6 +2,10 @@
 
 Closed loop: the rig's state feedback ``u = -K X`` from the recording's initial state.
 Open loop: the plant driven by the recorded current from the recording's initial state.
+A plain axis or rotary joint with a ``pid`` controller is re-created in closed loop on the
+logged reference ``x_ref``, one with ``none`` by replaying the logged command
+(:func:`fricq.physics.plant.simulate_plant`); for these the k-step prediction error is
+measured too (:func:`fricq.physics.plant.k_step_prediction`).
 The simulation logs through the rig's sensor chain (quantised encoders), so both records
 are measured alike. Seed Figs. 3.2, 3.7, 3.11 and 3.12 are this comparison.
 """
@@ -9,7 +13,7 @@ are measured alike. Seed Figs. 3.2, 3.7, 3.11 and 3.12 are this comparison.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -20,6 +24,7 @@ from fricq._typing import FloatArray
 from fricq.errors import InputError, RigError
 from fricq.identify.ramp import state_at
 from fricq.io.recording import Recording, check_recording
+from fricq.physics.plant import k_step_prediction, measured_velocity, simulate_plant
 from fricq.physics.simulate import SimulationResult, simulate
 from fricq.rig import FrictionParams, Rig
 from fricq.validate.measures import (
@@ -27,12 +32,15 @@ from fricq.validate.measures import (
     amplitude,
     fit_percent,
     oscillation_period,
+    rmse,
     stick_phases,
 )
 
 __all__ = ["Pair", "ValidationResult", "ValidationTrajectory", "validate", "validate_models"]
 
 Mode = Literal["auto", "closed", "open"]
+#: Default horizon of the k-step prediction error [s].
+K_STEP_S = 0.05
 _MODES = ("auto", "closed", "open")
 
 
@@ -138,6 +146,13 @@ class ValidationResult:
         Both records, for the figures.
     warnings : tuple of str
         Conditions that make the comparison less telling.
+    rmse_x : float or None
+        Root mean square position error of the simulation [m or rad].
+    kstep_rmse_x : float or None
+        RMS error of the k-step position predictions from measured states, driven by the
+        logged command [m or rad] (plain axes and rotary joints); None for a cart.
+    kstep_s : float or None
+        The prediction horizon [s] (k samples of the recording).
     """
 
     source: str
@@ -153,6 +168,9 @@ class ValidationResult:
     stick_fraction: Pair
     trajectory: ValidationTrajectory = field(repr=False)
     warnings: tuple[str, ...] = ()
+    rmse_x: float | None = None
+    kstep_rmse_x: float | None = None
+    kstep_s: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready measures (no trajectories); the stable contract of validation."""
@@ -164,6 +182,8 @@ class ValidationResult:
             "stick_low_x": self.stick_low_x.to_dict(),
             "stick_high_x": self.stick_high_x.to_dict(),
             "stick_fraction": self.stick_fraction.to_dict(),
+            "rmse_x": self.rmse_x, "kstep_rmse_x": self.kstep_rmse_x,
+            "kstep_s": self.kstep_s,
             "warnings": list(self.warnings),
         }
 
@@ -172,6 +192,9 @@ def _mode(rec: Recording, rig: Rig, mode: str) -> str:
     if mode not in _MODES:
         msg = f"unknown mode {mode!r} (known: {', '.join(_MODES)})"
         raise RigError(msg, key="mode")
+    if not rig.is_seed_kind or rig.controller.kind == "none":
+        # the rig's own controller decides: pid on the logged reference, or the replay
+        return "closed" if rig.controller.kind == "pid" and mode != "open" else "open"
     if mode != "auto":
         return mode
     # a balancing log keeps the rod up; a ramp (or any open-loop) log lets it hang
@@ -196,6 +219,17 @@ def _simulate(rec: Recording, rig: Rig, mode: str, n_sub: int, seed: int) -> Sim
     ticks = rec.t[0] + np.arange(n) * T
     return simulate(rig, duration=n * T, mode="open", x0=x0, seed=seed, n_sub=n_sub,
                     i_open=(ticks, np.interp(ticks, rec.t, rec.i)))
+
+
+def _plant_trajectory(rec: Recording, rig: Rig, mode: str, n_sub: int
+                      ) -> ValidationTrajectory:
+    if mode == "open":
+        rig = replace(rig, controller=replace(rig.controller, kind="none"))
+    v = measured_velocity(rec)
+    sim = simulate_plant(rig, rec.t, u=rec.i, x_ref=rec.x_ref, x0=float(rec.x[0]),
+                         v0=float(v[0]), n_sub=n_sub)
+    return ValidationTrajectory(rec.t, rec.i, rec.x, None, np.interp(rec.t, sim.t, sim.u),
+                                np.interp(rec.t, sim.t, sim.x), None)
 
 
 def _trajectory(rec: Recording, sim: SimulationResult) -> ValidationTrajectory:
@@ -225,6 +259,7 @@ def validate(
     min_stick_s: float = 0.05,
     n_sub: int = 8,
     seed: int = 0,
+    kstep_s: float = K_STEP_S,
 ) -> ValidationResult:
     """Simulate `rec`'s conditions with `friction` and compare with the recording.
 
@@ -250,6 +285,8 @@ def validate(
         Integration sub-steps per controller period.
     seed : int
         Seed of the simulated current noise.
+    kstep_s : float
+        Horizon of the k-step prediction error [s] (plain axes and rotary joints).
 
     Returns
     -------
@@ -267,8 +304,21 @@ def validate(
     if np.ptp(rec.x) == 0:
         msg = "the cart never moves in this recording: nothing to compare"
         raise InputError(msg, source=rec.source)
-    sim = _simulate(rec, rig.with_friction(friction), used, n_sub, seed)
-    traj = _trajectory(rec, sim)
+    plant = not rig.is_seed_kind or rig.controller.kind != "state_feedback"
+    model_rig = rig.with_friction(friction)
+    kstep = k_used = None
+    if plant and rig.mechanics.kind != "cart":
+        if used == "closed" and rec.x_ref is None:
+            msg = ("the rig's pid controller needs the logged reference: map x_ref in the "
+                   "mapping file")
+            raise InputError(msg, source=rec.source)
+        traj = _plant_trajectory(rec, model_rig, used, n_sub)
+        k = max(1, int(round(kstep_s / rec.sample_time)))
+        if k < rec.n_samples:
+            meas, pred = k_step_prediction(model_rig, rec, k, n_sub=n_sub)
+            kstep, k_used = rmse(meas, pred), k * rec.sample_time
+    else:
+        traj = _trajectory(rec, _simulate(rec, model_rig, used, n_sub, seed))
     res = rig.sensors.x_resolution
     x_tol = 2.0 * res if res > 0 else 2e-5
     sticks = [stick_phases(rec.t, x, x_tol=x_tol, min_stick_s=min_stick_s)
@@ -288,7 +338,8 @@ def validate(
         amplitude_x=Pair(amplitude(traj.x), amplitude(traj.x_sim)),
         period_s=Pair(oscillation_period(rec.t, traj.x), oscillation_period(rec.t, traj.x_sim)),
         stick_low_x=low, stick_high_x=high, stick_fraction=frac, trajectory=traj,
-        warnings=tuple(warnings),
+        warnings=tuple(warnings), rmse_x=rmse(traj.x, traj.x_sim), kstep_rmse_x=kstep,
+        kstep_s=k_used,
     )
 
 

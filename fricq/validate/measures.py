@@ -24,6 +24,7 @@ __all__ = [
     "amplitude",
     "fit_percent",
     "oscillation_period",
+    "rmse",
     "stick_phases",
     "uniform",
 ]
@@ -59,6 +60,22 @@ def fit_percent(y: FloatArray, y_hat: FloatArray) -> float:
         msg = "fit is undefined for a constant signal"
         raise InputError(msg)
     return 100.0 * (1.0 - float(np.linalg.norm(y - y_hat)) / spread)
+
+
+def rmse(y: FloatArray, y_hat: FloatArray) -> float:
+    """Root mean square of ``y_hat - y`` [unit of y].
+
+    Raises
+    ------
+    InputError
+        If the shapes differ or there are no samples.
+    """
+    y = np.asarray(y, dtype=float)
+    y_hat = np.asarray(y_hat, dtype=float)
+    if y.shape != y_hat.shape or y.size == 0:
+        msg = f"RMSE needs equal, non-empty shapes, got {y.shape} and {y_hat.shape}"
+        raise InputError(msg)
+    return float(np.sqrt(np.mean((y_hat - y) ** 2)))
 
 
 def uniform(t: FloatArray, y: FloatArray, *, fs: float) -> FloatArray:

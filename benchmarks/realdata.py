@@ -1,0 +1,221 @@
+"""fricq's identified models and the publishers' models on three real rigs, on held-out data.
+
+For each data set: identify with fricq on the fit part, then simulate fricq's model and the
+published one against the held-out part with the same measures (position RMSE and fit % of
+the re-created run, RMS error of the 50 ms predictions from measured states), through
+:func:`fricq.validate.validate`. Prints the table of ``docs/realdata.md``.
+
+- EMPS (Janot et al. 2019): only the estimation record is stored, so the record is split
+  into halves, fit on one and validated on the other (both ways). PD loop on ``qg``.
+- DFKI simple pendulum: the system-identification run split into halves, both ways; the
+  logged torque is replayed open loop.
+- Rhoban BAM XL330: fit on the ``sin_sin`` and ``up_and_down`` runs (4 servo gains each),
+  validate on the four ``sin_time_square`` runs; the servo's own P loop on ``goal_position``.
+  ``lift_and_drop`` runs switch the torque off (an open H-bridge: no back-EMF braking),
+  which the logs show only as a flag, so they are left out of both sides.
+
+Run: ``PYTHONPATH=. python benchmarks/realdata.py [--json out.json]`` (needs
+``../shared/realdata``; about a minute).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fricq.identify import identify
+from fricq.io import read_log
+from fricq.io.recording import Recording
+from fricq.rig import FrictionParams, Rig, load_rig
+from fricq.validate import validate
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT / ".." / "shared" / "realdata"
+FIX = ROOT / "fixtures" / "realdata"
+EMPS_MAT = ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat"
+KSTEP_S = 0.05
+
+#: XL330 firmware: duty = kp_fw * ERROR_GAIN * (goal - position) (BAM, dynamixel/actuator.py)
+XL330_ERROR_GAIN = (4096 / (2 * np.pi)) / (256 * 885)
+
+
+def coulomb(fc_pos: float, fc_neg: float, fv_pos: float, fv_neg: float) -> FrictionParams:
+    """A published Coulomb + viscous model (no static friction) as fricq parameters."""
+    return FrictionParams(model="coulomb", Fc_pos=fc_pos, Fc_neg=fc_neg, Fs_pos=fc_pos,
+                          Fs_neg=fc_neg, Fv_pos=fv_pos, Fv_neg=fv_neg)
+
+
+def with_offset(fc: float, fv: float, offset: float) -> FrictionParams:
+    """``Fc sgn(v) + Fv v + offset`` while sliding: the offset shifts Fc per direction."""
+    return coulomb(fc + offset, fc - offset, fv, fv)
+
+
+def halves(rec: Recording) -> tuple[Recording, Recording]:
+    """The first and the second half of `rec` (by time)."""
+    mid = rec.t[0] + 0.5 * rec.duration
+    return (rec.select(rec.t < mid), rec.select(rec.t >= mid))
+
+
+def fricq_model(rec: Recording, rig: Rig, options: dict[str, Any]
+                ) -> tuple[FrictionParams, dict[str, float]]:
+    """fricq's Karnopp model and the regression's extra estimates (M, mgl) on `rec`."""
+    rep = identify(rec, rig, methods=("karnopp_ls",), options={"karnopp_ls": options})
+    if rep.model is None:
+        msg = f"identify failed on {rec.source}: {rep.methods['karnopp_ls'].reason}"
+        raise SystemExit(msg)
+    extra = {k: v for k, v in rep.methods["karnopp_ls"].params.items() if k in ("M", "mgl")}
+    return rep.model, extra
+
+
+def measures(rec: Recording, rig: Rig, friction: FrictionParams) -> dict[str, float]:
+    """Position RMSE, fit % and k-step RMSE of `friction` on `rig` against `rec`."""
+    r = validate(rec, rig, friction, kstep_s=KSTEP_S)
+    return {"rmse": float(r.rmse_x or 0.0), "fit": r.fit_x_pct,
+            "kstep": float(r.kstep_rmse_x or 0.0)}
+
+
+def mean_measures(rows: list[dict[str, float]]) -> dict[str, float]:
+    """Mean of each measure over held-out runs."""
+    return {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+
+
+def emps() -> list[dict[str, Any]]:
+    """EMPS: two folds of the estimation record."""
+    rig = load_rig(FIX / "emps" / "rig.toml")
+    rec = read_log(EMPS_MAT, FIX / "emps" / "map.toml")
+    published = {
+        "published IDIM-LS (sym. + offset)": (95.1089, with_offset(20.3935, 203.5034, -3.1648)),
+        "published IDIM-LS (asym.)": (95.1540, coulomb(20.1440, 20.6277, 166.7061, 240.4236)),
+    }
+    rows: dict[str, list[dict[str, float]]] = {}
+    fits = []
+    a, b = halves(rec)
+    for fit, held in ((a, b), (b, a)):
+        model, extra = fricq_model(fit, rig, {"fs": 1000.0, "estimate_mass": True})
+        fits.append({"M": extra["M"], **_friction_summary(model)})
+        m_rig = replace(rig, mechanics=replace(rig.mechanics, M=extra["M"]))
+        rows.setdefault("fricq (karnopp_ls, M estimated)", []).append(
+            measures(held, m_rig, model))
+        for name, (M, fr) in published.items():
+            p_rig = replace(rig, mechanics=replace(rig.mechanics, M=M))
+            rows.setdefault(name, []).append(measures(held, p_rig, fr))
+    return [{"set": "EMPS", "model": k, **mean_measures(v), "fits": fits if "fricq" in k
+             else None} for k, v in rows.items()]
+
+
+def dfki() -> list[dict[str, Any]]:
+    """DFKI pendulum: two folds of the system-identification run."""
+    rig = load_rig(FIX / "dfki" / "rig.toml")
+    src = SHARED / "dfki-simple-pendulum" / "sysid_data_measured.csv"
+    rec = read_log(src if src.exists() else FIX / "dfki" / "sysid_data_measured.csv",
+                   FIX / "dfki" / "map.toml")
+    pub_fr = with_offset(0.1839, 0.04707, -0.07586)
+    rows: dict[str, list[dict[str, float]]] = {}
+    fits = []
+    a, b = halves(rec)
+    for fit, held in ((a, b), (b, a)):
+        model, extra = fricq_model(fit, rig, {"fs": 300.0, "estimate_mass": True,
+                                              "gravity": True})
+        mgl = rig.mechanics.mgl + extra["mgl"]
+        fits.append({"J": extra["M"], "mgl": mgl, **_friction_summary(model)})
+        m_rig = replace(rig, mechanics=replace(rig.mechanics, J=extra["M"], mgl=mgl))
+        rows.setdefault("fricq (karnopp_ls, J and mgl estimated)", []).append(
+            measures(held, m_rig, model))
+        rows.setdefault("published (sysid_system_identification.txt)", []).append(
+            measures(held, rig, pub_fr))
+    return [{"set": "DFKI pendulum", "model": k, **mean_measures(v),
+             "fits": fits if "fricq" in k else None} for k, v in rows.items()]
+
+
+def _bam_runs() -> list[tuple[Path, Recording]]:
+    out = []
+    for path in sorted((SHARED / "rhoban-bam-xl330" / "raw").glob("*.json")):
+        out.append((path, read_log(path, FIX / "bam" / "map.toml")))
+    return out
+
+
+def bam_rig(base: Rig, rec: Recording) -> Rig:
+    """The BAM rig with the run's firmware gain and supply voltage."""
+    run = rec.meta["run"]
+    ctrl = replace(base.controller, kp=float(run["kp"]) * XL330_ERROR_GAIN)
+    act = replace(base.actuator, supply=float(run["vin"]))
+    return replace(base, controller=ctrl, actuator=act)
+
+
+def bam() -> list[dict[str, Any]]:
+    """BAM: fit on sin_sin + up_and_down, validate on sin_time_square."""
+    base = load_rig(FIX / "bam" / "rig.toml")
+    runs = _bam_runs()
+    fit_runs = [r for _, r in runs if r.meta["run"]["trajectory"] in ("sin_sin", "up_and_down")]
+    held_runs = [r for _, r in runs if r.meta["run"]["trajectory"] == "sin_time_square"]
+    per_run = [fricq_model(r, bam_rig(base, r), {"fs": 180.0})[0] for r in fit_runs]
+    keys = ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV")
+    med = {k: statistics.median(getattr(m, k) for m in per_run) for k in keys}
+    fs = {s: max(statistics.median(getattr(m, f"Fs_{s}") for m in per_run), med[f"Fc_{s}"])
+          for s in ("pos", "neg")}
+    model = FrictionParams(model="karnopp", Fs_pos=fs["pos"], Fs_neg=fs["neg"], **med)
+    pub = coulomb(0.0069659724474934286, 0.0069659724474934286, 0.010494765451601431,
+                  0.010494765451601431)
+    rows: dict[str, list[dict[str, float]]] = {}
+    for rec in held_runs:
+        rig = bam_rig(base, rec)
+        rows.setdefault("fricq (karnopp_ls, median of 8 fit runs)", []).append(
+            measures(rec, rig, model))
+        rows.setdefault("published BAM m1 (commit af22604)", []).append(
+            measures(rec, rig, pub))
+    return [{"set": "BAM XL330", "model": k, **mean_measures(v),
+             "fits": [_friction_summary(model)] if "fricq" in k else None}
+            for k, v in rows.items()]
+
+
+def _friction_summary(fr: FrictionParams) -> dict[str, float]:
+    return {k: float(getattr(fr, k)) for k in ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg",
+                                               "Fs_pos", "Fs_neg", "DV")}
+
+
+def _unit(name: str) -> tuple[float, str]:
+    return (1e6, "um") if name == "EMPS" else (1e3, "mrad")
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    """The markdown table of ``docs/realdata.md``."""
+    head = ("| set | model | position RMSE | fit % | 50 ms prediction RMSE |\n"
+            "|---|---|---|---|---|")
+    lines = [head]
+    for r in rows:
+        f, u = _unit(r["set"])
+        lines.append(f"| {r['set']} | {r['model']} | {r['rmse'] * f:.3g} {u} | "
+                     f"{r['fit']:.2f} | {r['kstep'] * f:.3g} {u} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the three sets, print the table (and the fitted parameters)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", type=Path, help="also write the rows as JSON")
+    args = ap.parse_args(argv)
+    if not SHARED.is_dir():
+        print(f"needs {SHARED} (the real data sets)", file=sys.stderr)
+        return 2
+    t0 = time.perf_counter()
+    rows = emps() + dfki() + bam()
+    print(table(rows))
+    for r in rows:
+        if r.get("fits"):
+            print(f"{r['set']}: fricq fits {json.dumps(r['fits'])}")
+    print(f"({time.perf_counter() - t0:.0f} s)")
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
