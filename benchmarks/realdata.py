@@ -38,7 +38,10 @@ from fricq.rig import FrictionParams, Rig, load_rig
 from fricq.validate import validate
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT / ".." / "shared" / "realdata"
+# <repo>/../shared (a checkout beside it) or, for a git worktree under <x>/wt/, <x>/shared
+SHARED = next((p for p in (ROOT.parent / "shared" / "realdata",
+                           ROOT.parent.parent / "shared" / "realdata") if p.is_dir()),
+              ROOT.parent / "shared" / "realdata")
 FIX = ROOT / "fixtures" / "realdata"
 EMPS_MAT = ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat"
 KSTEP_S = 0.05
@@ -62,6 +65,12 @@ def halves(rec: Recording) -> tuple[Recording, Recording]:
     """The first and the second half of `rec` (by time)."""
     mid = rec.t[0] + 0.5 * rec.duration
     return (rec.select(rec.t < mid), rec.select(rec.t >= mid))
+
+
+def regression_model(model: FrictionParams) -> FrictionParams:
+    """The regression part of fricq's model alone: Coulomb + viscous, no static friction
+    (the published models' form; fricq's ``Fs`` comes from a separate search)."""
+    return coulomb(model.Fc_pos, model.Fc_neg, model.Fv_pos, model.Fv_neg)
 
 
 def fricq_model(rec: Recording, rig: Rig, options: dict[str, Any]
@@ -102,8 +111,10 @@ def emps() -> list[dict[str, Any]]:
         model, extra = fricq_model(fit, rig, {"fs": 1000.0, "estimate_mass": True})
         fits.append({"M": extra["M"], **_friction_summary(model)})
         m_rig = replace(rig, mechanics=replace(rig.mechanics, M=extra["M"]))
-        rows.setdefault("fricq (karnopp_ls, M estimated)", []).append(
+        rows.setdefault("fricq model (Karnopp, M estimated)", []).append(
             measures(held, m_rig, model))
+        rows.setdefault("fricq regression (Fc, Fv; M estimated)", []).append(
+            measures(held, m_rig, regression_model(model)))
         for name, (M, fr) in published.items():
             p_rig = replace(rig, mechanics=replace(rig.mechanics, M=M))
             rows.setdefault(name, []).append(measures(held, p_rig, fr))
@@ -122,13 +133,13 @@ def dfki() -> list[dict[str, Any]]:
     fits = []
     a, b = halves(rec)
     for fit, held in ((a, b), (b, a)):
-        model, extra = fricq_model(fit, rig, {"fs": 300.0, "estimate_mass": True,
-                                              "gravity": True})
-        mgl = rig.mechanics.mgl + extra["mgl"]
-        fits.append({"J": extra["M"], "mgl": mgl, **_friction_summary(model)})
-        m_rig = replace(rig, mechanics=replace(rig.mechanics, J=extra["M"], mgl=mgl))
-        rows.setdefault("fricq (karnopp_ls, J and mgl estimated)", []).append(
-            measures(held, m_rig, model))
+        # the published J and mgl: this log does not determine them (docs/realdata.md)
+        model, _ = fricq_model(fit, rig, {"edge_s": 0.1})
+        fits.append(_friction_summary(model))
+        rows.setdefault("fricq model (Karnopp; published J, mgl)", []).append(
+            measures(held, rig, model))
+        rows.setdefault("fricq regression (Fc, Fv; published J, mgl)", []).append(
+            measures(held, rig, regression_model(model)))
         rows.setdefault("published (sysid_system_identification.txt)", []).append(
             measures(held, rig, pub_fr))
     return [{"set": "DFKI pendulum", "model": k, **mean_measures(v),
@@ -151,28 +162,49 @@ def bam_rig(base: Rig, rec: Recording) -> Rig:
 
 
 def bam() -> list[dict[str, Any]]:
-    """BAM: fit on sin_sin + up_and_down, validate on sin_time_square."""
+    """BAM: fit on sin_sin + up_and_down, validate on sin_time_square.
+
+    fricq estimates the joint inertia and the gravity load beside the friction (BAM's m1
+    kt and R convert the logged duty to torque): the logged duty is exactly the firmware's
+    P law, but a rigid pendulum with m1's J and mgl does not explain the drive torque
+    these constants give (docs/realdata.md), so fixing them would push that mismatch into
+    the friction. A run whose regression fails is left out of the median (reported).
+    """
     base = load_rig(FIX / "bam" / "rig.toml")
     runs = _bam_runs()
     fit_runs = [r for _, r in runs if r.meta["run"]["trajectory"] in ("sin_sin", "up_and_down")]
     held_runs = [r for _, r in runs if r.meta["run"]["trajectory"] == "sin_time_square"]
-    per_run = [fricq_model(r, bam_rig(base, r), {"fs": 180.0})[0] for r in fit_runs]
+    fits, failed = [], []
+    for r in fit_runs:
+        rep = identify(r, bam_rig(base, r), methods=("karnopp_ls",),
+                       options={"karnopp_ls": {"estimate_mass": True, "gravity": True}})
+        if rep.model is None:
+            failed.append(Path(r.source).name)
+            continue
+        p = rep.methods["karnopp_ls"].params
+        fits.append((rep.model, p["M"], base.mechanics.mgl + p["mgl"]))
     keys = ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV")
-    med = {k: statistics.median(getattr(m, k) for m in per_run) for k in keys}
-    fs = {s: max(statistics.median(getattr(m, f"Fs_{s}") for m in per_run), med[f"Fc_{s}"])
-          for s in ("pos", "neg")}
+    med = {k: statistics.median([getattr(m, k) for m, _, _ in fits]) for k in keys}
+    fs = {s: max(statistics.median([getattr(m, f"Fs_{s}") for m, _, _ in fits]),
+                 med[f"Fc_{s}"]) for s in ("pos", "neg")}
     model = FrictionParams(model="karnopp", Fs_pos=fs["pos"], Fs_neg=fs["neg"], **med)
+    J = statistics.median([f[1] for f in fits])
+    mgl = statistics.median([f[2] for f in fits])
     pub = coulomb(0.0069659724474934286, 0.0069659724474934286, 0.010494765451601431,
                   0.010494765451601431)
     rows: dict[str, list[dict[str, float]]] = {}
     for rec in held_runs:
         rig = bam_rig(base, rec)
-        rows.setdefault("fricq (karnopp_ls, median of 8 fit runs)", []).append(
-            measures(rec, rig, model))
+        m_rig = replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl))
+        rows.setdefault(f"fricq model (Karnopp; J, mgl estimated; median of {len(fits)} "
+                        "runs)", []).append(measures(rec, m_rig, model))
+        rows.setdefault("fricq regression (Fc, Fv; J, mgl estimated)", []).append(
+            measures(rec, m_rig, regression_model(model)))
         rows.setdefault("published BAM m1 (commit af22604)", []).append(
             measures(rec, rig, pub))
+    summary = {"J": J, "mgl": mgl, **_friction_summary(model), "failed": failed}
     return [{"set": "BAM XL330", "model": k, **mean_measures(v),
-             "fits": [_friction_summary(model)] if "fricq" in k else None}
+             "fits": [summary] if "fricq" in k else None}
             for k, v in rows.items()]
 
 

@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from fricq._typing import FloatArray
-from fricq.errors import InputError, RigError
+from fricq.errors import InputError, MethodError, RigError
 from fricq.io.recording import Recording
 from fricq.physics import _kernels as _k
 from fricq.physics.friction import friction_model
@@ -114,6 +114,10 @@ def _plant_vector(rig: Rig) -> FloatArray:
     if mech.kind == "cart":
         msg = "a cart with a rod is simulated by fricq.physics.simulate, not as a plant"
         raise RigError(msg, key="rig.kind", source=rig.source)
+    if not mech.inertia > 0:
+        key = "rig.J" if mech.kind == "rotary" else "rig.M"
+        msg = f"the plant needs a positive inertia, got {mech.inertia!r}"
+        raise RigError(msg, key=key, source=rig.source)
     hz = rig.sensors.velocity_filter_hz
     alpha = math.exp(-2.0 * math.pi * hz * ctrl.sample_time) if hz > 0 else -1.0
     pl = np.zeros(_N_P)
@@ -237,6 +241,10 @@ def simulate_plant(
     out = np.empty((_N_OUT, n))
     _plant_kernel(pl, model.code, model.vector(), T, int(n_sub), n, state,
                   _on_ticks(t, u, ticks), _on_ticks(t, x_ref, ticks), out)
+    if not np.isfinite(out).all():
+        msg = (f"the simulation of the {rig.kind} rig diverged (a stiff drive or friction "
+               f"for sample_time {T:g} s and {n_sub} sub-steps: raise n_sub)")
+        raise MethodError(msg, source=rig.source)
     return PlantSimulation(t=ticks, u=out[OUT_U], x=out[OUT_X], xdot=out[OUT_XD],
                            x_true=out[OUT_XT], v_true=out[OUT_VT], friction=out[OUT_F],
                            drive=out[OUT_DRIVE])
