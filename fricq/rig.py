@@ -277,6 +277,24 @@ class Rig:
         """``"<mechanics>/<actuator>/<controller>"``, e.g. ``cart/current/state_feedback``."""
         return f"{self.mechanics.kind}/{self.actuator.kind}/{self.controller.kind}"
 
+    def describe(self) -> str:
+        """One line naming the kinds and their key values (``fricq rig show``)."""
+        mech, act, ctrl = self.mechanics, self.actuator, self.controller
+        parts = {
+            "cart": f"cart with rod (M = {mech.M:g} kg, m = {mech.m:g} kg, L = {mech.L:g} m)",
+            "axis": f"plain axis (M = {mech.M:g} kg)",
+            "rotary": f"rotary joint (J = {mech.J:g} kg m^2, mgl = {mech.mgl:g} N m)",
+        }[mech.kind], (
+            f"current-driven (beta = {mech.beta:g})" if act.kind == "current" else
+            f"voltage-driven ({_drive_input(act)}, kt = {act.kt:g}, R = {act.R:g} ohm)"
+        ), {
+            "state_feedback": "state feedback u = -K X",
+            "pid": f"position PID on x_ref (kp = {ctrl.kp:g}, ki = {ctrl.ki:g}, "
+                   f"kd = {ctrl.kd:g})",
+            "none": "open loop (the logged command is replayed)",
+        }[ctrl.kind]
+        return ", ".join(parts)
+
     @property
     def is_seed_kind(self) -> bool:
         """True for what the cart kernel simulates: a cart or axis, a current-driven
@@ -353,6 +371,10 @@ class Rig:
         """True when identification must see the applied force (a voltage drive, or a
         rotary joint; :func:`fricq.physics.plant.force_view`) instead of the log as is."""
         return self.actuator.kind != "current" or self.mechanics.kind == "rotary"
+
+
+def _drive_input(act: Actuator) -> str:
+    return f"PWM duty of {act.supply:g} V" if act.input == "duty" else "volts"
 
 
 _TABLES: dict[str, type] = {

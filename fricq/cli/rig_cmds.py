@@ -10,7 +10,7 @@ from fricq.cli._common import rig_option
 from fricq.errors import ExitCode, RigError
 from fricq.physics.cartpole import closed_loop_poles, lqr_gains, place_gains
 from fricq.report.text import format_gains, format_rig
-from fricq.rig import load_rig
+from fricq.rig import dump_rig, load_rig
 
 __all__ = ["register"]
 
@@ -39,9 +39,14 @@ def rig_group() -> None:
 @rig_group.command("show")
 @rig_option
 def show(rig_path: Path | None) -> int:
-    """Print the resolved rig (defaults filled in) as TOML."""
+    """Print the rig's kind and the resolved rig (defaults filled in) as TOML."""
     rig = load_rig(rig_path)
-    click.echo(format_rig(rig, closed_loop_poles(rig.mechanics, rig.controller.K)), nl=False)
+    click.echo(f"# kind: {rig.kind}: {rig.describe()}")
+    if rig.controller.kind == "state_feedback":
+        click.echo(format_rig(rig, closed_loop_poles(rig.mechanics, rig.controller.K)),
+                   nl=False)
+    else:  # no u = -K X: the linearised poles say nothing about this rig
+        click.echo(f"# rig: {rig.source}\n{dump_rig(rig)}", nl=False)
     return ExitCode.OK
 
 

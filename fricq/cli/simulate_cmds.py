@@ -6,20 +6,42 @@ from pathlib import Path
 
 import click
 
-from fricq.cli._common import progress_bar, rig_option, write_json
+from fricq import __version__
+from fricq.cli._common import map_option, progress_bar, rig_option, write_json
 from fricq.errors import ExitCode
-from fricq.io import write_csv
+from fricq.io import read_log, write_csv
+from fricq.physics.plant import simulate_recording
 from fricq.physics.simulate import RampProfile, simulate
-from fricq.rig import load_rig
+from fricq.rig import Rig, load_rig
 
 __all__ = ["register"]
 
 _RAMP = RampProfile()
 
 
+def _simulate_plant(rig: Rig, drive: Path, map_path: Path | None, substeps: int,
+                    output: Path) -> int:
+    rec = read_log(drive, map_path)
+    sim = simulate_recording(rig, rec, n_sub=substeps)
+    out = sim.to_recording(source=str(output))
+    write_csv(out, output)
+    truth = {"fricq_version": __version__, "kind": rig.kind, "rig": rig.to_dict(),
+             "drive": str(drive), "n_sub": substeps, "columns": list(out.signals())}
+    write_json(truth, output.with_suffix(".json"))
+    click.echo(f"wrote {output} ({out.n_samples} rows, {out.duration:.1f} s) and "
+               f"{output.with_suffix('.json')}", err=True)
+    return ExitCode.OK
+
+
 @click.command("simulate")
 @rig_option
-@click.option("--duration", type=float, required=True, help="Simulated time [s].")
+@click.option("--duration", type=float, default=None,
+              help="Simulated time [s] (a cart rig; a plain axis or rotary joint runs as "
+              "long as its --drive log).")
+@click.option("--drive", type=click.Path(path_type=Path), default=None,
+              help="Plain axis / rotary joint: the log whose reference x_ref (pid) or "
+              "command (none) drives the run, from its initial state.")
+@map_option
 @click.option("--mode", type=click.Choice(["closed", "ramp"]), default="closed",
               show_default=True, help="State-feedback loop, or ramp tests with the rod hanging.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the current noise.")
@@ -34,11 +56,23 @@ _RAMP = RampProfile()
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="Output CSV; the truth goes to the same name with .json.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
-def simulate_cmd(rig_path: Path | None, duration: float, mode: str, seed: int, substeps: int,
+def simulate_cmd(rig_path: Path | None, duration: float | None, drive: Path | None,
+                 map_path: Path | None, mode: str, seed: int, substeps: int,
                  log_rate: float | None, ramp_rate: float, ramp_travel: float, output: Path,
                  quiet: bool) -> int:
-    """Simulate the rig and write a log with columns t,i,x,theta,xdot,thetadot (SI)."""
+    """Simulate the rig and write a log with columns t,i,x,theta,xdot,thetadot (SI).
+
+    A plain-axis or rotary rig with a pid or none controller re-runs a --drive log
+    instead (columns t,i,x,xdot[,x_ref])."""
     rig = load_rig(rig_path)
+    if rig.mechanics.kind != "cart" and rig.controller.kind != "state_feedback":
+        if drive is None:
+            msg = f"a {rig.kind} rig is driven by a logged reference or command: give --drive"
+            raise click.UsageError(msg)
+        return _simulate_plant(rig, drive, map_path, substeps, output)
+    if duration is None:
+        msg = "give --duration [s]"
+        raise click.UsageError(msg)
     ramp = RampProfile(rate=ramp_rate, travel=ramp_travel)
     with progress_bar("simulating", enabled=not quiet and duration >= 30) as progress:
         result = simulate(rig, duration=duration, mode=mode,  # type: ignore[arg-type]

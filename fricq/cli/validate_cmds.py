@@ -49,6 +49,12 @@ def validate_cmd(log: Path, model_paths: tuple[Path, ...], rig_path: Path | None
     results = validate_models(rec, rig, models, mode=mode)  # type: ignore[arg-type]
     if json_path != "-":
         click.echo(format_validation(results))
+        unit = "rad" if rig.mechanics.kind == "rotary" else "m"
+        for r in results:  # the measures shared with docs/realdata.md
+            kstep = ("-" if r.kstep_rmse_x is None else
+                     f"{r.kstep_rmse_x:.4g} {unit} over {r.kstep_s:.3g} s")
+            click.echo(f"  {r.model}: position RMSE {r.rmse_x:.4g} {unit}, "
+                       f"k-step prediction RMSE {kstep}")
     if plots_dir is not None:
         path = plot_validation(results, log, plots_dir)
         click.echo(f"wrote {path}", err=True)

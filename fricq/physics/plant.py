@@ -39,6 +39,7 @@ __all__ = [
     "k_step_prediction",
     "measured_velocity",
     "simulate_plant",
+    "simulate_recording",
 ]
 
 # plant vector layout
@@ -161,6 +162,12 @@ class PlantSimulation:
     v_true: FloatArray
     friction: FloatArray
     drive: FloatArray
+    x_ref: FloatArray | None = None
+
+    def to_recording(self, *, source: str = "<simulation>") -> Recording:
+        """The logged signals (``t, i = u, x, xdot[, x_ref]``) as a :class:`Recording`."""
+        return Recording(t=self.t, i=self.u, x=self.x, xdot=self.xdot, x_ref=self.x_ref,
+                         source=source, meta={"format": "simulation"})
 
 
 def _ticks(t0: float, t1: float, T: float) -> int:
@@ -247,7 +254,29 @@ def simulate_plant(
         raise MethodError(msg, source=rig.source)
     return PlantSimulation(t=ticks, u=out[OUT_U], x=out[OUT_X], xdot=out[OUT_XD],
                            x_true=out[OUT_XT], v_true=out[OUT_VT], friction=out[OUT_F],
-                           drive=out[OUT_DRIVE])
+                           drive=out[OUT_DRIVE],
+                           x_ref=None if x_ref is None else _on_ticks(t, x_ref, ticks))
+
+
+def simulate_recording(rig: Rig, rec: Recording, *, friction: FrictionParams | None = None,
+                       n_sub: int = 8) -> PlantSimulation:
+    """Re-create `rec` on a plain-axis or rotary rig: from its measured initial state, the
+    rig's ``pid`` on the logged ``x_ref``, or its logged command replayed (``none``).
+
+    Raises
+    ------
+    InputError
+        If a ``pid`` rig meets a recording without ``x_ref``.
+    RigError
+        As :func:`simulate_plant`.
+    """
+    if rig.controller.kind == "pid" and rec.x_ref is None:
+        msg = ("the rig's pid controller needs the logged reference: map x_ref in the "
+               "mapping file")
+        raise InputError(msg, source=rec.source)
+    v = measured_velocity(rec)
+    return simulate_plant(rig, rec.t, u=rec.i, x_ref=rec.x_ref, x0=float(rec.x[0]),
+                          v0=float(v[0]), friction=friction, n_sub=n_sub)
 
 
 def measured_velocity(rec: Recording) -> FloatArray:

@@ -24,7 +24,7 @@ from fricq._typing import FloatArray
 from fricq.errors import InputError, RigError
 from fricq.identify.ramp import state_at
 from fricq.io.recording import Recording, check_recording
-from fricq.physics.plant import k_step_prediction, measured_velocity, simulate_plant
+from fricq.physics.plant import k_step_prediction, simulate_recording
 from fricq.physics.simulate import SimulationResult, simulate
 from fricq.rig import FrictionParams, Rig
 from fricq.validate.measures import (
@@ -225,9 +225,7 @@ def _plant_trajectory(rec: Recording, rig: Rig, mode: str, n_sub: int
                       ) -> ValidationTrajectory:
     if mode == "open":
         rig = replace(rig, controller=replace(rig.controller, kind="none"))
-    v = measured_velocity(rec)
-    sim = simulate_plant(rig, rec.t, u=rec.i, x_ref=rec.x_ref, x0=float(rec.x[0]),
-                         v0=float(v[0]), n_sub=n_sub)
+    sim = simulate_recording(rig, rec, n_sub=n_sub)
     return ValidationTrajectory(rec.t, rec.i, rec.x, None, np.interp(rec.t, sim.t, sim.u),
                                 np.interp(rec.t, sim.t, sim.x), None)
 
@@ -308,10 +306,6 @@ def validate(
     model_rig = rig.with_friction(friction)
     kstep = k_used = None
     if plant and rig.mechanics.kind != "cart":
-        if used == "closed" and rec.x_ref is None:
-            msg = ("the rig's pid controller needs the logged reference: map x_ref in the "
-                   "mapping file")
-            raise InputError(msg, source=rec.source)
         traj = _plant_trajectory(rec, model_rig, used, n_sub)
         k = max(1, int(round(kstep_s / rec.sample_time)))
         if k < rec.n_samples:
