@@ -111,7 +111,7 @@ def emps() -> list[dict[str, Any]]:
         model, extra = fricq_model(fit, rig, {"fs": 1000.0, "estimate_mass": True})
         fits.append({"M": extra["M"], **_friction_summary(model)})
         m_rig = replace(rig, mechanics=replace(rig.mechanics, M=extra["M"]))
-        rows.setdefault("fricq model (Karnopp, M estimated)", []).append(
+        rows.setdefault("fricq model (Karnopp; M estimated)", []).append(
             measures(held, m_rig, model))
         rows.setdefault("fricq regression (Fc, Fv; M estimated)", []).append(
             measures(held, m_rig, regression_model(model)))
@@ -225,7 +225,7 @@ def table(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         f, u = _unit(r["set"])
         lines.append(f"| {r['set']} | {r['model']} | {r['rmse'] * f:.3g} {u} | "
-                     f"{r['fit']:.2f} | {r['kstep'] * f:.3g} {u} |")
+                     f"{r['fit']:.3f} | {r['kstep'] * f:.3g} {u} |")
     return "\n".join(lines)
 
 
@@ -240,8 +240,10 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     rows = emps() + dfki() + bam()
     print(table(rows))
+    shown = set()
     for r in rows:
-        if r.get("fits"):
+        if r.get("fits") and r["set"] not in shown:
+            shown.add(r["set"])
             print(f"{r['set']}: fricq fits {json.dumps(r['fits'])}")
     print(f"({time.perf_counter() - t0:.0f} s)")
     if args.json:
