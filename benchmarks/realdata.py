@@ -118,6 +118,12 @@ def emps() -> list[dict[str, Any]]:
         for name, (M, fr) in published.items():
             p_rig = replace(rig, mechanics=replace(rig.mechanics, M=M))
             rows.setdefault(name, []).append(measures(held, p_rig, fr))
+    # the publishers fitted the whole record, held-out half included: fricq the same way
+    whole, extra = fricq_model(rec, rig, {"fs": 1000.0, "estimate_mass": True})
+    w_rig = replace(rig, mechanics=replace(rig.mechanics, M=extra["M"]))
+    for held in (a, b):
+        rows.setdefault("fricq regression fitted on the whole record (as published)",
+                        []).append(measures(held, w_rig, regression_model(whole)))
     return [{"set": "EMPS", "model": k, **mean_measures(v), "fits": fits if "fricq" in k
              else None} for k, v in rows.items()]
 

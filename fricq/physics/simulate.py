@@ -25,7 +25,7 @@ from fricq.errors import RigError
 from fricq.io.recording import Recording
 from fricq.physics import _kernels as _k
 from fricq.physics.friction import friction_model, friction_vector
-from fricq.rig import FrictionParams, Mechanics, Rig
+from fricq.rig import MAX_TICKS, FrictionParams, Mechanics, Rig
 
 __all__ = [
     "BatchResult",
@@ -200,7 +200,13 @@ def _ticks(rig: Rig, duration: float) -> int:
         msg = f"must be a positive number of seconds, got {duration!r}"
         raise RigError(msg,
                        key="duration")
-    return int(round(duration / rig.controller.sample_time))
+    n = duration / rig.controller.sample_time
+    if n > MAX_TICKS:
+        msg = (f"{duration:g} s at a sample time of {rig.controller.sample_time:g} s is "
+               f"{n:.3g} ticks, more than {MAX_TICKS}; shorten the run or raise "
+               "controller.sample_time")
+        raise RigError(msg, key="duration")
+    return int(round(n))
 
 
 def _open_command(rig: Rig, n_ticks: int, i_open: tuple[FloatArray, FloatArray] | None
