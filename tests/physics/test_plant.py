@@ -96,3 +96,37 @@ def test_cart_rigs_and_missing_drives_are_refused():
     pid = _rig({"kind": "axis"}, None, {"kind": "pid", "kp": 1.0})
     with pytest.raises(RigError, match="x_ref"):
         simulate_plant(pid, t)
+
+
+def test_identify_and_validate_a_voltage_driven_servo_under_its_p_loop():
+    """A BAM-like servo simulated with known friction: identification through the force
+    view recovers it, and the true model re-creates the run in its own loop."""
+    from fricq.identify import identify
+    from fricq.validate import validate
+
+    res = 2 * math.pi / 4096
+    rig = rig_from_dict({
+        "rig": {"kind": "rotary", "J": 0.0065, "mgl": 0.48},
+        "actuator": {"kind": "voltage", "input": "duty", "kt": 0.32, "R": 4.76,
+                     "supply": 7.4},
+        "sensors": {"x_resolution": res, "velocity_filter_hz": 0.0},
+        "controller": {"kind": "pid", "kp": 1.15, "sample_time": 1e-3, "current_limit": 1.0},
+        "friction": {"model": "coulomb", "Fc_pos": 0.05, "Fs_pos": 0.05, "Fc_neg": 0.04,
+                     "Fs_neg": 0.04, "Fv_pos": 0.012, "Fv_neg": 0.008}})
+    t = np.arange(0.0, 30.0, 0.005)
+    ref = 0.8 * np.sin(2 * np.pi * 0.3 * t) * np.sin(2 * np.pi * 0.07 * t + 0.3)
+    rec = simulate_plant(rig, t, x_ref=ref).to_recording()
+    rec = rec.select(np.arange(rec.n_samples) % 5 == 0)  # logged at 200 Hz
+    rep = identify(rec, rig, methods=("karnopp_ls",), fs_search=False,
+                   options={"karnopp_ls": {"n_boot": 0, "estimate_mass": True,
+                                           "gravity": True}})
+    p = rep.methods["karnopp_ls"].params
+    assert p["M"] == pytest.approx(0.0065, rel=0.03)  # the joint's inertia
+    assert abs(p["mgl"]) < 0.01 * 0.48  # the rig file's gravity was already removed
+    assert p["Fc_pos"] == pytest.approx(0.05, rel=0.05)
+    assert p["Fc_neg"] == pytest.approx(0.04, rel=0.05)
+    assert p["Fv_pos"] == pytest.approx(0.012, rel=0.15)
+    assert p["Fv_neg"] == pytest.approx(0.008, rel=0.15)
+    r = validate(rec, rig, rig.friction)
+    assert r.mode == "closed" and r.rmse_x < 2 * res
+    assert r.kstep_rmse_x < 2 * res
