@@ -33,6 +33,24 @@ def _simulate_plant(rig: Rig, drive: Path, map_path: Path | None, substeps: int,
     return ExitCode.OK
 
 
+def _simulate_open(rig: Rig, drive: Path | None, map_path: Path | None, substeps: int,
+                   seed: int, output: Path) -> int:
+    """A cart rig with ``controller.kind = "none"``: the --drive log's current replayed."""
+    if drive is None:
+        msg = "a rig without a controller (kind = \"none\") replays a logged current: give --drive"
+        raise click.UsageError(msg)
+    rec = read_log(drive, map_path)
+    result = simulate(rig, duration=rec.duration, mode="open", seed=seed, n_sub=substeps,
+                      i_open=(rec.t, rec.i))
+    out = result.to_recording(source=str(output))
+    write_csv(out, output)
+    write_json(result.truth() | {"drive": str(drive), "columns": list(out.signals())},
+               output.with_suffix(".json"))
+    click.echo(f"wrote {output} ({out.n_samples} rows, {out.duration:.1f} s) and "
+               f"{output.with_suffix('.json')}", err=True)
+    return ExitCode.OK
+
+
 @click.command("simulate")
 @rig_option
 @click.option("--duration", type=float, default=None,
@@ -70,6 +88,8 @@ def simulate_cmd(rig_path: Path | None, duration: float | None, drive: Path | No
             msg = f"a {rig.kind} rig is driven by a logged reference or command: give --drive"
             raise click.UsageError(msg)
         return _simulate_plant(rig, drive, map_path, substeps, output)
+    if rig.controller.kind == "none":
+        return _simulate_open(rig, drive, map_path, substeps, seed, output)
     if duration is None:
         msg = "give --duration [s]"
         raise click.UsageError(msg)
