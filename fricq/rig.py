@@ -84,7 +84,8 @@ class Mechanics:
     Attributes
     ----------
     kind : str
-        One of :data:`RIG_KINDS`; empty: ``cart`` when ``m > 0``, else ``axis``.
+        One of :data:`RIG_KINDS`. Anything but ``rotary`` becomes ``cart`` when ``m > 0``
+        and ``axis`` when ``m = 0`` (a rig file's explicit kind must agree).
     M : float
         Cart (axis) mass [kg]; unused on a rotary joint.
     m : float
@@ -119,8 +120,9 @@ class Mechanics:
     mgl: float = 0.0
 
     def __post_init__(self) -> None:
-        if not self.kind:
-            # frozen dataclass: the inferred kind is set once, here
+        if self.kind != "rotary":
+            # cart or axis follows the rod, so replace(mech, m=0) stays consistent (frozen
+            # dataclass: set here once); a file's explicit kind is checked in rig_from_dict
             object.__setattr__(self, "kind", "cart" if self.m > 0.0 else "axis")
 
     @property
@@ -461,7 +463,8 @@ def _check_friction(fr: FrictionParams) -> None:
 
 def _check_mechanics(mech: Mechanics, given: dict[str, Any]) -> None:
     """The physics each kind needs (issue 18: no division by a zero length later)."""
-    if mech.kind == "cart":
+    kind = given.get("kind", mech.kind)
+    if kind == "cart":
         if not mech.m > 0:
             msg = "a cart carries a rod: m must be > 0 (use kind = \"axis\" for none)"
             raise RigError(msg, key="rig.m")
@@ -469,7 +472,7 @@ def _check_mechanics(mech: Mechanics, given: dict[str, Any]) -> None:
             msg = f"the rod needs a length > 0, got {mech.L!r}"
             raise RigError(msg, key="rig.L")
     elif mech.m != 0:
-        msg = f"a {mech.kind} rig has no rod: m must be 0, got {mech.m!r}"
+        msg = f"a {kind} rig has no rod: m must be 0, got {mech.m!r}"
         raise RigError(msg, key="rig.m")
     if mech.kind == "rotary":
         if "M" in given:
