@@ -8,7 +8,7 @@ import click
 
 from fricq.cli._common import rig_option
 from fricq.errors import ExitCode, UsageError
-from fricq.rig import load_rig
+from fricq.rig import dump_rig, load_rig
 
 __all__ = ["register"]
 
@@ -37,12 +37,17 @@ def rig_group() -> None:
 @rig_group.command("show", short_help="Print the resolved rig as TOML, with its poles.")
 @rig_option
 def show(rig_path: Path | None) -> int:
-    """Print the resolved rig (defaults filled in) as TOML."""
+    """Print the rig's kind and the resolved rig (defaults filled in) as TOML."""
     from fricq.physics.cartpole import closed_loop_poles
     from fricq.report.text import format_rig
 
     rig = load_rig(rig_path)
-    click.echo(format_rig(rig, closed_loop_poles(rig.mechanics, rig.controller.K)), nl=False)
+    click.echo(f"# kind: {rig.kind}: {rig.describe()}")
+    if rig.controller.kind == "state_feedback":
+        click.echo(format_rig(rig, closed_loop_poles(rig.mechanics, rig.controller.K)),
+                   nl=False)
+    else:  # no u = -K X: the linearised poles say nothing about this rig
+        click.echo(f"# rig: {rig.source}\n{dump_rig(rig)}", nl=False)
     return ExitCode.OK
 
 
