@@ -274,13 +274,14 @@ def buffers_to_series(
         ``time_base``, ``notes`` and ``origins`` (signal to ``TOPIC:FIELD``).
     """
     for b in bufs.values():
-        if not b.log_ns:
+        if len(b.log_ns) == 0:
             msg = f"topic {b.topic} holds no messages"
             raise InputError(msg, source=source)
     base, notes = _choose_time(bufs, mapping.time, source)
     times = {}
     for topic, b in bufs.items():
-        times[topic] = _seconds(b.header_ns if base == "header" and b.header_ns else b.log_ns)
+        use_header = base == "header" and b.header_ns is not None and len(b.header_ns) > 0
+        times[topic] = _seconds(b.header_ns if use_header else b.log_ns)
         b.header_ns = b.log_ns = None  # type: ignore[assignment]  # free 8 bytes a message
     series: dict[str, Series] = {}
     for name, (topic, path) in wanted.items():

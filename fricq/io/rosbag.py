@@ -22,6 +22,18 @@ from typing import Any
 
 from fricq.errors import InputError
 from fricq.io._assemble import assemble_series
+from fricq.io._bulk import TopicDecoder
+from fricq.io._bulk_storage import (
+    BulkError,
+    Fallback,
+    TopicInfo,
+    db3_blocks,
+    db3_topics,
+    mcap_blocks,
+    mcap_topics,
+    ros1_blocks,
+    ros1_topics,
+)
 from fricq.io._topics import (
     TopicBuffer,
     buffers_to_series,
@@ -35,6 +47,8 @@ from fricq.io.recording import Recording
 
 __all__ = ["inventory", "is_ros2_mcap", "read", "sniff"]
 
+#: Decode fixed-layout topics in bulk (False: every message through rosbags, for comparison).
+BULK_DECODE = True
 _HINT = "run `fricq inspect LOG` to list topics and print a mapping to start from"
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -165,6 +179,137 @@ def _buffers(reader: Any, topics: dict[str, list[Any]]) -> dict[str, TopicBuffer
     return {t: TopicBuffer(t, types[t], paths) for t, paths in topics.items()}
 
 
+def _typestore(infos: list[TopicInfo], ros1: bool) -> Any:
+    """A typestore as rosbags' AnyReader builds it: the bag's definitions, else the defaults."""
+    from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
+
+    typs: dict[str, Any] = {}
+    defined = [i for i in infos if i.defkind]
+    if not defined:
+        return _default_typestore(ros1)
+    for info in defined:
+        if info.defkind == "msg":
+            typs.update(get_types_from_msg(info.msgdef, info.msgtype))
+        else:
+            sep = "=" * 80 + "\n"
+            if info.msgdef.startswith(f"{sep}IDL: "):
+                for part in info.msgdef.split(sep)[1:]:
+                    typs.update(get_types_from_idl(part.split("\n", 1)[1]))
+            else:
+                typs.update(get_types_from_idl(info.msgdef))
+    store = get_typestore(Stores.EMPTY)
+    store.register(typs)
+    return store
+
+
+def _bulk_sources(local: Path) -> tuple[str, list[Path]]:
+    """Storage kind (``ros1``, ``db3``, ``mcap``) and files of a bag, for the bulk reader."""
+    if local.suffix == ".bag":
+        return "ros1", [local]
+    files = _storage_files(local) if local.is_dir() else [local]
+    kinds = {p.suffix for p in files}
+    if kinds == {".db3"}:
+        return "db3", files
+    if kinds == {".mcap"}:
+        return "mcap", files
+    raise Fallback("no single storage kind in the folder")
+
+
+def _storage_topics(kind: str, files: list[Path]) -> tuple[dict[str, TopicInfo], list[Any]]:
+    infos: dict[str, TopicInfo] = {}
+    extra: list[Any] = []
+    for f in files:
+        if kind == "ros1":
+            from rosbags.typesys.msg import normalize_msgtype
+
+            got = {
+                t: TopicInfo(i.name, normalize_msgtype(i.msgtype), i.encoding, i.msgdef, i.defkind)
+                for t, i in ros1_topics(f).items()
+            }
+        elif kind == "db3":
+            got = db3_topics(f)
+        else:
+            got, summary = mcap_topics(f)
+            extra.append(summary)
+        for name, info in got.items():
+            infos.setdefault(name, info)
+    return infos, extra
+
+
+def _blocks(kind: str, files: list[Path], topics: set[str], extra: list[Any]) -> Iterator[Any]:
+    for k, f in enumerate(files):
+        if kind == "ros1":
+            yield from ros1_blocks(f, topics)
+        elif kind == "db3":
+            yield from db3_blocks(f, topics)
+        else:
+            yield from mcap_blocks(f, topics, extra[k])
+
+
+def bulk_decode(
+    local: Path, topics: dict[str, list[Any]], source: str
+) -> tuple[dict[str, TopicBuffer], dict[str, str], list[str]]:
+    """Decode the fixed-layout topics of a bag in bulk.
+
+    Parameters
+    ----------
+    local : Path
+        The bag (or its read-only copy).
+    topics : dict of str to list of FieldPath
+        Wanted fields per topic.
+    source : str
+        The user's path, for messages.
+
+    Returns
+    -------
+    buffers : dict of str to TopicBuffer
+        Filled buffers of the topics decoded in bulk.
+    reasons : dict of str to str
+        Why each other wanted topic needs the per-message path.
+    names : list of str
+        Every topic the storage declares.
+
+    Raises
+    ------
+    Fallback
+        The storage is not one the bulk reader handles; every topic goes per message.
+    InputError
+        The file is damaged (the message says where).
+    """
+    kind, files = _bulk_sources(local)
+    try:
+        infos, extra = _storage_topics(kind, files)
+        present = [t for t in topics if t in infos]
+        bad = [t for t in present if infos[t].encoding not in ("cdr", "ros1")]
+        store = _typestore(list(infos.values()), kind == "ros1")
+        decoders = {
+            t: TopicDecoder(t, infos[t].msgtype, list(topics[t]), infos[t].encoding == "cdr",
+                            store)
+            for t in present if t not in bad
+        }
+        for topic, block in _blocks(kind, files, set(decoders), extra):
+            decoders[topic].feed(block)
+    except BulkError as err:
+        raise InputError(str(err), source=source) from err
+    except OSError as err:
+        raise InputError(f"cannot read ({err.strerror or err})", source=source) from err
+    reasons = {t: f"serialisation {infos[t].encoding!r}" for t in bad}
+    out: dict[str, TopicBuffer] = {}
+    for topic, dec in decoders.items():
+        if dec.reason is not None:
+            reasons[topic] = dec.reason
+            continue
+        if dec.count == 0:
+            reasons[topic] = "no messages"
+            continue
+        log, stamp, values = dec.finish()
+        buf = TopicBuffer(topic, dec.msgtype, list(topics[topic]))
+        buf.log_ns, buf.header_ns, buf.values = log, stamp, values  # type: ignore[assignment]
+        buf._checked = True
+        out[topic] = buf
+    return out, reasons, list(infos)
+
+
 def read(path: Path, mapping: Mapping | None) -> Recording:
     """Read a ROS 1 or ROS 2 bag into a canonical recording.
 
@@ -192,30 +337,58 @@ def read(path: Path, mapping: Mapping | None) -> Recording:
     topics = group_by_topic(wanted)
     notes: list[str] = []
     with _readonly_copy(path) as local:
+        try:
+            if not BULK_DECODE:
+                raise Fallback("bulk decoding switched off")
+            bulk, reasons, names = bulk_decode(local, topics, source)
+        except Fallback as why:
+            bulk, reasons, names = {}, {t: str(why) for t in topics}, []
+        if bulk and len(bulk) == len(topics):
+            missing_topics(wanted, names, source)
+            return _finish(path, bulk, wanted, mapping, notes, source, decode="bulk")
+        rest = {t: p for t, p in topics.items() if t not in bulk}
         with _open([local], source) as reader:
             if reader.message_count == 0:
                 msg = "the bag holds 0 messages"
                 raise InputError(msg, source=source)
             missing_topics(wanted, [c.topic for c in reader.connections], source)
-            bufs = _buffers(reader, topics)
+            bufs = _buffers(reader, rest)
             got = _fill(reader, bufs, source)
-            promised = _promised(reader, set(topics))
+            promised = _promised(reader, set(rest))
         files = _storage_files(local)
         if got < promised and files:
             with _open(files, source) as reader:
-                bufs = _buffers(reader, topics)
+                bufs = _buffers(reader, rest)
                 got = _fill(reader, bufs, source)
             notes.append(
                 f"folder read gave fewer messages than metadata.yaml promises ({promised});"
                 f" read {got} from the storage file(s) instead"
             )
-    if got == 0:
+    if got == 0 and not bulk:
         msg = f"no messages on {', '.join(topics)} (the bag holds none)"
         raise InputError(msg, source=source)
+    for topic, why in reasons.items():
+        if topic in rest:
+            notes.append(f"{topic} read message by message: {why}")
+    bufs = {t: bulk.get(t) or bufs[t] for t in topics}
+    return _finish(path, bufs, wanted, mapping, notes, source, decode="mixed" if bulk else "message")
+
+
+def _finish(
+    path: Path,
+    bufs: dict[str, TopicBuffer],
+    wanted: dict[str, Any],
+    mapping: Mapping,
+    notes: list[str],
+    source: str,
+    *,
+    decode: str,
+) -> Recording:
     series, meta = buffers_to_series(bufs, wanted, mapping, source=source)
     meta["notes"] = notes + meta["notes"]
     meta["format"] = "rosbag"
     meta["ros_version"] = 1 if path.suffix == ".bag" else 2
+    meta["decode"] = decode
     return assemble_series(series, mapping, source=source, meta=meta)
 
 

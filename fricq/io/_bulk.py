@@ -1,0 +1,260 @@
+"""Bulk decoding of fixed-layout ROS messages: every wanted field gathered with NumPy.
+
+The per-message path deserialises each message into Python objects (some 10 µs a message).
+Most topics a rig records have a constant serialised layout (Float64, JointState with a
+fixed joint count, Vector3, Imu, ...): the same length and the same string and sequence sizes
+in every message, so every field sits at the same byte offset. Here the storage readers
+(:mod:`fricq.io._bulk_storage`) hand over raw payloads in blocks (one buffer plus the start,
+length and log time of each payload); :class:`TopicDecoder` lays out the first payload once
+(:func:`fricq.io._cdr_layout.find_layout`), checks that first message against the rosbags
+deserialiser, checks every other message's length, encapsulation header and length prefixes
+in one vectorised comparison, and gathers the wanted fields and the header stamp with small
+compiled kernels. A topic whose layout varies is handed back to the per-message path with
+the reason (``fricq inspect`` prints it).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from fricq.io._cdr_layout import Layout, LayoutError, find_layout
+from fricq.io.mapping import FieldPath, format_field_path
+
+__all__ = ["Block", "TopicDecoder", "gather"]
+
+IntArray = np.ndarray
+ByteArray = np.ndarray
+
+
+@dataclass(slots=True)
+class Block:
+    """Raw payloads of one topic in one buffer.
+
+    Attributes
+    ----------
+    buf : ndarray of uint8
+        A decompressed chunk, a memory-mapped file, ...
+    offs, lens : ndarray of int64
+        Start [bytes into `buf`] and length [bytes] of each payload.
+    log_ns : ndarray of int64
+        Log (receive) time of each payload [ns].
+    """
+
+    buf: ByteArray
+    offs: IntArray
+    lens: IntArray
+    log_ns: IntArray
+
+
+@functools.cache
+def _kernels() -> tuple[Any, Any]:
+    """Compile (or load from the cache) the gather kernels; numba is imported here only."""
+    from numba import njit
+
+    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
+    def gather_bytes(buf: Any, offs: Any, off: int, size: int) -> Any:  # pragma: no cover
+        n = offs.size
+        out = np.empty((n, size), dtype=np.uint8)
+        for k in range(n):
+            p = offs[k] + off
+            for j in range(size):
+                out[k, j] = buf[p + j]
+        return out
+
+    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
+    def equal_bytes(buf: Any, offs: Any, off: int, ref: Any) -> int:  # pragma: no cover
+        """Index of the first payload whose bytes at `off` differ from `ref`, or -1."""
+        size = ref.size
+        for k in range(offs.size):
+            p = offs[k] + off
+            for j in range(size):
+                if buf[p + j] != ref[j]:
+                    return k
+        return -1
+
+    return gather_bytes, equal_bytes
+
+
+def gather(buf: ByteArray, offs: IntArray, off: int, dtype: str) -> np.ndarray:
+    """Read one `dtype` value at ``offs + off`` of `buf` for every payload (a copy)."""
+    gather_bytes, _ = _kernels()
+    dt = np.dtype(dtype)
+    raw = gather_bytes(buf, offs, off, dt.itemsize)
+    return raw.view(dt).reshape(offs.size)
+
+
+def _first_mismatch(buf: ByteArray, offs: IntArray, off: int, ref: bytes) -> int:
+    _, equal_bytes = _kernels()
+    return int(equal_bytes(buf, offs, off, np.frombuffer(ref, dtype=np.uint8)))
+
+
+def _as_float(v: Any) -> float:
+    return float(v)
+
+
+@dataclass(slots=True)
+class TopicDecoder:
+    """Gather the wanted fields of one topic from raw blocks, or say why it cannot.
+
+    Attributes
+    ----------
+    topic, msgtype : str
+        Topic and ``pkg/msg/Type``.
+    paths : list of FieldPath
+        Wanted numeric fields.
+    cdr : bool
+        CDR (ROS 2) payloads, else ROS 1.
+    typestore : rosbags Typestore
+        Knows `msgtype`; also deserialises the first payload for the cross-check.
+    reason : str or None
+        Why this topic needs the per-message path (None while the bulk path holds).
+    layout : Layout or None
+        Found on the first payload.
+    count : int
+        Payloads gathered so far.
+    """
+
+    topic: str
+    msgtype: str
+    paths: list[FieldPath]
+    cdr: bool
+    typestore: Any
+    reason: str | None = None
+    layout: Layout | None = None
+    count: int = 0
+    _log: list[IntArray] = field(default_factory=list)
+    _stamp: list[IntArray] = field(default_factory=list)
+    _values: list[list[np.ndarray]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self._values = [[] for _ in self.paths]
+
+    def _fail(self, reason: str) -> None:
+        self.reason = reason
+        self._log, self._stamp, self._values = [], [], [[] for _ in self.paths]
+
+    def _deserialize(self, raw: bytes) -> Any:
+        store = self.typestore
+        if self.cdr:
+            return store.deserialize_cdr(raw, self.msgtype)
+        return store.deserialize_ros1(raw, self.msgtype)
+
+    def _start(self, raw: bytes) -> None:
+        """Lay out the first payload and check the offsets against the deserialiser."""
+        from fricq.io._topics import make_getter
+
+        try:
+            layout = find_layout(self.typestore, self.msgtype, raw, self.paths, cdr=self.cdr)
+        except LayoutError as err:
+            self._fail(f"no fixed layout ({err})")
+            return
+        except (KeyError, IndexError, TypeError) as err:
+            self._fail(f"no fixed layout ({type(err).__name__}: {err})")
+            return
+        try:
+            msg = self._deserialize(raw)
+        except Exception as err:  # noqa: BLE001 - the per-message path reports it properly
+            self._fail(f"first message does not deserialise ({type(err).__name__})")
+            return
+        one = np.frombuffer(raw, dtype=np.uint8)
+        at = np.zeros(1, dtype=np.int64)
+        for path, (off, dtype) in layout.fields.items():
+            got = gather(one, at, off, dtype).astype(np.float64)[0]
+            try:
+                want = _as_float(make_getter(path, items=False)(msg))
+            except (AttributeError, KeyError, IndexError, TypeError, ValueError):
+                self._fail(f"field {format_field_path(path)} not readable")
+                return
+            if np.float64(want).tobytes() != np.float64(got).tobytes():
+                self._fail(f"offset of {format_field_path(path)} disagrees with rosbags")
+                return
+        if layout.stamp is not None:
+            ns = self._stamps(one, at, layout)[0]
+            s = msg.header.stamp
+            if int(ns) != s.sec * 1_000_000_000 + s.nanosec:
+                self._fail("offset of header.stamp disagrees with rosbags")
+                return
+        self.layout = layout
+
+    @staticmethod
+    def _stamps(buf: ByteArray, offs: IntArray, layout: Layout) -> IntArray:
+        assert layout.stamp is not None
+        (o_s, d_s), (o_n, d_n) = layout.stamp
+        sec = gather(buf, offs, o_s, d_s).astype(np.int64)
+        sec *= 1_000_000_000
+        sec += gather(buf, offs, o_n, d_n).astype(np.int64)
+        return sec
+
+    def _check(self, block: Block) -> str | None:
+        """Why `block` does not share the layout, or None."""
+        layout = self.layout
+        assert layout is not None
+        bad = np.flatnonzero(block.lens != layout.size)
+        if bad.size:
+            k = int(bad[0])
+            return (
+                f"payload size varies (message {self.count + k + 1}: {int(block.lens[k])}"
+                f" bytes, first: {layout.size})"
+            )
+        if layout.head:
+            k = _first_mismatch(block.buf, block.offs, 0, layout.head)
+            if k >= 0:
+                return f"CDR header varies (message {self.count + k + 1})"
+        end = "<" if (not self.cdr or layout.head[1:2] == b"\x01") else ">"
+        for off, value in layout.prefixes:
+            k = _first_mismatch(block.buf, block.offs, off, np.array(value, end + "u4").tobytes())
+            if k >= 0:
+                return f"string or sequence sizes vary (message {self.count + k + 1})"
+        return None
+
+    def feed(self, block: Block) -> None:
+        """Gather the wanted fields of every payload of `block`."""
+        if self.reason is not None or block.offs.size == 0:
+            return
+        if self.layout is None:
+            o, n = int(block.offs[0]), int(block.lens[0])
+            self._start(bytes(block.buf[o : o + n]))
+            if self.layout is None:
+                return
+        problem = self._check(block)
+        if problem is not None:
+            self._fail(problem)
+            return
+        layout = self.layout
+        self._log.append(np.asarray(block.log_ns, dtype=np.int64))
+        if layout.stamp is not None:
+            self._stamp.append(self._stamps(block.buf, block.offs, layout))
+        for k, path in enumerate(self.paths):
+            off, dtype = layout.fields[path]
+            self._values[k].append(gather(block.buf, block.offs, off, dtype).astype(np.float64))
+        self.count += block.offs.size
+
+    def finish(self) -> tuple[IntArray, IntArray | None, list[np.ndarray]]:
+        """Return log times [ns], header stamps [ns] or None, and one float64 array a path.
+
+        Messages come out in log-time order, ties in storage order (a stable sort), as the
+        rosbags readers yield them.
+        """
+        assert self.reason is None
+        log = _cat(self._log, np.int64)
+        stamp = _cat(self._stamp, np.int64) if self.layout and self.layout.stamp else None
+        values = [_cat(v, np.float64) for v in self._values]
+        self._log, self._stamp, self._values = [], [], []
+        if log.size > 1 and np.any(log[1:] < log[:-1]):
+            order = np.argsort(log, kind="stable")
+            log = log[order]
+            stamp = stamp[order] if stamp is not None else None
+            values = [v[order] for v in values]
+        return log, stamp, values
+
+
+def _cat(parts: list[np.ndarray], dtype: Any) -> np.ndarray:
+    if not parts:
+        return np.empty(0, dtype=dtype)
+    if len(parts) == 1:
+        return parts[0]
+    return np.concatenate(parts)

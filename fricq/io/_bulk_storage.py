@@ -1,0 +1,751 @@
+"""Raw payloads of ROS 2 SQLite bags, MCAP files and ROS 1 bags, in blocks, without rosbags.
+
+Each reader yields ``(topic, Block)`` in storage order and checks every length and count it
+reads against the file size before it allocates anything, so a damaged file ends in a
+:class:`BulkError` naming the place (page, chunk, record, byte offset) instead of a
+``MemoryError`` or a wrong read. Formats:
+
+* SQLite (``.db3``): the ``messages`` table B-tree is walked page by page (the file format of
+  https://www.sqlite.org/fileformat2.html): interior pages in Python, leaf pages in batches
+  with a compiled kernel; cells with overflow pages, WAL-mode files or another table shape
+  go through the ``sqlite3`` module instead (slower, same payloads).
+* MCAP: chunk records (none, zstd or lz4 compressed) are walked with a compiled kernel; files
+  without a summary are scanned from the start.
+* ROS 1 (``#ROSBAG V2.0``): connection and chunk-info records from the index section, then
+  each chunk decompressed (none, bz2, lz4) and its messages found from the chunk's index
+  data records, as rosbags does.
+"""
+
+from __future__ import annotations
+
+import bz2
+import functools
+import os
+import sqlite3
+import struct
+import urllib.parse
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fricq.io._bulk import Block
+
+__all__ = [
+    "BulkError",
+    "Fallback",
+    "TopicInfo",
+    "db3_blocks",
+    "db3_topics",
+    "mcap_blocks",
+    "mcap_topics",
+    "ros1_blocks",
+    "ros1_topics",
+]
+
+_LEAF_BATCH = 4096  # leaf pages per kernel call (16 MiB of 4 KiB pages)
+#: Largest chunk fricq decompresses [bytes]; larger claims are damage, not data.
+MAX_CHUNK = 1 << 31
+
+
+class BulkError(ValueError):
+    """The file is damaged at a known place; the message says where."""
+
+
+class Fallback(Exception):  # noqa: N818 - a signal, not an error
+    """The bulk reader does not handle this file; use the per-message path (reason inside)."""
+
+
+@dataclass(frozen=True, slots=True)
+class TopicInfo:
+    """A topic as a storage file declares it.
+
+    Attributes
+    ----------
+    name, msgtype : str
+        Topic and message type (``pkg/msg/Type``).
+    encoding : str
+        ``cdr`` or ``ros1``.
+    msgdef : str
+        Message definition text (``ros2msg``/``ros1msg``), or ``""``.
+    defkind : str
+        ``msg``, ``idl`` or ``""`` (none).
+    """
+
+    name: str
+    msgtype: str
+    encoding: str
+    msgdef: str = ""
+    defkind: str = ""
+
+
+# ---------------------------------------------------------------- compiled kernels
+
+
+@functools.cache
+def _kernels() -> tuple[Any, Any, Any]:
+    from numba import njit
+
+    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
+    def varint(buf: Any, p: int) -> tuple[int, int]:  # pragma: no cover
+        v = 0
+        for i in range(8):
+            b = buf[p + i]
+            v = (v << 7) | (b & 0x7F)
+            if b < 0x80:
+                return v, p + i + 1
+        return (v << 8) | buf[p + 8], p + 9
+
+    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
+    def intsize(t: int) -> int:  # pragma: no cover
+        if t <= 4:
+            return t
+        if t == 5:
+            return 6
+        if t == 6 or t == 7:
+            return 8
+        if t == 8 or t == 9:
+            return 0
+        if t >= 12:
+            return (t - 12) // 2 if t % 2 == 0 else (t - 13) // 2
+        return -1
+
+    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
+    def readint(buf: Any, p: int, t: int) -> int:  # pragma: no cover
+        if t == 8:
+            return 0
+        if t == 9:
+            return 1
+        n = intsize(t)
+        v = np.int64(buf[p])
+        if v >= 128:
+            v -= 256
+        for i in range(1, n):
+            v = (v << 8) | buf[p + i]
+        return v
+
+    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
+    def sqlite_leaves(buf: Any, npages: int, page_size: int, usable: int, want: Any) -> Any:
+        """Cells (topic, timestamp, blob start, blob length) of the wanted topics.
+
+        Status: 0 ok, 1 a cell this kernel does not read (overflow, other shape), 2 damage;
+        the last value is the page index where it stopped.
+        """  # pragma: no cover
+        total = 0
+        for k in range(npages):
+            h = k * page_size
+            total += (buf[h + 3] << 8) | buf[h + 4]
+        topic = np.empty(total, np.int64)
+        ts = np.empty(total, np.int64)
+        off = np.empty(total, np.int64)
+        ln = np.empty(total, np.int64)
+        n = 0
+        limit = usable - 35
+        for k in range(npages):
+            h = k * page_size
+            end = h + page_size
+            if buf[h] != 0x0D:
+                return topic[:n], ts[:n], off[:n], ln[:n], 2, k
+            ncell = (buf[h + 3] << 8) | buf[h + 4]
+            if 8 + 2 * ncell > page_size:
+                return topic[:n], ts[:n], off[:n], ln[:n], 2, k
+            for i in range(ncell):
+                ptr = h + ((buf[h + 8 + 2 * i] << 8) | buf[h + 9 + 2 * i])
+                if ptr < h + 8 or ptr >= end:
+                    return topic[:n], ts[:n], off[:n], ln[:n], 2, k
+                # The caller pads the buffer, so varints read near a page end stay inside.
+                plen, p = varint(buf, ptr)
+                _, p = varint(buf, p)
+                if plen > limit:
+                    return topic[:n], ts[:n], off[:n], ln[:n], 1, k
+                if plen < 0 or p + plen > end:
+                    return topic[:n], ts[:n], off[:n], ln[:n], 2, k
+                hsize, q = varint(buf, p)
+                if hsize > plen or hsize < 5:
+                    return topic[:n], ts[:n], off[:n], ln[:n], 1, k
+                t0, q = varint(buf, q)
+                t1, q = varint(buf, q)
+                t2, q = varint(buf, q)
+                t3, q = varint(buf, q)
+                ints_ok = (t0 <= 6 or t0 in (8, 9)) and (t1 <= 6 or t1 in (8, 9)) and (
+                    t2 <= 6 or t2 in (8, 9)
+                )
+                if q != p + hsize or not ints_ok or t3 < 12 or t3 % 2 == 1:
+                    return topic[:n], ts[:n], off[:n], ln[:n], 1, k
+                pos = p + hsize + intsize(t0)
+                tid = readint(buf, pos, t1)
+                pos += intsize(t1)
+                stamp = readint(buf, pos, t2)
+                pos += intsize(t2)
+                blen = (t3 - 12) // 2
+                if pos + blen > p + plen:
+                    return topic[:n], ts[:n], off[:n], ln[:n], 2, k
+                if 0 <= tid < want.size and want[tid]:
+                    topic[n] = tid
+                    ts[n] = stamp
+                    off[n] = pos
+                    ln[n] = blen
+                    n += 1
+        return topic[:n], ts[:n], off[:n], ln[:n], 0, npages
+
+    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
+    def mcap_records(buf: Any, start: int, stop: int, want: Any) -> Any:
+        """Message records (channel, log time, data start, data length) of wanted channels.
+
+        Also the offsets of chunk records (opcode 6) met on the way. Status 0 ok, 2 a record
+        length running past `stop` (the offset where it happened is returned).
+        """  # pragma: no cover
+        cap = max(16, (stop - start) // 31 + 1)
+        chan = np.empty(cap, np.int64)
+        ts = np.empty(cap, np.int64)
+        off = np.empty(cap, np.int64)
+        ln = np.empty(cap, np.int64)
+        chunks = np.empty(max(16, (stop - start) // 50 + 1), np.int64)
+        n = 0
+        nc = 0
+        p = start
+        while p < stop:
+            if p + 9 > stop:
+                return chan[:n], ts[:n], off[:n], ln[:n], chunks[:nc], 2, p
+            op = buf[p]
+            size = np.int64(0)
+            for i in range(8):
+                size |= np.int64(buf[p + 1 + i]) << (8 * i)
+            if size < 0 or size > stop - p - 9:
+                return chan[:n], ts[:n], off[:n], ln[:n], chunks[:nc], 2, p
+            if op == 0x05:
+                if size < 22:
+                    return chan[:n], ts[:n], off[:n], ln[:n], chunks[:nc], 2, p
+                c = np.int64(buf[p + 9]) | (np.int64(buf[p + 10]) << 8)
+                if c < want.size and want[c]:
+                    t = np.int64(0)
+                    for i in range(8):
+                        t |= np.int64(buf[p + 15 + i]) << (8 * i)
+                    chan[n] = c
+                    ts[n] = t
+                    off[n] = p + 31
+                    ln[n] = size - 22
+                    n += 1
+            elif op == 0x06:
+                chunks[nc] = p
+                nc += 1
+            p += 9 + size
+        return chan[:n], ts[:n], off[:n], ln[:n], chunks[:nc], 0, p
+
+    return sqlite_leaves, mcap_records, varint
+
+
+def _u8(raw: bytes | memoryview) -> np.ndarray:
+    return np.frombuffer(raw, dtype=np.uint8)
+
+
+def _split(
+    names: dict[int, str], chan: np.ndarray, ts: np.ndarray, off: np.ndarray, ln: np.ndarray,
+    buf: np.ndarray,
+) -> Iterator[tuple[str, Block]]:
+    """One block per topic out of the records of one buffer (storage order kept)."""
+    for cid in np.unique(chan).tolist():
+        sel = chan == cid
+        yield names[int(cid)], Block(buf, off[sel], ln[sel], ts[sel])
+
+
+# ---------------------------------------------------------------- SQLite (ROS 2 .db3)
+
+
+def _sqlite_uri(path: Path, *, immutable: bool) -> str:
+    """A ``file:`` URI for `path` with ``#``, ``?`` and ``%`` escaped (opened as a path)."""
+    query = "?immutable=1" if immutable else "?mode=ro"
+    return "file:" + urllib.parse.quote(str(path.resolve())) + query
+
+
+def _connect(path: Path, *, immutable: bool = True) -> sqlite3.Connection:
+    try:
+        return sqlite3.connect(_sqlite_uri(path, immutable=immutable), uri=True)
+    except sqlite3.Error as err:
+        msg = f"cannot open as SQLite ({err})"
+        raise BulkError(msg) from err
+
+
+def db3_topics(path: Path) -> dict[str, TopicInfo]:
+    """Topics of one ``.db3`` file with type, serialisation and definition."""
+    con = _connect(path)
+    try:
+        rows = con.execute("SELECT name, type, serialization_format FROM topics").fetchall()
+        defs: dict[str, tuple[str, str]] = {}
+        try:
+            for typ, enc, text in con.execute(
+                "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions"
+            ):
+                defs[typ] = (text, "idl" if "idl" in enc else "msg") if text else ("", "")
+        except sqlite3.Error:
+            pass  # schemas before version 4 have no definitions table
+    except sqlite3.Error as err:
+        msg = f"not a ROS 2 bag database ({err})"
+        raise BulkError(msg) from err
+    finally:
+        con.close()
+    return {
+        name: TopicInfo(name, typ, fmt, *defs.get(typ, ("", ""))) for name, typ, fmt in rows
+    }
+
+
+def _btree_leaves(fh: Any, root: int, page_size: int, npages: int) -> list[int]:
+    """Leaf page numbers of the table rooted at `root`, in rowid order."""
+    leaves: list[int] = []
+    stack = [root]
+    seen = 0
+    while stack:
+        page = stack.pop()
+        seen += 1
+        if not 1 <= page <= npages or seen > npages:
+            msg = f"SQLite b-tree damaged at page {page}"
+            raise BulkError(msg)
+        raw = os.pread(fh, page_size, (page - 1) * page_size)
+        h = 100 if page == 1 else 0
+        kind = raw[h]
+        if kind == 0x0D:
+            leaves.append(page)
+            continue
+        if kind != 0x05:
+            msg = f"SQLite b-tree damaged at page {page} (page type {kind})"
+            raise BulkError(msg)
+        (ncell,) = struct.unpack_from(">H", raw, h + 3)
+        (right,) = struct.unpack_from(">I", raw, h + 8)
+        if h + 12 + 2 * ncell > page_size:
+            msg = f"SQLite b-tree damaged at page {page} ({ncell} cells)"
+            raise BulkError(msg)
+        ptrs = struct.unpack_from(f">{ncell}H", raw, h + 12)
+        children = []
+        for p in ptrs:
+            if p + 4 > page_size:
+                msg = f"SQLite b-tree damaged at page {page} (cell at {p})"
+                raise BulkError(msg)
+            children.append(struct.unpack_from(">I", raw, p)[0])
+        children.append(right)
+        stack.extend(reversed(children))  # pop() takes them left to right
+    return leaves
+
+
+def _db3_shape(con: sqlite3.Connection) -> int | None:
+    """Root page of ``messages`` when it has the standard four columns, else None."""
+    cols = [(r[1], r[2].upper(), r[5]) for r in con.execute("PRAGMA table_info(messages)")]
+    if cols[:4] != [
+        ("id", "INTEGER", 1),
+        ("topic_id", "INTEGER", 0),
+        ("timestamp", "INTEGER", 0),
+        ("data", "BLOB", 0),
+    ] or len(cols) != 4:
+        return None
+    row = con.execute(
+        "SELECT rootpage FROM sqlite_master WHERE type='table' AND name='messages'"
+    ).fetchone()
+    return int(row[0]) if row else None
+
+
+def _is_wal(path: Path) -> bool:
+    with path.open("rb") as fh:
+        head = fh.read(20)
+    return head[18:20] == b"\x02\x02" or path.with_name(path.name + "-wal").exists()
+
+
+def db3_blocks(path: Path, topics: set[str]) -> Iterator[tuple[str, Block]]:
+    """Raw payloads of `topics` in one ``.db3`` file, in rowid order, in blocks."""
+    wal = _is_wal(path)
+    con = _connect(path, immutable=not wal)
+    try:
+        ids = {
+            int(i): n for i, n in con.execute("SELECT id, name FROM topics") if n in topics
+        }
+        root = None if wal else _db3_shape(con)
+        page_size = int(con.execute("PRAGMA page_size").fetchone()[0])
+    except sqlite3.Error as err:
+        con.close()
+        msg = f"not a ROS 2 bag database ({err})"
+        raise BulkError(msg) from err
+    if not ids:
+        con.close()
+        return
+    if root is None:
+        try:
+            yield from _db3_rows(con, ids)
+        finally:
+            con.close()
+        return
+    con.close()
+    size = path.stat().st_size
+    with path.open("rb") as f:
+        head = f.read(100)
+        reserved = head[20]
+        fd = f.fileno()
+        leaves = _btree_leaves(fd, root, page_size, size // page_size)
+        want = np.zeros(max(ids) + 1, dtype=np.bool_)
+        want[list(ids)] = True
+        sqlite_leaves = _kernels()[0]
+        for k in range(0, len(leaves), _LEAF_BATCH):
+            batch = leaves[k : k + _LEAF_BATCH]
+            buf = bytearray(len(batch) * page_size + 64)
+            view = memoryview(buf)
+            j = 0
+            while j < len(batch):  # read runs of consecutive pages with one call
+                r = j
+                while r + 1 < len(batch) and batch[r + 1] == batch[r] + 1:
+                    r += 1
+                want_len = (r - j + 1) * page_size
+                got = os.preadv(fd, [view[j * page_size : (r + 1) * page_size]],
+                                (batch[j] - 1) * page_size)
+                if got != want_len:
+                    msg = f"SQLite file truncated at page {batch[j]}"
+                    raise BulkError(msg)
+                j = r + 1
+            arr = np.frombuffer(buf, dtype=np.uint8)
+            tid, ts, off, ln, status, where = sqlite_leaves(
+                arr, len(batch), page_size, page_size - reserved, want
+            )
+            if status == 1:
+                raise Fallback("SQLite cells with overflow pages or another table shape")
+            if status == 2:
+                msg = f"SQLite page {batch[int(where)]} damaged"
+                raise BulkError(msg)
+            yield from _split(ids, tid, ts, off, ln, arr)
+
+
+def _db3_rows(con: sqlite3.Connection, ids: dict[int, str]) -> Iterator[tuple[str, Block]]:
+    """The ``sqlite3`` module's rows in blocks (WAL files, overflow cells, other shapes)."""
+    marks = ",".join("?" * len(ids))
+    cur = con.execute(
+        f"SELECT topic_id, timestamp, data FROM messages WHERE topic_id IN ({marks})"
+        " ORDER BY id",
+        tuple(ids),
+    )
+    while rows := cur.fetchmany(65536):
+        tid_t, ts_t, data = zip(*rows, strict=True)
+        lens = np.fromiter(map(len, data), dtype=np.int64, count=len(data))
+        offs = np.zeros(lens.size, dtype=np.int64)
+        np.cumsum(lens[:-1], out=offs[1:])
+        yield from _split(
+            ids, np.array(tid_t, dtype=np.int64), np.array(ts_t, dtype=np.int64), offs, lens,
+            _u8(b"".join(data)),
+        )
+
+
+# ---------------------------------------------------------------- MCAP
+
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+def _summary(path: Path) -> Any:
+    from mcap.reader import make_reader
+
+    with path.open("rb") as fh:
+        try:
+            return make_reader(fh).get_summary()
+        except Exception as err:  # noqa: BLE001 - any summary failure: scan the file instead
+            raise Fallback(f"MCAP summary unreadable ({type(err).__name__})") from err
+
+
+def mcap_topics(path: Path) -> tuple[dict[str, TopicInfo], Any]:
+    """Topics of an MCAP file (from its summary) and the summary itself.
+
+    Raises
+    ------
+    Fallback
+        No summary (the per-message path scans the file).
+    """
+    summary = _summary(path)
+    if summary is None:
+        raise Fallback("MCAP without a summary section")
+    out: dict[str, TopicInfo] = {}
+    for ch in summary.channels.values():
+        schema = summary.schemas.get(ch.schema_id)
+        name = schema.name if schema else ""
+        enc = schema.encoding if schema else ""
+        text = schema.data.decode("utf-8", "replace") if schema else ""
+        kind = "idl" if enc == "ros2idl" else "msg" if enc in ("ros2msg", "ros1msg") else ""
+        if ch.topic not in out:
+            out[ch.topic] = TopicInfo(ch.topic, name, ch.message_encoding, text, kind)
+    return out, summary
+
+
+def _decompress(kind: str, data: bytes, size: int, where: str) -> bytes:
+    try:
+        if kind == "":
+            return data
+        if kind == "zstd":
+            import zstandard
+
+            out = zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
+        elif kind == "lz4":
+            import lz4.frame
+
+            out = lz4.frame.decompress(data)
+        elif kind == "bz2":
+            out = bz2.decompress(data)
+        else:
+            msg = f"{where}: unsupported compression {kind!r}"
+            raise BulkError(msg)
+    except BulkError:
+        raise
+    except Exception as err:  # noqa: BLE001 - zstd/lz4/bz2 raise unrelated types
+        detail = " ".join(str(err).split()) or type(err).__name__
+        msg = f"{where}: cannot decompress {kind} data ({detail})"
+        raise BulkError(msg) from err
+    if len(out) != size:
+        msg = f"{where}: decompressed to {len(out)} bytes, the header says {size}"
+        raise BulkError(msg)
+    return out
+
+
+def _check_crc(data: bytes, crc: int, where: str) -> None:
+    if crc and zlib.crc32(data) != crc:
+        msg = f"{where}: checksum mismatch (damaged data)"
+        raise BulkError(msg)
+
+
+def _read_at(fh: Any, offset: int, n: int, file_size: int, where: str) -> bytes:
+    if offset < 0 or n < 0 or offset + n > file_size:
+        msg = f"{where}: {n} bytes at byte {offset} run past the end of the file ({file_size})"
+        raise BulkError(msg)
+    fh.seek(offset)
+    return bytes(fh.read(n))
+
+
+def _mcap_chunk(fh: Any, at: int, file_size: int) -> np.ndarray:
+    """Decompressed records of the chunk record at byte `at`, lengths checked first."""
+    where = f"chunk at byte {at}"
+    head = _read_at(fh, at, 9 + 28 + 4, file_size, where)
+    if head[0] != 0x06:
+        msg = f"{where}: not a chunk record (opcode {head[0]})"
+        raise BulkError(msg)
+    (length,) = struct.unpack_from("<Q", head, 1)
+    _, _, usize, crc, clen = struct.unpack_from("<QQQII", head, 9)
+    if length > file_size - at - 9 or clen > length:
+        msg = f"{where}: record length {length} runs past the end of the file"
+        raise BulkError(msg)
+    comp = _read_at(fh, at + 41, clen, file_size, where).decode("utf-8", "replace")
+    (rlen,) = struct.unpack("<Q", _read_at(fh, at + 41 + clen, 8, file_size, where))
+    if rlen > length or usize > MAX_CHUNK or (comp == "" and usize != rlen):
+        msg = f"{where}: sizes in its header do not fit the file ({usize}, {rlen})"
+        raise BulkError(msg)
+    data = _read_at(fh, at + 49 + clen, rlen, file_size, where)
+    out = _decompress(comp, data, usize, where)
+    _check_crc(out, crc, where)
+    return _u8(out)
+
+
+def mcap_blocks(
+    path: Path, topics: set[str], summary: Any
+) -> Iterator[tuple[str, Block]]:
+    """Raw payloads of `topics` in an MCAP file with a summary, chunk by chunk.
+
+    Chunks go in file order; unchunked message records (and chunks the summary does not
+    index) are found by scanning the data section when the summary has no chunk index.
+    """
+    ids = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
+    if not ids:
+        return
+    want = np.zeros(max(ids) + 1, dtype=np.bool_)
+    want[list(ids)] = True
+    mcap_records = _kernels()[1]
+    size = path.stat().st_size
+    with path.open("rb") as fh:
+        if summary.chunk_indexes:
+            starts = sorted(ci.chunk_start_offset for ci in summary.chunk_indexes)
+        else:
+            # No chunk index: scan the whole data section (top-level messages and chunks).
+            if size > MAX_CHUNK:
+                raise Fallback("unindexed MCAP larger than 2 GiB")
+            top = _u8(_read_at(fh, 0, size, size, "file"))
+            chan, ts, off, ln, starts_a, status, where = mcap_records(
+                top, len(_MCAP_MAGIC), _data_end(top), want
+            )
+            if status:
+                msg = f"record at byte {int(where)} runs past the end of the file"
+                raise BulkError(msg)
+            yield from _split(ids, chan, ts, off, ln, top)
+            starts = starts_a.tolist()
+            del top
+        for at in starts:
+            buf = _mcap_chunk(fh, int(at), size)
+            chan, ts, off, ln, _, status, where = mcap_records(buf, 0, buf.size, want)
+            if status:
+                msg = f"chunk at byte {at}: record at byte {int(where)} of the chunk is damaged"
+                raise BulkError(msg)
+            yield from _split(ids, chan, ts, off, ln, buf)
+
+
+def _data_end(top: np.ndarray) -> int:
+    """End of the records: the closing magic (the footer is a record like the others)."""
+    if top.size >= 2 * len(_MCAP_MAGIC) and bytes(top[-8:]) == _MCAP_MAGIC:
+        return int(top.size - len(_MCAP_MAGIC))
+    return int(top.size)
+
+
+# ---------------------------------------------------------------- ROS 1
+
+
+def _ros1_fields(raw: bytes, where: str) -> dict[str, bytes]:
+    out: dict[str, bytes] = {}
+    p = 0
+    while p < len(raw):
+        if p + 4 > len(raw):
+            msg = f"{where}: header field length cut"
+            raise BulkError(msg)
+        (n,) = struct.unpack_from("<I", raw, p)
+        if n > len(raw) - p - 4:
+            msg = f"{where}: header field of {n} bytes runs past the header"
+            raise BulkError(msg)
+        name, eq, value = raw[p + 4 : p + 4 + n].partition(b"=")
+        if not eq:
+            msg = f"{where}: header field without '='"
+            raise BulkError(msg)
+        out[name.decode("latin-1")] = value
+        p += 4 + n
+    return out
+
+
+def _ros1_record(fh: Any, at: int, size: int, *, data: bool = True) -> tuple[dict[str, bytes],
+                                                                           bytes, int]:
+    """Header fields, data (or b"" when not `data`) and end offset of the record at `at`."""
+    where = f"record at byte {at}"
+    (hl,) = struct.unpack("<I", _read_at(fh, at, 4, size, where))
+    head = _ros1_fields(_read_at(fh, at + 4, hl, size, where), where)
+    (dl,) = struct.unpack("<I", _read_at(fh, at + 4 + hl, 4, size, where))
+    body = _read_at(fh, at + 8 + hl, dl, size, where) if data else b""
+    if not data and at + 8 + hl + dl > size:
+        msg = f"{where}: data of {dl} bytes runs past the end of the file"
+        raise BulkError(msg)
+    return head, body, at + 8 + hl + dl
+
+
+def _op(head: dict[str, bytes], where: str) -> int:
+    op = head.get("op", b"")
+    if len(op) != 1:
+        msg = f"{where}: record without an op code"
+        raise BulkError(msg)
+    return op[0]
+
+
+def _u32f(head: dict[str, bytes], key: str, where: str) -> int:
+    v = head.get(key, b"")
+    if len(v) not in (4, 8):
+        msg = f"{where}: header field {key!r} missing or malformed"
+        raise BulkError(msg)
+    return int.from_bytes(v, "little")
+
+
+@dataclass(frozen=True, slots=True)
+class _Ros1Index:
+    conns: dict[int, TopicInfo]
+    chunks: list[tuple[int, int]]  # (chunk position, number of connections in it)
+
+
+def _ros1_index(path: Path) -> _Ros1Index:
+    size = path.stat().st_size
+    with path.open("rb") as fh:
+        if fh.read(13) != b"#ROSBAG V2.0\n":
+            raise Fallback("not a ROS 1 v2.0 bag")
+        head, _, _ = _ros1_record(fh, 13, size, data=False)
+        where = "bag header at byte 13"
+        if _op(head, where) != 0x03:
+            msg = f"{where}: not a bag header record"
+            raise BulkError(msg)
+        index_pos = _u32f(head, "index_pos", where)
+        n_conn = _u32f(head, "conn_count", where)
+        n_chunk = _u32f(head, "chunk_count", where)
+        if index_pos == 0 or index_pos > size or n_conn > size // 8 or n_chunk > size // 8:
+            msg = f"{where}: index position or counts do not fit the file (unindexed bag?)"
+            raise BulkError(msg)
+        conns: dict[int, TopicInfo] = {}
+        chunks: list[tuple[int, int]] = []
+        at = index_pos
+        for _ in range(n_conn + n_chunk):
+            where = f"index record at byte {at}"
+            head, body, end = _ros1_record(fh, at, size)
+            op = _op(head, where)
+            if op == 0x07:
+                cid = _u32f(head, "conn", where)
+                topic = head.get("topic", b"").decode("utf-8", "replace")
+                info = _ros1_fields(body, where)
+                typ = info.get("type", b"").decode("utf-8", "replace")
+                text = info.get("message_definition", b"").decode("utf-8", "replace")
+                conns[cid] = TopicInfo(topic, typ, "ros1", text, "msg" if text else "")
+            elif op == 0x06:
+                pos = _u32f(head, "chunk_pos", where)
+                count = _u32f(head, "count", where)
+                if pos > size or len(body) != count * 8:
+                    msg = f"{where}: chunk position or count does not fit the file"
+                    raise BulkError(msg)
+                chunks.append((pos, count))
+            at = end
+    return _Ros1Index(conns, chunks)
+
+
+def ros1_topics(path: Path) -> dict[str, TopicInfo]:
+    """Topics of a ROS 1 bag (first connection of each topic)."""
+    out: dict[str, TopicInfo] = {}
+    for info in _ros1_index(path).conns.values():
+        out.setdefault(info.name, info)
+    return out
+
+
+def ros1_blocks(path: Path, topics: set[str]) -> Iterator[tuple[str, Block]]:
+    """Raw payloads of `topics` of a ROS 1 bag, chunk by chunk, found by the index data.
+
+    Within a chunk, messages of one connection come in index order; the caller's stable
+    sort by log time then gives rosbags' order (index data sorted per connection, merged).
+    """
+    index = _ros1_index(path)
+    wanted = {cid: c.name for cid, c in index.conns.items() if c.name in topics}
+    if not wanted:
+        return
+    size = path.stat().st_size
+    entry = np.dtype([("sec", "<u4"), ("nsec", "<u4"), ("off", "<u4")])
+    from fricq.io._bulk import gather
+
+    with path.open("rb") as fh:
+        for pos, count in index.chunks:
+            where = f"chunk at byte {pos}"
+            head, data, end = _ros1_record(fh, pos, size)
+            if _op(head, where) != 0x05:
+                msg = f"{where}: not a chunk record"
+                raise BulkError(msg)
+            usize = _u32f(head, "size", where)
+            comp = head.get("compression", b"none").decode("latin-1")
+            if usize > MAX_CHUNK:
+                msg = f"{where}: uncompressed size {usize} is not plausible"
+                raise BulkError(msg)
+            raw = _u8(_decompress("" if comp == "none" else comp, data, usize, where))
+            del data
+            at = end
+            for _ in range(count):
+                where_i = f"index data at byte {at}"
+                ihead, body, at = _ros1_record(fh, at, size)
+                if _op(ihead, where_i) != 0x04:
+                    msg = f"{where_i}: not an index data record"
+                    raise BulkError(msg)
+                cid = _u32f(ihead, "conn", where_i)
+                n = _u32f(ihead, "count", where_i)
+                if len(body) != n * 12:
+                    msg = f"{where_i}: {len(body)} bytes for {n} entries"
+                    raise BulkError(msg)
+                if cid not in wanted or n == 0:
+                    continue
+                e = np.frombuffer(body, dtype=entry)
+                rec = e["off"].astype(np.int64)
+                if int(rec.max()) + 8 > raw.size:
+                    msg = f"{where}: index entry points past the chunk ({int(rec.max())})"
+                    raise BulkError(msg)
+                hl = gather(raw, rec, 0, "<u4").astype(np.int64)
+                if int((rec + hl).max()) + 8 > raw.size:
+                    msg = f"{where}: message header runs past the chunk"
+                    raise BulkError(msg)
+                dl = gather(raw, rec + hl, 4, "<u4").astype(np.int64)
+                offs = rec + hl + 8
+                if int((offs + dl).max()) > raw.size:
+                    msg = f"{where}: message data runs past the chunk"
+                    raise BulkError(msg)
+                ns = e["sec"].astype(np.int64) * 1_000_000_000 + e["nsec"].astype(np.int64)
+                yield wanted[cid], Block(raw, offs, dl, ns)
