@@ -1,20 +1,24 @@
 """Ingest speed and memory: fricq against the bare readers on the same files (run on demand).
 
-Generates one hour of 1 kHz data (3.6 M rows: t, i, x, theta) as a CSV and as a ROS 2
-bag (.db3; JointState with x and theta at 1 kHz, Float64 current at 1 kHz), then measures
+Generates one hour of 1 kHz data (3.6 M rows: t, i, x, theta) as a CSV and as ROS bags
+(ROS 2 .db3, ROS 2 .mcap, ROS 1 .bag; JointState with x and theta at 1 kHz, Float64 current
+at 1 kHz), then measures
 
 * ``fricq.io.read_log(csv)`` against ``pandas.read_csv(csv, engine="pyarrow")``;
-* ``fricq.io.read_log(bag)`` against a bare ``rosbags`` loop that reads and deserialises
-  every message of the same bag.
+* ``fricq.io.read_log(bag)`` (bulk decoding of the fixed-layout topics, issue 17) against a
+  bare ``rosbags`` loop that reads and deserialises every message of the same bag, and
+  against fricq's own CSV time.
 
 Every read runs in a fresh process (the readers imported before it starts), `--repeat`
 times, the readers of one file taking turns so that load from other processes falls on
 both alike. Time: the best run. Memory: the peak resident set growth of the read (VmHWM,
 reset through ``/proc/self/clear_refs`` once the imports are done, minus the resident set
 then), the worst run; it is printed for the baselines too, and for fricq also as a ratio to
-the size of the final arrays. Targets: CSV time <= 1.5x, bag time <= 2x, memory < 3x.
+the size of the final arrays. Targets: CSV time <= 1.5x pandas; each bag <= 5x fricq's CSV
+time and >= 10x faster than the rosbags loop (issue 17); memory < 3x the final arrays.
 
-Usage: ``python benchmarks/bench_ingest.py [--rows N] [--repeat N] [--no-bag] [--keep DIR]``
+Usage: ``python benchmarks/bench_ingest.py [--rows N] [--repeat N] [--bags db3,mcap,ros1]
+[--no-bag] [--keep DIR]`` (``--keep`` reuses the files already in DIR).
 """
 
 from __future__ import annotations
@@ -33,12 +37,16 @@ import numpy as np
 
 #: Who reads which file: the baseline first, then fricq.
 _CSV_KINDS = ("pandas", "fricq-csv")
-_BAG_KINDS = ("rosbags", "fricq-bag")
+_BAGS = ("db3", "mcap", "ros1")
 _LABELS = {
     "pandas": 'pandas.read_csv(engine="pyarrow")',
     "fricq-csv": "fricq read_log, CSV",
-    "rosbags": "rosbags read + deserialise",
-    "fricq-bag": "fricq read_log, ROS 2 .db3",
+    "rosbags-db3": "rosbags read + deserialise, ROS 2 .db3",
+    "fricq-db3": "fricq read_log, ROS 2 .db3",
+    "rosbags-mcap": "rosbags read + deserialise, ROS 2 .mcap",
+    "fricq-mcap": "fricq read_log, ROS 2 .mcap",
+    "rosbags-ros1": "rosbags read + deserialise, ROS 1 .bag",
+    "fricq-ros1": "fricq read_log, ROS 1 .bag",
 }
 
 
@@ -78,6 +86,7 @@ def _job(kind: str, path: str, out: Any) -> None:
     from rosbags.typesys import Stores, get_typestore
 
     get_typestore(Stores.ROS2_HUMBLE)
+    get_typestore(Stores.ROS1_NOETIC)
 
     from fricq.errors import DataWarning
     from fricq.io import parse_mapping, read_log
@@ -91,13 +100,14 @@ def _job(kind: str, path: str, out: Any) -> None:
     if kind == "pandas":
         df = pd.read_csv(path, engine="pyarrow")
         nbytes = int(df.memory_usage(index=False).sum())
-    elif kind == "rosbags":
-        store = get_typestore(Stores.ROS2_HUMBLE)
+    elif kind.startswith("rosbags"):
+        ros1 = kind.endswith("ros1")
+        store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
         with AnyReader([Path(path)], default_typestore=store) as reader:
             for conn, _, raw in reader.messages():
                 reader.deserialize(raw, conn.msgtype)
     else:
-        mapping = parse_mapping(BAG_MAPPING) if kind == "fricq-bag" else None
+        mapping = parse_mapping(BAG_MAPPING) if kind != "fricq-csv" else None
         rec = read_log(path, mapping)
         nbytes = sum(v.nbytes for v in rec.signals().values())
     elapsed = time.perf_counter() - t0
@@ -139,11 +149,13 @@ def _measure(kinds: tuple[str, ...], path: Path, repeat: int) -> dict[str, _Resu
         for kind in kinds:
             seconds, peak, arrays, reset = _run_once(kind, path)
             results[kind].add(seconds, peak, arrays, reset)
-            print(f"  round {r + 1}: {kind:9s} {seconds:7.3f} s, peak {peak:5.0f} MiB", flush=True)
+            print(f"  round {r + 1}: {kind:12s} {seconds:7.3f} s, peak {peak:5.0f} MiB",
+                  flush=True)
     return results
 
 
-def _generate(rows: int, folder: Path, *, bag: bool = True) -> tuple[Path, Path | None]:
+def _generate(rows: int, folder: Path, bags: tuple[str, ...]) -> tuple[Path, dict[str, Path]]:
+    """Write the CSV and the bags into `folder`, reusing files already there (``--keep``)."""
     from fricq.io import Recording, write_csv
     from fricq.io._writers import write_bag
 
@@ -156,18 +168,21 @@ def _generate(rows: int, folder: Path, *, bag: bool = True) -> tuple[Path, Path 
         x=0.03 * np.sin(2 * np.pi * 0.2 * k * 1e-3),
         theta=0.05 * np.cos(2 * np.pi * 0.9 * k * 1e-3),
     )
-    csv_path = folder / "hour.csv"
-    t0 = time.perf_counter()
-    write_csv(rec, csv_path)
-    size = csv_path.stat().st_size / 2**20
-    print(f"generated {rows} rows: CSV {size:.0f} MiB in {time.perf_counter() - t0:.1f} s")
-    if not bag:
-        return csv_path, None
-    bag_path = folder / "hour_db3"
-    t0 = time.perf_counter()
-    write_bag(rec, bag_path, kind="db3", i_every=1)
-    print(f"generated the bag in {time.perf_counter() - t0:.1f} s")
-    return csv_path, bag_path
+    csv_path = folder / f"hour-{rows}.csv"
+    if not csv_path.exists():
+        t0 = time.perf_counter()
+        write_csv(rec, csv_path)
+        size = csv_path.stat().st_size / 2**20
+        print(f"generated {rows} rows: CSV {size:.0f} MiB in {time.perf_counter() - t0:.1f} s")
+    out = {}
+    for kind in bags:
+        bag_path = folder / (f"hour-{rows}.bag" if kind == "ros1" else f"hour-{rows}_{kind}")
+        if not bag_path.exists():
+            t0 = time.perf_counter()
+            write_bag(rec, bag_path, kind=kind, i_every=1)
+            print(f"generated the {kind} bag in {time.perf_counter() - t0:.1f} s")
+        out[kind] = bag_path
+    return csv_path, out
 
 
 def _table(results: dict[str, _Result]) -> list[str]:
@@ -189,23 +204,29 @@ def _verdict(value: float, limit: float, *, strict: bool) -> str:
 
 def _ratios(results: dict[str, _Result]) -> list[str]:
     lines = []
-    for base, ours, name, limit in (
-        ("pandas", "fricq-csv", "CSV", 1.5),
-        ("rosbags", "fricq-bag", "bag", 2.0),
-    ):
-        if base not in results:
+    if "pandas" in results:
+        b, f = results["pandas"], results["fricq-csv"]
+        r = f.seconds / b.seconds
+        lines.append(
+            f"CSV time  : fricq / pandas = {f.seconds:.3f} / {b.seconds:.3f} s = {r:.2f}"
+            f" (target <= 1.5: {_verdict(r, 1.5, strict=False)})"
+        )
+    csv = results["fricq-csv"]
+    for bag in _BAGS:
+        if f"fricq-{bag}" not in results:
             continue
-        b, f = results[base], results[ours]
-        time_ratio = f.seconds / b.seconds
-        mem_ratio = f.peak_mb / f.arrays_mb
-        time_ok = _verdict(time_ratio, limit, strict=False)
+        f, b = results[f"fricq-{bag}"], results[f"rosbags-{bag}"]
+        to_csv = f.seconds / csv.seconds
+        speedup = b.seconds / f.seconds
+        mem = f.peak_mb / f.arrays_mb
         lines += [
-            f"{name} time  : fricq / baseline = {f.seconds:.3f} / {b.seconds:.3f} s"
-            f" = {time_ratio:.2f} (target <= {limit:g}: {time_ok})",
-            f"{name} memory: fricq peak / final arrays = {f.peak_mb:.0f} / {f.arrays_mb:.0f} MiB"
-            f" = {mem_ratio:.2f} (target < 3: {_verdict(mem_ratio, 3.0, strict=True)});"
-            f" baseline peak {b.peak_mb:.0f} MiB, fricq / baseline peak"
-            f" = {f.peak_mb / b.peak_mb:.2f}",
+            f"{bag:4s} time  : fricq / fricq CSV = {f.seconds:.3f} / {csv.seconds:.3f} s"
+            f" = {to_csv:.2f} (target <= 5: {_verdict(to_csv, 5.0, strict=False)});"
+            f" rosbags loop / fricq = {b.seconds:.3f} / {f.seconds:.3f} s = {speedup:.1f}"
+            f" (target >= 10: {_verdict(-speedup, -10.0, strict=False)})",
+            f"{bag:4s} memory: fricq peak / final arrays = {f.peak_mb:.0f} / {f.arrays_mb:.0f} MiB"
+            f" = {mem:.2f} (target < 3: {_verdict(mem, 3.0, strict=True)});"
+            f" rosbags loop peak {b.peak_mb:.0f} MiB",
         ]
     return lines
 
@@ -215,20 +236,27 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", type=int, default=3_600_000, help="samples (default 1 h at 1 kHz)")
     ap.add_argument("--repeat", type=int, default=3, help="runs per reader (default 3)")
+    ap.add_argument("--bags", default=",".join(_BAGS), help="bag kinds (default db3,mcap,ros1)")
     ap.add_argument("--no-bag", action="store_true", help="only the CSV readers")
-    ap.add_argument("--keep", type=Path, help="write the files here and keep them")
+    ap.add_argument("--no-baseline", action="store_true",
+                    help="skip pandas and the rosbags loops (fricq only)")
+    ap.add_argument("--keep", type=Path, help="write the files here, keep and reuse them")
     args = ap.parse_args(argv)
+    bags = () if args.no_bag else tuple(b for b in args.bags.split(",") if b)
     with tempfile.TemporaryDirectory(prefix="fricq-bench-") as tmp:
         folder = args.keep or Path(tmp)
         folder.mkdir(parents=True, exist_ok=True)
-        csv_path, bag_path = _generate(args.rows, folder, bag=not args.no_bag)
-        results = _measure(_CSV_KINDS, csv_path, args.repeat)
-        if bag_path is not None:
-            results |= _measure(_BAG_KINDS, bag_path, args.repeat)
+        csv_path, bag_paths = _generate(args.rows, folder, bags)
+        kinds = _CSV_KINDS[1:] if args.no_baseline else _CSV_KINDS
+        results = _measure(kinds, csv_path, args.repeat)
+        for bag, path in bag_paths.items():
+            bkinds = (f"fricq-{bag}",) if args.no_baseline else (f"rosbags-{bag}", f"fricq-{bag}")
+            results |= _measure(bkinds, path, args.repeat)
     print(f"\n{args.rows} rows, {args.repeat} runs per reader, each in a fresh process:\n")
     print("\n".join(_table(results)))
     print()
-    print("\n".join(_ratios(results)))
+    if not args.no_baseline:
+        print("\n".join(_ratios(results)))
     if not all(r.reset for r in results.values()):
         print("note: VmHWM could not be reset; peaks include the imports (upper bounds)")
     return 0

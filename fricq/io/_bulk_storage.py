@@ -405,7 +405,8 @@ def db3_blocks(path: Path, topics: set[str]) -> Iterator[tuple[str, Block]]:
                 arr, len(batch), page_size, page_size - reserved, want
             )
             if status == 1:
-                raise Fallback("SQLite cells with overflow pages or another table shape")
+                why = "SQLite cells with overflow pages or another table shape"
+                raise Fallback(why)
             if status == 2:
                 msg = f"SQLite page {batch[int(where)]} damaged"
                 raise BulkError(msg)
@@ -443,7 +444,8 @@ def _summary(path: Path) -> Any:
         try:
             return make_reader(fh).get_summary()
         except Exception as err:  # noqa: BLE001 - any summary failure: scan the file instead
-            raise Fallback(f"MCAP summary unreadable ({type(err).__name__})") from err
+            why = f"MCAP summary unreadable ({type(err).__name__})"
+            raise Fallback(why) from err
 
 
 def mcap_topics(path: Path) -> tuple[dict[str, TopicInfo], Any]:
@@ -456,7 +458,8 @@ def mcap_topics(path: Path) -> tuple[dict[str, TopicInfo], Any]:
     """
     summary = _summary(path)
     if summary is None:
-        raise Fallback("MCAP without a summary section")
+        why = "MCAP without a summary section"
+        raise Fallback(why)
     out: dict[str, TopicInfo] = {}
     for ch in summary.channels.values():
         schema = summary.schemas.get(ch.schema_id)
@@ -556,7 +559,8 @@ def mcap_blocks(
         else:
             # No chunk index: scan the whole data section (top-level messages and chunks).
             if size > MAX_CHUNK:
-                raise Fallback("unindexed MCAP larger than 2 GiB")
+                why = "unindexed MCAP larger than 2 GiB"
+                raise Fallback(why)
             top = _u8(_read_at(fh, 0, size, size, "file"))
             chan, ts, off, ln, starts_a, status, where = mcap_records(
                 top, len(_MCAP_MAGIC), _data_end(top), want
@@ -646,7 +650,8 @@ def _ros1_index(path: Path) -> _Ros1Index:
     size = path.stat().st_size
     with path.open("rb") as fh:
         if fh.read(13) != b"#ROSBAG V2.0\n":
-            raise Fallback("not a ROS 1 v2.0 bag")
+            why = "not a ROS 1 v2.0 bag"
+            raise Fallback(why)
         head, _, _ = _ros1_record(fh, 13, size, data=False)
         where = "bag header at byte 13"
         if _op(head, where) != 0x03:

@@ -212,7 +212,8 @@ def _bulk_sources(local: Path) -> tuple[str, list[Path]]:
         return "db3", files
     if kinds == {".mcap"}:
         return "mcap", files
-    raise Fallback("no single storage kind in the folder")
+    why = "no single storage kind in the folder"
+    raise Fallback(why)
 
 
 def _storage_topics(kind: str, files: list[Path]) -> tuple[dict[str, TopicInfo], list[Any]]:
@@ -292,7 +293,8 @@ def bulk_decode(
     except BulkError as err:
         raise InputError(str(err), source=source) from err
     except OSError as err:
-        raise InputError(f"cannot read ({err.strerror or err})", source=source) from err
+        msg = f"cannot read ({err.strerror or err})"
+        raise InputError(msg, source=source) from err
     reasons = {t: f"serialisation {infos[t].encoding!r}" for t in bad}
     out: dict[str, TopicBuffer] = {}
     for topic, dec in decoders.items():
@@ -339,7 +341,8 @@ def read(path: Path, mapping: Mapping | None) -> Recording:
     with _readonly_copy(path) as local:
         try:
             if not BULK_DECODE:
-                raise Fallback("bulk decoding switched off")
+                why = "bulk decoding switched off"
+                raise Fallback(why)
             bulk, reasons, names = bulk_decode(local, topics, source)
         except Fallback as why:
             bulk, reasons, names = {}, {t: str(why) for t in topics}, []
@@ -371,7 +374,8 @@ def read(path: Path, mapping: Mapping | None) -> Recording:
         if topic in rest:
             notes.append(f"{topic} read message by message: {why}")
     bufs = {t: bulk.get(t) or bufs[t] for t in topics}
-    return _finish(path, bufs, wanted, mapping, notes, source, decode="mixed" if bulk else "message")
+    decode = "mixed" if bulk else "message"
+    return _finish(path, bufs, wanted, mapping, notes, source, decode=decode)
 
 
 def _finish(

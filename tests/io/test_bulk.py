@@ -183,7 +183,8 @@ def test_random_flat_types_decode_like_rosbags(data, fields, header, enc) -> Non
             else:
                 kw[f] = _values(data.draw, prim, seq_len[f] if kind == -1 else kind)
         if header:
-            hcls, tcls = store.types["std_msgs/msg/Header"], store.types["builtin_interfaces/msg/Time"]
+            hcls = store.types["std_msgs/msg/Header"]
+            tcls = store.types["builtin_interfaces/msg/Time"]
             stamp = tcls(sec=data.draw(st.integers(0, 2**31 - 1)),
                          nanosec=data.draw(st.integers(0, 999_999_999)))
             kw["header"] = (hcls(seq=0, stamp=stamp, frame_id="f") if ros1
