@@ -754,3 +754,57 @@ def ros1_blocks(path: Path, topics: set[str]) -> Iterator[tuple[str, Block]]:
                     raise BulkError(msg)
                 ns = e["sec"].astype(np.int64) * 1_000_000_000 + e["nsec"].astype(np.int64)
                 yield wanted[cid], Block(raw, offs, dl, ns)
+
+
+# ---------------------------------------------------------------- structure checks
+
+
+def check_mcap(path: Path) -> None:
+    """Check every top-level record length of an MCAP file, and its chunk indexes, against
+    the file size, before a reader that trusts them allocates (issue 18).
+
+    Raises
+    ------
+    BulkError
+        Naming the record and its byte offset.
+    """
+    size = path.stat().st_size
+    with path.open("rb") as fh:
+        if fh.read(8) != _MCAP_MAGIC:
+            msg = "not an MCAP file (magic)"
+            raise BulkError(msg)
+        fd = fh.fileno()
+        end = size - 8 if os.pread(fd, 8, size - 8) == _MCAP_MAGIC else size
+        p = 8
+        while p < end:
+            head = os.pread(fd, 9, p)
+            if len(head) < 9:
+                msg = f"record at byte {p} is cut off by the end of the file"
+                raise BulkError(msg)
+            op = head[0]
+            (length,) = struct.unpack_from("<Q", head, 1)
+            if length > end - p - 9:
+                msg = (
+                    f"record at byte {p} (opcode {op:#04x}) claims {length} bytes;"
+                    f" only {end - p - 9} remain"
+                )
+                raise BulkError(msg)
+            if op == 0x08:
+                _check_chunk_index(os.pread(fd, length, p + 9), p, size)
+            p += 9 + length
+
+
+def _check_chunk_index(body: bytes, at: int, size: int) -> None:
+    where = f"chunk index at byte {at}"
+    try:
+        _, _, start, length, n_idx = struct.unpack_from("<QQQQI", body, 0)
+        q = 36 + n_idx
+        _, n_comp = struct.unpack_from("<QI", body, q)
+        q += 12 + n_comp
+        csize, usize = struct.unpack_from("<QQ", body, q)
+    except struct.error as err:
+        msg = f"{where}: record too short"
+        raise BulkError(msg) from err
+    if start + length > size or csize > length or usize > MAX_CHUNK:
+        msg = f"{where}: chunk offset or sizes do not fit the file ({start}, {length}, {usize})"
+        raise BulkError(msg)

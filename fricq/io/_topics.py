@@ -212,7 +212,15 @@ class TopicBuffer:
             self._first(msg, source)
         self.log_ns.append(log_ns)
         if self._stamp is not None:
-            self.header_ns.append(self._stamp(msg))  # type: ignore[union-attr]
+            try:
+                self.header_ns.append(self._stamp(msg))  # type: ignore[union-attr]
+            except (AttributeError, KeyError, IndexError, TypeError, ValueError,
+                    OverflowError) as err:
+                msg_0 = (
+                    f"message {len(self.log_ns)} on {self.topic}: header stamp missing or"
+                    " not a time (the first message has one)"
+                )
+                raise InputError(msg_0, source=source) from err
         try:
             for get, out in zip(self._getters, self.values, strict=True):
                 out.append(get(msg))

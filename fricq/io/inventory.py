@@ -42,6 +42,9 @@ class Channel:
         Time from first to last sample [s]; NaN when unknown.
     fields : tuple of str
         Numeric fields of a message type (``position[i]``, ``data``); empty for columns.
+    decode : str
+        Bags: ``"bulk"`` when every message has the same layout (fields gathered with NumPy),
+        else ``"per message: <reason>"``; empty for other formats.
     """
 
     name: str
@@ -50,6 +53,7 @@ class Channel:
     rate: float = math.nan
     duration: float = math.nan
     fields: tuple[str, ...] = ()
+    decode: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """Return the channel as a plain dict."""
@@ -102,6 +106,9 @@ class LogInventory:
         for c in self.channels:
             if c.fields:
                 lines.append(f"  {c.name} fields: {', '.join(c.fields)}")
+        for c in self.channels:
+            if c.decode:
+                lines.append(f"  {c.name} decoding: {c.decode}")
         lines.extend(f"note: {n}" for n in self.notes)
         return "\n".join(lines)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import shutil
+import struct
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -27,6 +28,7 @@ from fricq.io._bulk_storage import (
     BulkError,
     Fallback,
     TopicInfo,
+    check_mcap,
     db3_blocks,
     db3_topics,
     mcap_blocks,
@@ -85,6 +87,29 @@ def _default_typestore(ros1: bool) -> Any:
     return get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
 
 
+def _check_folder(path: Path, source: str) -> None:
+    """A bag folder's ``metadata.yaml`` must be a file when it exists."""
+    meta = path / "metadata.yaml"
+    if path.is_dir() and meta.exists() and not meta.is_file():
+        msg = "metadata.yaml in the bag folder is not a regular file"
+        raise InputError(msg, source=source)
+
+
+def _check_mcap_files(path: Path, source: str) -> None:
+    """Check the record structure of MCAP storage against the file size (before rosbags)."""
+    files = sorted(path.glob("*.mcap")) if path.is_dir() else [path]
+    for f in files:
+        try:
+            check_mcap(f)
+        except BulkError as err:
+            where = f"{f.name}: " if f != path else ""
+            msg = f"truncated or damaged bag ({where}{err})"
+            raise InputError(msg, source=source) from err
+        except OSError as err:
+            msg = f"cannot read {f.name} ({err.strerror or err})"
+            raise InputError(msg, source=source) from err
+
+
 def _is_wal(db3: Path) -> bool:
     with db3.open("rb") as fh:
         head = fh.read(20)
@@ -94,10 +119,22 @@ def _is_wal(db3: Path) -> bool:
 
 @contextmanager
 def _readonly_copy(path: Path) -> Iterator[Path]:
-    """Yield `path`, or a temporary copy of it when it holds WAL-mode SQLite files."""
+    """Yield `path`, or a temporary copy of it when it holds WAL-mode SQLite files.
+
+    A path with ``#``, ``?`` or ``%`` in it is reached through a symbolic link in a temporary
+    folder instead: rosbags builds an SQLite URI from the path, where those characters
+    would be read as URI syntax (issue 18).
+    """
+    _check_folder(path, str(path))
     dbs = sorted(path.glob("*.db3")) if path.is_dir() else [path]
     dbs = [p for p in dbs if p.suffix == ".db3"]
     if not any(_is_wal(p) or p.with_name(p.name + "-wal").exists() for p in dbs):
+        if set(str(path.resolve())) & set("#?%"):
+            with tempfile.TemporaryDirectory(prefix="fricq-bag-") as tmp:
+                link = Path(tmp) / ("bag" + path.suffix)
+                link.symlink_to(path.resolve(), target_is_directory=path.is_dir())
+                yield link
+            return
         yield path
         return
     with tempfile.TemporaryDirectory(prefix="fricq-bag-") as tmp:
@@ -112,9 +149,45 @@ def _readonly_copy(path: Path) -> Iterator[Path]:
         yield dst
 
 
+@functools.cache
+def _decode_errors() -> tuple[type[BaseException], ...]:
+    """What rosbags and its decompressors raise on damaged data (issue 18).
+
+    ``MemoryError`` is among them as a last guard: rosbags trusts some length fields; fricq
+    checks MCAP structure against the file size first (:func:`_check_mcap`).
+    """
+    from rosbags.highlevel import AnyReaderError
+    from rosbags.rosbag1 import ReaderError as Reader1Error
+    from rosbags.rosbag2 import ReaderError as Reader2Error
+    from rosbags.serde import SerdeError
+    from rosbags.typesys import TypesysError
+
+    errs: list[type[BaseException]] = [
+        AnyReaderError, Reader1Error, Reader2Error, SerdeError, TypesysError, AssertionError,
+        ValueError, IndexError, KeyError, struct.error, EOFError, RuntimeError, OSError,
+        MemoryError, OverflowError,
+    ]
+    for mod, name in (("backports.zstd", "ZstdError"), ("compression.zstd", "ZstdError"),
+                      ("zstandard", "ZstdError")):
+        try:
+            errs.append(getattr(__import__(mod, fromlist=[name]), name))
+        except (ImportError, AttributeError):
+            pass
+    return tuple(errs)
+
+
 def _clean(err: BaseException) -> str:
     """One-line reason from a rosbags error, with a hint for the known cases."""
     text = " ".join(str(err).split())
+    if isinstance(err, MemoryError):
+        return "a length or count field is implausible (damaged file)"
+    if isinstance(err, IsADirectoryError):
+        return f"{Path(err.filename or '?').name} is a directory, not a file"
+    if isinstance(err, OSError) and not text:
+        text = err.strerror or type(err).__name__
+    text = text or type(err).__name__
+    if len(text) > 200:  # type definitions and the like: the start says enough
+        text = text[:200] + "..."
     if "seems to be empty" in text:
         return "file is empty (0 bytes)"
     if "Serialization format" in text and "not supported" in text:
@@ -132,11 +205,17 @@ def _open(paths: list[Path], source: str) -> Iterator[Any]:
     from rosbags.highlevel import AnyReader, AnyReaderError
 
     ros1 = all(p.suffix == ".bag" for p in paths)
+    for p in paths:
+        if p.suffix == ".mcap" or p.is_dir():
+            _check_mcap_files(p, source)
     try:
         reader = AnyReader(paths, default_typestore=_default_typestore(ros1))
         reader.open()
-    except (AnyReaderError, OSError, ValueError, KeyError) as err:
+    except AnyReaderError as err:
         raise InputError(_clean(err), source=source) from err
+    except _decode_errors() as err:
+        msg = f"cannot open the bag ({_clean(err)})"
+        raise InputError(msg, source=source) from err
     try:
         yield reader
     finally:
@@ -162,14 +241,16 @@ def _fill(reader: Any, bufs: dict[str, TopicBuffer], source: str) -> int:
         for conn, log_ns, raw in reader.messages(connections=conns):
             bufs[conn.topic].add(log_ns, deserialize(raw, conn.msgtype), source)
             n += 1
+    except InputError:
+        raise
     except KeyError as err:
         msg = (
             f"message type {err.args[0]!r} is neither defined in the bag nor a standard"
             " ROS type; record the bag with its definitions"
         )
         raise InputError(msg, source=source) from err
-    except (AnyReaderError, AssertionError, ValueError, IndexError) as err:
-        msg_0 = f"cannot read messages ({_clean(err)})"
+    except (AnyReaderError, *_decode_errors()) as err:
+        msg_0 = f"cannot read messages (after message {n}: {_clean(err)})"
         raise InputError(msg_0, source=source) from err
     return n
 
@@ -282,7 +363,11 @@ def bulk_decode(
         infos, extra = _storage_topics(kind, files)
         present = [t for t in topics if t in infos]
         bad = [t for t in present if infos[t].encoding not in ("cdr", "ros1")]
-        store = _typestore(list(infos.values()), kind == "ros1")
+        try:
+            store = _typestore(list(infos.values()), kind == "ros1")
+        except Exception as err:  # noqa: BLE001 - the per-message path reports it in one line
+            why = f"message definitions do not parse ({type(err).__name__})"
+            raise Fallback(why) from err
         decoders = {
             t: TopicDecoder(t, infos[t].msgtype, list(topics[t]), infos[t].encoding == "cdr",
                             store)
@@ -291,7 +376,8 @@ def bulk_decode(
         for topic, block in _blocks(kind, files, set(decoders), extra):
             decoders[topic].feed(block)
     except BulkError as err:
-        raise InputError(str(err), source=source) from err
+        msg = f"truncated or damaged bag ({err})"
+        raise InputError(msg, source=source) from err
     except OSError as err:
         msg = f"cannot read ({err.strerror or err})"
         raise InputError(msg, source=source) from err
@@ -446,27 +532,54 @@ def _scan(reader: Any) -> tuple[dict[str, list[int]], int]:
     return span, n
 
 
+def decode_paths(local: Path, topics: list[str], source: str) -> dict[str, str]:
+    """Say for each topic whether :func:`read` decodes it in bulk or message by message.
+
+    Returns ``{topic: "bulk"}`` or ``{topic: "per message: <reason>"}``.
+    """
+    try:
+        bulk, reasons, _ = bulk_decode(local, {t: [] for t in topics}, source)
+    except Fallback as why:
+        return {t: f"per message: {why}" for t in topics}
+    out = {t: "bulk" for t in bulk}
+    out |= {t: f"per message: {why}" for t, why in reasons.items()}
+    return out
+
+
 def inventory(path: Path) -> LogInventory:
-    """List the topics of a bag: type, message count, rate, duration and numeric fields."""
+    """List the topics of a bag: type, message count, rate, duration, numeric fields and
+    whether the topic is decoded in bulk or message by message."""
     source = str(path)
     notes: list[str] = []
     with _readonly_copy(path) as local:
         with _open([local], source) as reader:
-            span, n = _scan(reader)
+            try:
+                span, n = _scan(reader)
+            except _decode_errors() as err:
+                msg = f"cannot read messages ({_clean(err)})"
+                raise InputError(msg, source=source) from err
             promised = reader.message_count
             topics = {t: (i.msgtype or "?") for t, i in reader.topics.items()}
             fields = {t: _fields(reader.typestore, m) for t, m in topics.items()}
         files = _storage_files(local)
         if n < promised and files:
             with _open(files, source) as reader:
-                span, n = _scan(reader)
+                try:
+                    span, n = _scan(reader)
+                except _decode_errors() as err:
+                    msg = f"cannot read messages ({_clean(err)})"
+                    raise InputError(msg, source=source) from err
             notes.append(f"folder read short of metadata ({promised}); storage files read")
+        decode = decode_paths(local, [t for t in topics if t in span], source)
     channels = []
     for topic, msgtype in topics.items():
         first, last, count = span.get(topic, [0, 0, 0])
         duration = (last - first) * 1e-9 if count > 1 else float("nan")
         rate = (count - 1) / duration if count > 1 and duration > 0 else float("nan")
-        channels.append(Channel(topic, msgtype, count, rate, duration, tuple(fields[topic])))
+        channels.append(
+            Channel(topic, msgtype, count, rate, duration, tuple(fields[topic]),
+                    decode.get(topic, ""))
+        )
     if n == 0:
         notes.append("the bag holds no messages")
     notes.insert(0, "ROS 1 bag" if path.suffix == ".bag" else "ROS 2 bag")
