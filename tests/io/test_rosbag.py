@@ -347,9 +347,9 @@ def test_mutated_bags_only_ever_raise_fricq_errors(copy_of) -> None:
             else:
                 del raw[at:]
             f.write_bytes(bytes(raw))
-            for call in (lambda: read_log(p, mapping), lambda: inspect_log(p)):
+            for call, args in ((read_log, (p, mapping)), (inspect_log, (p,))):
                 try:
-                    call()
+                    call(*args)
                 except FricqError as err:
                     assert "\n" not in str(err)
             import shutil
