@@ -8,7 +8,7 @@ import click
 
 from fricq.cli._common import progress_bar, rig_option, write_json
 from fricq.errors import ExitCode
-from fricq.io import write_csv
+from fricq.io._bulk_write import write_output
 from fricq.physics.simulate import RampProfile, simulate
 from fricq.rig import load_rig
 
@@ -32,7 +32,8 @@ _RAMP = RampProfile()
 @click.option("--ramp-travel", type=float, default=_RAMP.travel, show_default=True,
               help="Ramp mode: cart travel that ends a ramp [m].")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="Output CSV; the truth goes to the same name with .json.")
+              help="Output log, .csv, .parquet or .mcap by extension; the truth goes to the"
+                   " same name with .json.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def simulate_cmd(rig_path: Path | None, duration: float, mode: str, seed: int, substeps: int,
                  log_rate: float | None, ramp_rate: float, ramp_travel: float, output: Path,
@@ -51,7 +52,7 @@ def simulate_cmd(rig_path: Path | None, duration: float, mode: str, seed: int, s
             raise click.BadParameter(msg, param_hint="--log-rate")
         step = max(1, round(1.0 / (log_rate * rig.controller.sample_time)))
         rec = rec.select(slice(None, None, step))  # type: ignore[arg-type]
-    write_csv(rec, output)
+    write_output(rec, output)
     truth = result.truth() | {"log_decimation": step, "columns": list(rec.signals())}
     write_json(truth, output.with_suffix(".json"))
     click.echo(f"wrote {output} ({rec.n_samples} rows, {rec.duration:.1f} s) and "

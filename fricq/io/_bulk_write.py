@@ -1,0 +1,266 @@
+"""Write a recording fast: columnar CSV, Parquet or MCAP chosen by the file extension.
+
+* CSV: every float in its shortest round-trip form (Python ``repr`` or pyarrow's formatter,
+  both exact: reading the text back gives the same float64). With pyarrow installed (the
+  ``parquet`` extra) the multi-threaded ``pyarrow.csv`` writer formats the columns; without
+  it the columns are formatted with ``repr`` in blocks of rows.
+* Parquet: :func:`fricq.io.parquet.write` (float64 kept exactly).
+* MCAP: one CDR message per sample on ``/fricq/recording`` (schema ``fricq_msgs/msg/Sample``,
+  one float64 per column, time ``t`` included exactly), in uncompressed chunks built with
+  NumPy, a message index per chunk and a summary; a metadata record ``fricq`` names the topic
+  and columns so :func:`fricq.io.mcap.read` reads it back without a mapping.
+
+Every writer goes to a temporary file in the target folder and renames it into place, so a
+failed write leaves no half file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import struct
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from fricq.errors import InputError
+from fricq.io.recording import Recording
+
+__all__ = [
+    "MCAP_TOPIC",
+    "write_csv_columns",
+    "write_mcap",
+    "write_output",
+]
+
+MCAP_TOPIC = "/fricq/recording"
+MCAP_SCHEMA = "fricq_msgs/msg/Sample"
+_ROWS = 65536  # rows per formatted block (fallback writer) and per MCAP chunk
+
+
+@contextlib.contextmanager
+def _atomic(path: Path) -> Iterator[IO[bytes]]:
+    """A binary file in `path`'s folder that replaces `path` only when the write succeeds."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            yield fh
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _columns(recording: Recording) -> dict[str, np.ndarray]:
+    return {k: np.ascontiguousarray(v, dtype=np.float64) for k, v in recording.signals().items()}
+
+
+def _csv_pyarrow(cols: dict[str, np.ndarray], fh: IO[bytes]) -> bool:
+    """Write the rows with pyarrow; False when pyarrow is not installed."""
+    try:
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+    except ImportError:
+        return False
+    table = pa.table(cols)
+    fh.write((",".join(cols) + "\n").encode())
+    pacsv.write_csv(table, fh, write_options=pacsv.WriteOptions(include_header=False))
+    return True
+
+
+def _csv_repr(cols: dict[str, np.ndarray], fh: IO[bytes]) -> None:
+    """Write the rows with ``repr`` of each float, a block of rows at a time."""
+    fh.write((",".join(cols) + "\n").encode())
+    arrays = list(cols.values())
+    n = arrays[0].size if arrays else 0
+    for start in range(0, n, _ROWS):
+        parts = [list(map(repr, a[start : start + _ROWS].tolist())) for a in arrays]
+        text = "\n".join(map(",".join, zip(*parts, strict=True)))
+        fh.write(text.encode())
+        fh.write(b"\n")
+
+
+def write_csv_columns(recording: Recording, path: str | Path, *, engine: str = "auto") -> None:
+    """Write the canonical columns of `recording` as CSV, every float exact and shortest.
+
+    Parameters
+    ----------
+    recording : Recording
+        Signals in SI units (t [s], i, x [m], theta [rad], ...).
+    path : str or Path
+        Target file; replaced only when the write succeeds.
+    engine : {"auto", "pyarrow", "repr"}
+        ``auto`` uses pyarrow when installed, else Python ``repr``.
+    """
+    p = Path(path)
+    cols = _columns(recording)
+    with _atomic(p) as fh:
+        if engine == "repr" or not (engine in ("auto", "pyarrow") and _csv_pyarrow(cols, fh)):
+            if engine == "pyarrow":
+                msg = "engine 'pyarrow' needs pyarrow: pip install 'fricq[parquet]'"
+                raise InputError(msg, source=str(p))
+            _csv_repr(cols, fh)
+
+
+# ---------------------------------------------------------------- MCAP
+
+
+def _rec(op: int, body: bytes) -> bytes:
+    return bytes([op]) + struct.pack("<Q", len(body)) + body
+
+
+def _s(text: str) -> bytes:
+    raw = text.encode()
+    return struct.pack("<I", len(raw)) + raw
+
+
+def _map(items: dict[str, str]) -> bytes:
+    body = b"".join(_s(k) + _s(v) for k, v in items.items())
+    return struct.pack("<I", len(body)) + body
+
+
+def _message_dtype(n_cols: int) -> np.dtype:
+    """One MCAP message record with its CDR payload (header + n float64), packed."""
+    return np.dtype(
+        [
+            ("op", "u1"), ("len", "<u8"), ("chan", "<u2"), ("seq", "<u4"), ("log", "<u8"),
+            ("pub", "<u8"), ("cdr", "<u4"), ("v", "<f8", (n_cols,)),
+        ]
+    )
+
+
+def write_mcap(recording: Recording, path: str | Path) -> None:
+    """Write `recording` as an MCAP file that :func:`fricq.io.mcap.read` reads back exactly.
+
+    One CDR message per sample on :data:`MCAP_TOPIC` (schema ``fricq_msgs/msg/Sample``: one
+    float64 per column in column order), log time = ``t`` in ns (clipped at 0), chunks of
+    65536 messages with their message indexes, and a summary (schema, channel, statistics,
+    chunk indexes, metadata index).
+    """
+    p = Path(path)
+    cols = _columns(recording)
+    names = list(cols)
+    n = cols["t"].size
+    dt = _message_dtype(len(names))
+    defn = "\n".join(f"float64 {k}" for k in names)
+    with np.errstate(invalid="ignore", over="ignore"):
+        log = np.clip(np.nan_to_num(np.round(cols["t"] * 1e9)), 0, 2**63 - 1).astype(np.uint64)
+    header = _rec(0x01, _s("") + _s("fricq"))
+    schema = _rec(0x03, struct.pack("<H", 1) + _s(MCAP_SCHEMA) + _s("ros2msg")
+                  + struct.pack("<I", len(defn.encode())) + defn.encode())
+    channel = _rec(0x04, struct.pack("<HH", 1, 1) + _s(MCAP_TOPIC) + _s("cdr") + _map({}))
+    meta_items = {"kind": "recording", "topic": MCAP_TOPIC, "columns": ",".join(names),
+                  "source": str(recording.source or "")}
+    metadata = _rec(0x0C, _s("fricq") + _map(meta_items))
+    chunk_indexes: list[bytes] = []
+    with _atomic(p) as fh:
+        fh.write(b"\x89MCAP0\r\n" + header + schema + channel)
+        pos = fh.tell()
+        meta_at = pos
+        fh.write(metadata)
+        pos = fh.tell()
+        for start in range(0, n, _ROWS):
+            stop = min(n, start + _ROWS)
+            k = stop - start
+            recs = np.zeros(k, dtype=dt)
+            recs["op"] = 0x05
+            recs["len"] = dt.itemsize - 9
+            recs["chan"] = 1
+            recs["seq"] = np.arange(start, stop, dtype=np.uint32)
+            recs["log"] = log[start:stop]
+            recs["pub"] = log[start:stop]
+            recs["cdr"] = 0x00000100  # bytes 00 01 00 00: CDR, little endian
+            recs["v"] = np.column_stack([cols[c][start:stop] for c in names])
+            records = recs.tobytes()
+            t0, t1 = int(log[start:stop].min()), int(log[start:stop].max())
+            chunk_body = (struct.pack("<QQQI", t0, t1, len(records), 0) + _s("")
+                          + struct.pack("<Q", len(records)) + records)
+            chunk = _rec(0x06, chunk_body)
+            fh.write(chunk)
+            idx = np.empty(k, dtype=[("t", "<u8"), ("o", "<u8")])
+            idx["t"] = log[start:stop]
+            idx["o"] = np.arange(k, dtype=np.uint64) * dt.itemsize
+            idx_rec = _rec(0x07, struct.pack("<HI", 1, idx.nbytes) + idx.tobytes())
+            idx_at = pos + len(chunk)
+            fh.write(idx_rec)
+            chunk_indexes.append(_rec(0x08, struct.pack("<QQQQ", t0, t1, pos, len(chunk))
+                                      + struct.pack("<I", 10) + struct.pack("<HQ", 1, idx_at)
+                                      + struct.pack("<Q", len(idx_rec)) + _s("")
+                                      + struct.pack("<QQ", len(records), len(records))))
+            pos = idx_at + len(idx_rec)
+        fh.write(_rec(0x0F, struct.pack("<I", 0)))  # data end, no CRC
+        summary_at = fh.tell()
+        t_min = int(log.min()) if n else 0
+        t_max = int(log.max()) if n else 0
+        stats = _rec(0x0B, struct.pack("<QHIIIIQQ", n, 1, 1, 0, 1, len(chunk_indexes), t_min,
+                                       t_max) + struct.pack("<I", 10) + struct.pack("<HQ", 1, n))
+        meta_index = _rec(0x0D, struct.pack("<QQ", meta_at, len(metadata)) + _s("fricq"))
+        fh.write(schema + channel + stats + b"".join(chunk_indexes) + meta_index)
+        fh.write(_rec(0x02, struct.pack("<QQI", summary_at, 0, 0)) + b"\x89MCAP0\r\n")
+
+
+# ---------------------------------------------------------------- by extension
+
+
+def write_output(recording: Recording, path: str | Path) -> str:
+    """Write `recording` as CSV, Parquet or MCAP by the suffix of `path`; return the format.
+
+    Raises
+    ------
+    InputError
+        If the suffix is none of ``.csv``, ``.parquet``/``.pq``, ``.mcap``, or Parquet is
+        asked for without pyarrow.
+    """
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix == ".csv":
+        write_csv_columns(recording, p)
+        return "csv"
+    if suffix in (".parquet", ".pq"):
+        from fricq.io import parquet
+
+        parquet._pyarrow(str(p))
+        with _atomic(p) as fh:
+            parquet.write(recording, fh)  # type: ignore[arg-type]
+        return "parquet"
+    if suffix == ".mcap":
+        write_mcap(recording, p)
+        return "mcap"
+    msg = "output must end in .csv, .parquet or .mcap"
+    raise InputError(msg, source=str(p))
+
+
+def fricq_mcap_meta(summary: Any, path: Path) -> dict[str, str] | None:
+    """The ``fricq`` metadata of an MCAP file written by :func:`write_mcap`, or None."""
+    if summary is None or not summary.metadata_indexes:
+        return None
+    idx = next((m for m in summary.metadata_indexes if m.name == "fricq"), None)
+    if idx is None or idx.length > 1 << 20:
+        return None
+    with path.open("rb") as fh:
+        fh.seek(idx.offset)
+        raw = fh.read(idx.length)
+    try:
+        if raw[0] != 0x0C:
+            return None
+        p = 9
+        (n,) = struct.unpack_from("<I", raw, p)
+        p += 4 + n
+        (size,) = struct.unpack_from("<I", raw, p)
+        p += 4
+        end = p + size
+        out: dict[str, str] = {}
+        while p < end:
+            (k,) = struct.unpack_from("<I", raw, p)
+            key = raw[p + 4 : p + 4 + k].decode()
+            p += 4 + k
+            (v,) = struct.unpack_from("<I", raw, p)
+            out[key] = raw[p + 4 : p + 4 + v].decode()
+            p += 4 + v
+    except (struct.error, UnicodeDecodeError, IndexError):
+        return None
+    return out if out.get("kind") == "recording" else None
