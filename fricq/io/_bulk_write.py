@@ -46,6 +46,9 @@ def _atomic(path: Path) -> Iterator[IO[bytes]]:
     """A binary file in `path`'s folder that replaces `path` only when the write succeeds."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a log is as readable as open()'s
         with os.fdopen(fd, "wb") as fh:
             yield fh
         os.replace(tmp, path)

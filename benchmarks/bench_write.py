@@ -1,0 +1,107 @@
+"""Write speed of ``fricq simulate`` output (issue 16 item 2): the writers alone and end to end.
+
+Simulates 600 s of the default rig at 2 kHz (1.2 M rows, t, i, x, theta, xdot, thetadot),
+then times, best of ``--repeat``:
+
+* each writer alone on that recording: the columnar CSV (pyarrow formatter, and the pure
+  ``repr`` fallback used without pyarrow), Parquet, MCAP, and the former
+  ``DataFrame.to_csv`` writer for comparison; each file is read back and compared bit for bit;
+* ``fricq simulate --duration 600 -o run.EXT`` end to end in a fresh process (start-up,
+  kernel, writing), as the real-time factor 600 s / wall time. Target: >= 300x for CSV.
+
+Usage: ``python benchmarks/bench_write.py [--duration S] [--repeat N] [--no-cli]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from _timing import best_of
+
+
+def _same(a: object, b: object) -> bool:
+    sa, sb = a.signals(), b.signals()  # type: ignore[attr-defined]
+    return sa.keys() == sb.keys() and all(
+        sa[k].tobytes() == np.asarray(sb[k], dtype=np.float64).tobytes() for k in sa
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the writers and the CLI and print one table with the ratios."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=600.0, help="simulated time [s]")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per writer (best is kept)")
+    ap.add_argument("--no-cli", action="store_true", help="skip the end-to-end CLI runs")
+    args = ap.parse_args(argv)
+
+    from fricq.io import read_log
+    from fricq.io._bulk_write import write_csv_columns, write_mcap, write_output
+    from fricq.physics.simulate import simulate
+    from fricq.rig import Rig
+
+    rig = Rig()
+    simulate(rig, duration=1.0)  # compile or load the kernel
+    t0 = time.perf_counter()
+    rec = simulate(rig, duration=args.duration).to_recording(source="bench")
+    kernel = time.perf_counter() - t0
+    print(f"simulate {args.duration:g} s: {rec.n_samples} rows in {kernel:.2f} s (kernel)")
+    rows: list[tuple[str, float, bool]] = []
+    with tempfile.TemporaryDirectory(prefix="fricq-write-") as tmp:
+        d = Path(tmp)
+        writers = {
+            "CSV, columnar (pyarrow)": ("a.csv", lambda p: write_csv_columns(rec, p)),
+            "CSV, columnar (repr fallback)": (
+                "b.csv", lambda p: write_csv_columns(rec, p, engine="repr")),
+            "CSV, DataFrame.to_csv (before)": (
+                "c.csv", lambda p: rec.to_frame().to_csv(p, index=False)),
+            "Parquet": ("d.parquet", lambda p: write_output(rec, p)),
+            "MCAP (CDR samples)": ("e.mcap", lambda p: write_mcap(rec, p)),
+        }
+        for label, (name, fn) in writers.items():
+            p = d / name
+            secs = best_of(lambda fn=fn, p=p: fn(p), repeat=args.repeat)
+            same = _same(rec, read_log(p))
+            rows.append((label, secs, same))
+            print(f"  {label}: {secs:.2f} s, read back identical: {same}", flush=True)
+        cli: list[tuple[str, float]] = []
+        if not args.no_cli:
+            env = dict(os.environ)
+            for ext in ("csv", "parquet", "mcap"):
+                out = d / f"sim.{ext}"
+                cmd = [sys.executable, "-c", "import sys; from fricq.cli import main;"
+                       " sys.exit(main())", "simulate", "--duration", f"{args.duration:g}",
+                       "-o", str(out), "--quiet"]
+                best = float("inf")
+                for _ in range(args.repeat):
+                    t0 = time.perf_counter()
+                    subprocess.run(cmd, check=True, env=env, capture_output=True)
+                    best = min(best, time.perf_counter() - t0)
+                cli.append((ext, best))
+                print(f"  fricq simulate -o sim.{ext}: {best:.2f} s", flush=True)
+    n = rec.n_samples
+    print(f"\n{n} rows ({args.duration:g} s at {n / args.duration:.0f} Hz), best of"
+          f" {args.repeat}:\n")
+    print("| writer | time [s] | rows/s | real-time factor of writing | read back identical |")
+    print("|---|---|---|---|---|")
+    for label, secs, same in rows:
+        print(f"| {label} | {secs:.2f} | {n / secs:,.0f} | {args.duration / secs:.0f}x |"
+              f" {'yes' if same else 'NO'} |")
+    if cli:
+        print("\n| fricq simulate end to end | wall [s] | real-time factor | target |")
+        print("|---|---|---|---|")
+        for ext, secs in cli:
+            rtf = args.duration / secs
+            verdict = ("met" if rtf >= 300 else "MISSED") if ext == "csv" else "-"
+            print(f"| -o sim.{ext} | {secs:.2f} | {rtf:.0f}x | >= 300x: {verdict} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
