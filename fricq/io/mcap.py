@@ -313,11 +313,30 @@ def inventory(path: Path) -> LogInventory:
                 fields = []
             s = span[channel.topic] = [message.log_time, message.log_time, 0, channel, fields]
         s[0], s[1], s[2] = min(s[0], message.log_time), max(s[1], message.log_time), s[2] + 1
+    ros = _ros_infos(path, source)
+    decode: dict[str, str] = {}
+    ros_fields: dict[str, list[str]] = {}
+    if ros is not None:
+        infos, summary = ros
+        cdr = [t for t in span if t in infos and infos[t].encoding in ("cdr", "ros1")]
+        if cdr:
+            from fricq.io.rosbag import _fields
+
+            store = _store(infos, cdr, source)
+            ros_fields = {t: _fields(store, infos[t].msgtype) for t in cdr}
+            bufs, notes, _ = _ros_buffers(path, {t: [] for t in cdr}, infos, summary, source)
+            slow = {n.split(" read message by message: ")[0]: n.split(": ", 1)[1]
+                    for n in notes}
+            decode = {t: f"per message: {slow[t]}" if t in slow else "bulk" for t in cdr}
     out = []
     for topic, (first, last, count, channel, fields) in span.items():
         duration = (last - first) * 1e-9 if count > 1 else float("nan")
         rate = (count - 1) / duration if count > 1 and duration > 0 else float("nan")
         kind = f"{channel.message_encoding}"
-        out.append(Channel(topic, kind, count, rate, duration, tuple(fields)))
+        if topic in ros_fields:
+            kind = f"{ros[0][topic].msgtype} ({kind})" if ros else kind
+            fields = ros_fields[topic]
+        out.append(Channel(topic, kind, count, rate, duration, tuple(fields),
+                           decode.get(topic, "")))
     notes = () if out else ("the file holds no messages",)
     return LogInventory(source, "mcap", tuple(out), notes, topics=True)
