@@ -330,6 +330,7 @@ def test_mutated_bags_only_ever_raise_fricq_errors(copy_of) -> None:
 
     from fricq.errors import FricqError
 
+    warnings.simplefilter("ignore", DataWarning)  # gaps in what survives a mutation
     rng = random.Random(17)
     seeds = [("rosbag1/example-lz4.bag", TURTLE), (f"{R2}/mcap/talker", TALKER),
              (f"{R2}/sqlite3/talker", TALKER), ("rosbag1/example-bz2.bag", TURTLE)]
