@@ -60,9 +60,12 @@ def sniff(path: Path) -> bool:
 
 
 def _errors() -> tuple[type[BaseException], ...]:
+    """What the mcap reader and its decompressors raise on damaged files (zstd, lz4, ...)."""
     from mcap.exceptions import McapError
 
-    return (McapError, struct.error, EOFError, ValueError, OSError)
+    from fricq.io.rosbag import _decode_errors
+
+    return (McapError, struct.error, EOFError, ValueError, OSError, *_decode_errors())
 
 
 def _messages(path: Path, topics: list[str] | None, source: str) -> Any:

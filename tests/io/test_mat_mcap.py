@@ -113,3 +113,48 @@ def test_truncated_ros2_mcap_is_rejected(copy_of) -> None:
     )
     with pytest.raises(InputError, match="cut.mcap: truncated or damaged"):
         read_log(cut, m)
+
+
+def test_header_stamps_that_stop_after_100_messages_are_an_input_error(tmp_path: Path) -> None:
+    from mcap.writer import Writer
+
+    p = tmp_path / "stamps.mcap"
+    with p.open("wb") as fh:
+        w = Writer(fh)
+        w.start(profile="", library="test")
+        cid = w.register_channel("/axis", "json", w.register_schema("S", "jsonschema", b"{}"))
+        for k in range(150):
+            body: dict = {"cmd": 0.1 * k, "pos": 0.01 * k}
+            if k < 100:  # the first 100 carry a header stamp, the rest do not
+                body["header"] = {"stamp": {"sec": 1, "nanosec": k * 1000}}
+            ns = 1000 + k * 1_000_000
+            w.add_message(cid, log_time=ns, data=json.dumps(body).encode(), publish_time=ns)
+        w.finish()
+    m = parse_mapping({"signals": {"i": "/axis:cmd", "x": "/axis:pos"}})
+    with pytest.raises(InputError) as err:
+        read_log(p, m)
+    text = str(err.value)
+    assert text.startswith(str(p)) and "\n" not in text
+    assert "message 101 on /axis: header stamp missing" in text
+
+
+def test_a_zstd_corrupt_plain_mcap_chunk_is_an_input_error(tmp_path: Path) -> None:
+    from mcap.writer import CompressionType, Writer
+
+    p = tmp_path / "z.mcap"
+    with p.open("wb") as fh:
+        w = Writer(fh, compression=CompressionType.ZSTD)
+        w.start(profile="", library="test")
+        cid = w.register_channel("/axis", "json", w.register_schema("S", "jsonschema", b"{}"))
+        for k in range(2000):
+            body = {"cmd": float(np.sin(k)), "pos": float(np.cos(k * 0.3))}
+            w.add_message(cid, log_time=1000 + k * 10**6, data=json.dumps(body).encode(),
+                          publish_time=0)
+        w.finish()
+    raw = bytearray(p.read_bytes())
+    at = raw.find(b"zstd") + 40  # inside the first chunk's compressed records
+    raw[at : at + 16] = bytes(16)
+    p.write_bytes(bytes(raw))
+    m = parse_mapping({"signals": {"i": "/axis:cmd", "x": "/axis:pos"}})
+    with pytest.raises(InputError, match="truncated or damaged MCAP"):
+        read_log(p, m)
