@@ -125,7 +125,7 @@ def _kernels() -> tuple[Any, Any, Any]:
             v -= 256
         for i in range(1, n):
             v = (v << 8) | buf[p + i]
-        return v
+        return v  # type: ignore[return-value,assignment]
 
     @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
     def sqlite_leaves(buf: Any, npages: int, page_size: int, usable: int, want: Any) -> Any:
@@ -232,7 +232,7 @@ def _kernels() -> tuple[Any, Any, Any]:
             elif op == 0x06:
                 chunks[nc] = p
                 nc += 1
-            p += 9 + size
+            p += 9 + size  # type: ignore[return-value,assignment]
         return chan[:n], ts[:n], off[:n], ln[:n], chunks[:nc], 0, p
 
     return sqlite_leaves, mcap_records, varint

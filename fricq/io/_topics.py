@@ -289,7 +289,7 @@ def buffers_to_series(
     times = {}
     for topic, b in bufs.items():
         use_header = base == "header" and b.header_ns is not None and len(b.header_ns) > 0
-        times[topic] = _seconds(b.header_ns if use_header else b.log_ns)
+        times[topic] = _seconds(b.header_ns if use_header else b.log_ns)  # type: ignore[arg-type]
         b.header_ns = b.log_ns = None  # type: ignore[assignment]  # free 8 bytes a message
     series: dict[str, Series] = {}
     for name, (topic, path) in wanted.items():

@@ -244,8 +244,8 @@ def read(path: Path, mapping: Mapping | None) -> Recording:
         if bad:
             msg = f"topics mix encodings ({bad[0]} is {infos[bad[0]].encoding!r})"
             raise InputError(msg, source=source)
-        bufs, notes, decode = _ros_buffers(path, topics, infos, summary, source)
-        series, meta = buffers_to_series(bufs, wanted, mapping, source=source)
+        rbufs, notes, decode = _ros_buffers(path, topics, infos, summary, source)
+        series, meta = buffers_to_series(rbufs, wanted, mapping, source=source)
         meta["notes"] = notes + meta["notes"]
         meta["format"] = "mcap"
         meta["decode"] = decode
@@ -341,5 +341,5 @@ def inventory(path: Path) -> LogInventory:
             fields = ros_fields[topic]
         out.append(Channel(topic, kind, count, rate, duration, tuple(fields),
                            decode.get(topic, "")))
-    notes = () if out else ("the file holds no messages",)
-    return LogInventory(source, "mcap", tuple(out), notes, topics=True)
+    remarks = () if out else ("the file holds no messages",)
+    return LogInventory(source, "mcap", tuple(out), remarks, topics=True)

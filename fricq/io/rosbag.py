@@ -249,7 +249,7 @@ def _fill(reader: Any, bufs: dict[str, TopicBuffer], source: str) -> int:
             " ROS type; record the bag with its definitions"
         )
         raise InputError(msg, source=source) from err
-    except (AnyReaderError, *_decode_errors()) as err:
+    except (AnyReaderError, *_decode_errors()) as err:  # type: ignore[misc]
         msg_0 = f"cannot read messages (after message {n}: {_clean(err)})"
         raise InputError(msg_0, source=source) from err
     return n
@@ -456,9 +456,9 @@ def read(path: Path, mapping: Mapping | None) -> Recording:
     if got == 0 and not bulk:
         msg = f"no messages on {', '.join(topics)} (the bag holds none)"
         raise InputError(msg, source=source)
-    for topic, why in reasons.items():
+    for topic, reason in reasons.items():
         if topic in rest:
-            notes.append(f"{topic} read message by message: {why}")
+            notes.append(f"{topic} read message by message: {reason}")
     bufs = {t: bulk.get(t) or bufs[t] for t in topics}
     decode = "mixed" if bulk else "message"
     return _finish(path, bufs, wanted, mapping, notes, source, decode=decode)
