@@ -66,30 +66,47 @@ def _kernels() -> tuple[Any, Any]:
         return out
 
     @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
-    def equal_bytes(buf: Any, offs: Any, off: int, ref: Any) -> int:  # pragma: no cover
-        """Index of the first payload whose bytes at `off` differ from `ref`, or -1."""
-        size = ref.size
+    def equal_bytes(buf: Any, offs: Any, pos: Any, ref: Any) -> int:  # pragma: no cover
+        """Index of the first payload whose byte at any ``pos[j]`` differs from ``ref[j]``."""
+        m = pos.size
         for k in range(offs.size):
-            p = offs[k] + off
-            for j in range(size):
-                if buf[p + j] != ref[j]:
+            p = offs[k]
+            for j in range(m):
+                if buf[p + pos[j]] != ref[j]:
                     return k
         return -1
 
-    return gather_bytes, equal_bytes
+    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
+    def gather_pos(buf: Any, offs: Any, pos: Any) -> Any:  # pragma: no cover
+        """Bytes ``pos`` of every payload, one row a payload (all fields in one pass)."""
+        n = offs.size
+        m = pos.size
+        out = np.empty((n, m), dtype=np.uint8)
+        for k in range(n):
+            p = offs[k]
+            for j in range(m):
+                out[k, j] = buf[p + pos[j]]
+        return out
+
+    return gather_bytes, equal_bytes, gather_pos
 
 
 def gather(buf: ByteArray, offs: IntArray, off: int, dtype: str) -> np.ndarray:
     """Read one `dtype` value at ``offs + off`` of `buf` for every payload (a copy)."""
-    gather_bytes, _ = _kernels()
+    gather_bytes = _kernels()[0]
     dt = np.dtype(dtype)
     raw = gather_bytes(buf, offs, off, dt.itemsize)
     return raw.view(dt).reshape(offs.size)
 
 
-def _first_mismatch(buf: ByteArray, offs: IntArray, off: int, ref: bytes) -> int:
-    _, equal_bytes = _kernels()
-    return int(equal_bytes(buf, offs, off, np.frombuffer(ref, dtype=np.uint8)))
+def _byte_plan(items: list[tuple[int, int]]) -> tuple[np.ndarray, list[int]]:
+    """Byte positions covering ``(offset, size)`` items, and where each item starts in them."""
+    pos: list[int] = []
+    starts = []
+    for off, size in items:
+        starts.append(len(pos))
+        pos.extend(range(off, off + size))
+    return np.array(pos, dtype=np.int64), starts
 
 
 def _as_float(v: Any) -> float:
@@ -129,6 +146,10 @@ class TopicDecoder:
     _log: list[IntArray] = field(default_factory=list)
     _stamp: list[IntArray] = field(default_factory=list)
     _values: list[list[np.ndarray]] = field(default_factory=list)
+    _ref_pos: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    _ref: np.ndarray = field(default_factory=lambda: np.empty(0, np.uint8))
+    _gather_pos: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    _slices: list[tuple[int, np.dtype]] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self._values = [[] for _ in self.paths]
@@ -189,6 +210,26 @@ class TopicDecoder:
         sec += gather(buf, offs, o_n, d_n).astype(np.int64)
         return sec
 
+    def _plan(self) -> None:
+        """Byte positions to compare (header, prefixes) and to gather (fields, stamp)."""
+        layout = self.layout
+        assert layout is not None
+        end = "<" if (not self.cdr or layout.head[1:2] == b"\x01") else ">"
+        ref = bytearray(layout.head)
+        pos = list(range(len(layout.head)))
+        for off, value in layout.prefixes:
+            pos.extend(range(off, off + 4))
+            ref += np.array(value, end + "u4").tobytes()
+        self._ref_pos = np.array(pos, dtype=np.int64)
+        self._ref = np.frombuffer(bytes(ref), dtype=np.uint8)
+        items = [(o, np.dtype(d).itemsize) for o, d in layout.fields.values()]
+        dtypes = [d for _, d in layout.fields.values()]
+        if layout.stamp is not None:
+            items += [(o, np.dtype(d).itemsize) for o, d in layout.stamp]
+            dtypes += [d for _, d in layout.stamp]
+        self._gather_pos, starts = _byte_plan(items)
+        self._slices = [(a, np.dtype(d)) for a, d in zip(starts, dtypes, strict=True)]
+
     def _check(self, block: Block) -> str | None:
         """Why `block` does not share the layout, or None."""
         layout = self.layout
@@ -200,15 +241,12 @@ class TopicDecoder:
                 f"payload size varies (message {self.count + k + 1}: {int(block.lens[k])}"
                 f" bytes, first: {layout.size})"
             )
-        if layout.head:
-            k = _first_mismatch(block.buf, block.offs, 0, layout.head)
+        if self._ref_pos.size:
+            k = int(_kernels()[1](block.buf, block.offs, self._ref_pos, self._ref))
             if k >= 0:
-                return f"CDR header varies (message {self.count + k + 1})"
-        end = "<" if (not self.cdr or layout.head[1:2] == b"\x01") else ">"
-        for off, value in layout.prefixes:
-            k = _first_mismatch(block.buf, block.offs, off, np.array(value, end + "u4").tobytes())
-            if k >= 0:
-                return f"string or sequence sizes vary (message {self.count + k + 1})"
+                return (
+                    f"CDR header or string/sequence sizes vary (message {self.count + k + 1})"
+                )
         return None
 
     def feed(self, block: Block) -> None:
@@ -220,18 +258,28 @@ class TopicDecoder:
             self._start(bytes(block.buf[o : o + n]))
             if self.layout is None:
                 return
+            self._plan()
         problem = self._check(block)
         if problem is not None:
             self._fail(problem)
             return
         layout = self.layout
+        n = block.offs.size
         self._log.append(np.asarray(block.log_ns, dtype=np.int64))
+        raw = _kernels()[2](block.buf, block.offs, self._gather_pos)
+
+        def column(k: int) -> np.ndarray:
+            a, dt = self._slices[k]
+            return raw[:, a : a + dt.itemsize].view(dt).reshape(n)
+
+        for k in range(len(self.paths)):
+            self._values[k].append(column(k).astype(np.float64))
         if layout.stamp is not None:
-            self._stamp.append(self._stamps(block.buf, block.offs, layout))
-        for k, path in enumerate(self.paths):
-            off, dtype = layout.fields[path]
-            self._values[k].append(gather(block.buf, block.offs, off, dtype).astype(np.float64))
-        self.count += block.offs.size
+            sec = column(len(self.paths)).astype(np.int64)
+            sec *= 1_000_000_000
+            sec += column(len(self.paths) + 1).astype(np.int64)
+            self._stamp.append(sec)
+        self.count += n
 
     def finish(self) -> tuple[IntArray, IntArray | None, list[np.ndarray]]:
         """Return log times [ns], header stamps [ns] or None, and one float64 array a path.

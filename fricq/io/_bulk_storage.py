@@ -325,6 +325,16 @@ def _btree_leaves(fh: Any, root: int, page_size: int, npages: int) -> list[int]:
                 raise BulkError(msg)
             children.append(struct.unpack_from(">I", raw, p)[0])
         children.append(right)
+        # A B-tree is balanced: when the first child is a leaf, all of them are (the leaf
+        # kernel checks each page type again), so they need not be read here one by one.
+        first = children[0]
+        if 1 <= first <= npages and os.pread(fh, 1, (first - 1) * page_size)[0] == 0x0D:
+            if any(not 1 <= c <= npages for c in children):
+                msg = f"SQLite b-tree damaged at page {page} (child out of range)"
+                raise BulkError(msg)
+            leaves.extend(children)
+            seen += len(children)
+            continue
         stack.extend(reversed(children))  # pop() takes them left to right
     return leaves
 
