@@ -9,13 +9,12 @@ length and log time of each payload); :class:`TopicDecoder` lays out the first p
 (:func:`fricq.io._cdr_layout.find_layout`), checks that first message against the rosbags
 deserialiser, checks every other message's length, encapsulation header and length prefixes
 in one vectorised comparison, and gathers the wanted fields and the header stamp with small
-compiled kernels. A topic whose layout varies is handed back to the per-message path with
+NumPy gathers. A topic whose layout varies is handed back to the per-message path with
 the reason (``fricq inspect`` prints it).
 """
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -50,52 +49,39 @@ class Block:
     log_ns: IntArray
 
 
-@functools.cache
-def _kernels() -> tuple[Any, Any]:
-    """Compile (or load from the cache) the gather kernels; numba is imported here only."""
-    from numba import njit
+#: Payloads per NumPy gather: bounds the (payloads x bytes) int64 index to a few MiB.
+_SUB = 16384
 
-    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
-    def gather_bytes(buf: Any, offs: Any, off: int, size: int) -> Any:  # pragma: no cover
-        n = offs.size
-        out = np.empty((n, size), dtype=np.uint8)
-        for k in range(n):
-            p = offs[k] + off
-            for j in range(size):
-                out[k, j] = buf[p + j]
-        return out
 
-    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
-    def equal_bytes(buf: Any, offs: Any, pos: Any, ref: Any) -> int:  # pragma: no cover
-        """Index of the first payload whose byte at any ``pos[j]`` differs from ``ref[j]``."""
-        m = pos.size
-        for k in range(offs.size):
-            p = offs[k]
-            for j in range(m):
-                if buf[p + pos[j]] != ref[j]:
-                    return k
-        return -1
+def gather_pos(buf: ByteArray, offs: IntArray, pos: IntArray) -> np.ndarray:
+    """Bytes at ``offs[k] + pos`` of every payload ``k``: an (n, len(pos)) uint8 array.
 
-    @njit(cache=True, nogil=True)  # type: ignore[untyped-decorator]
-    def gather_pos(buf: Any, offs: Any, pos: Any) -> Any:  # pragma: no cover
-        """Bytes ``pos`` of every payload, one row a payload (all fields in one pass)."""
-        n = offs.size
-        m = pos.size
-        out = np.empty((n, m), dtype=np.uint8)
-        for k in range(n):
-            p = offs[k]
-            for j in range(m):
-                out[k, j] = buf[p + pos[j]]
-        return out
+    Plain NumPy fancy indexing in slices of :data:`_SUB` payloads (no compiled kernel, so
+    reading a ROS 1 bag needs no numba); bounds were checked by the storage reader.
+    """
+    n, m = offs.size, pos.size
+    out = np.empty((n, m), dtype=np.uint8)
+    for a in range(0, n, _SUB):
+        b = min(n, a + _SUB)
+        np.take(buf, offs[a:b, None] + pos[None, :], out=out[a:b])
+    return out
 
-    return gather_bytes, equal_bytes, gather_pos
+
+def first_mismatch(buf: ByteArray, offs: IntArray, pos: IntArray, ref: np.ndarray) -> int:
+    """Index of the first payload whose byte at any ``pos[j]`` differs from ``ref[j]``, or -1."""
+    n = offs.size
+    for a in range(0, n, _SUB):
+        b = min(n, a + _SUB)
+        bad = np.flatnonzero((buf[offs[a:b, None] + pos[None, :]] != ref).any(axis=1))
+        if bad.size:
+            return a + int(bad[0])
+    return -1
 
 
 def gather(buf: ByteArray, offs: IntArray, off: int, dtype: str) -> np.ndarray:
     """Read one `dtype` value at ``offs + off`` of `buf` for every payload (a copy)."""
-    gather_bytes = _kernels()[0]
     dt = np.dtype(dtype)
-    raw = gather_bytes(buf, offs, off, dt.itemsize)
+    raw = gather_pos(buf, offs, np.arange(off, off + dt.itemsize, dtype=np.int64))
     return raw.view(dt).reshape(offs.size)
 
 
@@ -242,7 +228,7 @@ class TopicDecoder:
                 f" bytes, first: {layout.size})"
             )
         if self._ref_pos.size:
-            k = int(_kernels()[1](block.buf, block.offs, self._ref_pos, self._ref))
+            k = first_mismatch(block.buf, block.offs, self._ref_pos, self._ref)
             if k >= 0:
                 return (
                     f"CDR header or string/sequence sizes vary (message {self.count + k + 1})"
@@ -266,7 +252,7 @@ class TopicDecoder:
         layout = self.layout
         n = block.offs.size
         self._log.append(np.asarray(block.log_ns, dtype=np.int64))
-        raw = _kernels()[2](block.buf, block.offs, self._gather_pos)
+        raw = gather_pos(block.buf, block.offs, self._gather_pos)
 
         def column(k: int) -> np.ndarray:
             a, dt = self._slices[k]
