@@ -9,7 +9,8 @@ import click
 from fricq import __version__
 from fricq.cli._common import map_option, progress_bar, rig_option, write_json
 from fricq.errors import ExitCode
-from fricq.io import read_log, write_csv
+from fricq.io import read_log
+from fricq.io._bulk_write import write_output
 from fricq.physics.plant import simulate_recording
 from fricq.physics.simulate import RampProfile, simulate
 from fricq.rig import Rig, load_rig
@@ -24,7 +25,7 @@ def _simulate_plant(rig: Rig, drive: Path, map_path: Path | None, substeps: int,
     rec = read_log(drive, map_path)
     sim = simulate_recording(rig, rec, n_sub=substeps)
     out = sim.to_recording(source=str(output))
-    write_csv(out, output)
+    write_output(out, output)
     truth = {"fricq_version": __version__, "kind": rig.kind, "rig": rig.to_dict(),
              "drive": str(drive), "n_sub": substeps, "columns": list(out.signals())}
     write_json(truth, output.with_suffix(".json"))
@@ -43,7 +44,7 @@ def _simulate_open(rig: Rig, drive: Path | None, map_path: Path | None, substeps
     result = simulate(rig, duration=rec.duration, mode="open", seed=seed, n_sub=substeps,
                       i_open=(rec.t, rec.i))
     out = result.to_recording(source=str(output))
-    write_csv(out, output)
+    write_output(out, output)
     write_json(result.truth() | {"drive": str(drive), "columns": list(out.signals())},
                output.with_suffix(".json"))
     click.echo(f"wrote {output} ({out.n_samples} rows, {out.duration:.1f} s) and "
@@ -72,7 +73,8 @@ def _simulate_open(rig: Rig, drive: Path | None, map_path: Path | None, substeps
 @click.option("--ramp-travel", type=float, default=_RAMP.travel, show_default=True,
               help="Ramp mode: cart travel that ends a ramp [m].")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True,
-              help="Output CSV; the truth goes to the same name with .json.")
+              help="Output log, .csv, .parquet or .mcap by extension; the truth goes to the"
+                   " same name with .json.")
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 def simulate_cmd(rig_path: Path | None, duration: float | None, drive: Path | None,
                  map_path: Path | None, mode: str, seed: int, substeps: int,
@@ -105,7 +107,7 @@ def simulate_cmd(rig_path: Path | None, duration: float | None, drive: Path | No
             raise click.BadParameter(msg, param_hint="--log-rate")
         step = max(1, round(1.0 / (log_rate * rig.controller.sample_time)))
         rec = rec.select(slice(None, None, step))  # type: ignore[arg-type]
-    write_csv(rec, output)
+    write_output(rec, output)
     truth = result.truth() | {"log_decimation": step, "columns": list(rec.signals())}
     write_json(truth, output.with_suffix(".json"))
     click.echo(f"wrote {output} ({rec.n_samples} rows, {rec.duration:.1f} s) and "

@@ -212,7 +212,15 @@ class TopicBuffer:
             self._first(msg, source)
         self.log_ns.append(log_ns)
         if self._stamp is not None:
-            self.header_ns.append(self._stamp(msg))  # type: ignore[union-attr]
+            try:
+                self.header_ns.append(self._stamp(msg))  # type: ignore[union-attr]
+            except (AttributeError, KeyError, IndexError, TypeError, ValueError,
+                    OverflowError) as err:
+                msg_0 = (
+                    f"message {len(self.log_ns)} on {self.topic}: header stamp missing or"
+                    " not a time (the first message has one)"
+                )
+                raise InputError(msg_0, source=source) from err
         try:
             for get, out in zip(self._getters, self.values, strict=True):
                 out.append(get(msg))
@@ -274,13 +282,14 @@ def buffers_to_series(
         ``time_base``, ``notes`` and ``origins`` (signal to ``TOPIC:FIELD``).
     """
     for b in bufs.values():
-        if not b.log_ns:
+        if len(b.log_ns) == 0:
             msg = f"topic {b.topic} holds no messages"
             raise InputError(msg, source=source)
     base, notes = _choose_time(bufs, mapping.time, source)
     times = {}
     for topic, b in bufs.items():
-        times[topic] = _seconds(b.header_ns if base == "header" and b.header_ns else b.log_ns)
+        use_header = base == "header" and b.header_ns is not None and len(b.header_ns) > 0
+        times[topic] = _seconds(b.header_ns if use_header else b.log_ns)  # type: ignore[arg-type]
         b.header_ns = b.log_ns = None  # type: ignore[assignment]  # free 8 bytes a message
     series: dict[str, Series] = {}
     for name, (topic, path) in wanted.items():
