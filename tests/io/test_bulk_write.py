@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fricq.errors import InputError
+from fricq.errors import UsageError
 from fricq.io import Recording, parse_mapping, read_log
 from fricq.io._bulk_write import write_csv_columns, write_mcap, write_output
 
@@ -99,7 +99,7 @@ def test_parquet_by_extension_reads_back_bit_identical(tmp_path: Path) -> None:
 
 def test_unknown_extension_and_failed_writes_leave_nothing(tmp_path: Path) -> None:
     rec = _rec(100)
-    with pytest.raises(InputError, match="must end in .csv, .parquet or .mcap"):
+    with pytest.raises(UsageError, match="must end in .csv, .parquet or .mcap"):
         write_output(rec, tmp_path / "run.txt")
     target = tmp_path / "keep.csv"
     target.write_text("old")
