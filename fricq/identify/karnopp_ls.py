@@ -20,7 +20,9 @@ import numpy as np
 
 from fricq._typing import BoolArray, FloatArray
 from fricq.errors import MethodError
+from fricq.identify._rate import choose_rate
 from fricq.identify._regression import Sweep, block_sums, sweep_thresholds
+from fricq.identify._turns import encoder_step, near_turns, turn_zones
 from fricq.identify.base import IdentificationResult, Prepared, prepare
 from fricq.io.recording import Recording
 from fricq.physics.cartpole import rod_terms
@@ -46,8 +48,9 @@ class KarnoppLS:
 
     Parameters
     ----------
-    fs : float
-        Analysis rate [Hz] (the seed: 100).
+    fs : float or None
+        Analysis rate [Hz] (the seed: 100); None (default) chooses it from the log's rate,
+        encoder count and speed (:func:`fricq.identify._rate.choose_rate`).
     fir_order, fir_cutoff : int, float
         Zero-phase FIR low-pass before differentiating (cut-off normalised to Nyquist). The
         default, order 20 at 0.2 (10 Hz at 100 Hz), is measured in ``docs/identify.md``; the
@@ -80,6 +83,9 @@ class KarnoppLS:
         A fixed velocity threshold [m/s] instead of the sweep's choice (the seed picked
         ``DV = 0.004`` by eye); ``0`` uses every moving sample, as the EMPS reference
         (IDIM-LS) does.
+    guard_turns : bool
+        Leave out the samples whose filter window spans a reversal or a stop of the raw
+        encoder (:mod:`fricq.identify._turns`): their smeared velocity is no sliding speed.
     select : {"ise", "mse"}
         How the sweep picks the threshold of the estimate. ``"ise"`` (default): least
         integral squared error of the whole Karnopp model over every sample, the same
@@ -89,7 +95,7 @@ class KarnoppLS:
         not exactly Coulomb + viscous it drifts to the fastest samples).
     """
 
-    fs: float = 100.0
+    fs: float | None = None
     fir_order: int = 20
     fir_cutoff: float = 0.2
     n_thresholds: int = 400
@@ -103,6 +109,7 @@ class KarnoppLS:
     edge_s: float = 0.5
     dv: float | None = None
     select: str = "ise"
+    guard_turns: bool = True
     name: str = field(default="karnopp_ls", init=False)
 
     def identify(self, rec: Recording, rig: Rig) -> IdentificationResult:
@@ -116,7 +123,12 @@ class KarnoppLS:
             msg = ("the rig has a rod (m > 0) but the log has no angle; use a rig with "
                    "m = 0 for a plain axis")
             raise MethodError(msg, source=rec.source)
-        p = prepare(rec, fs=self.fs, fir_order=self.fir_order, fir_cutoff=self.fir_cutoff)
+        if self.fs is None:
+            choice = choose_rate(rec)
+            rate, rule = choice.rate, choice.rule
+        else:
+            rate, rule = float(self.fs), "given (--rate)"
+        p = prepare(rec, fs=rate, fir_order=self.fir_order, fir_cutoff=self.fir_cutoff)
         m_rod, f_rod = rod_terms(mech, p.theta, p.omega, pivot=False)
         force = mech.beta * p.i + f_rod
         shared, names = [], []
@@ -130,6 +142,8 @@ class KarnoppLS:
             shared.append(np.sin(p.x))
             names.append("mgl")
         keep = (p.t >= p.t[0] + self.edge_s) & (p.t <= p.t[-1] - self.edge_s)
+        near = self._near_turns(rec, p) if self.guard_turns else np.zeros(p.t.size, bool)
+        keep &= ~near
         sh = np.column_stack(shared)[keep] if shared else None
         m_eff = (mech.M + m_rod) * p.a
         sweep = sweep_thresholds(y[keep], p.v[keep], shared=sh, shared_names=tuple(names),
@@ -142,7 +156,19 @@ class KarnoppLS:
             raise MethodError(msg_0)
         used = _used_mask(p.v[keep], sweep)
         result = self._result(sweep, y[keep], p.v[keep], sh, used, p)
+        result.diagnostics.update({"rate_hz": p.fs, "rate_rule": rule,
+                                   "n_near_turns": int(np.count_nonzero(near))})
         return KarnoppFit(result=result, sweep=sweep, prepared=p, delta=y, used=keep)
+
+    def _near_turns(self, rec: Recording, p: Prepared) -> BoolArray:
+        """Analysis samples whose filter window spans a reversal or a stop of the raw
+        encoder (:mod:`._turns`); none when the position is not quantised."""
+        count = encoder_step(rec.x)
+        if count == 0:
+            return np.zeros(p.t.size, dtype=bool)
+        zones = turn_zones(rec.t, rec.x, count=count, min_gap_s=2.0 / p.fs)
+        half = (0.5 * self.fir_order + 0.5) / p.fs
+        return near_turns(p.t, zones, half_s=half)
 
     def _result(self, sweep: Sweep, y: FloatArray, v: FloatArray, sh: FloatArray | None,
                 used: BoolArray, p: Prepared) -> IdentificationResult:
@@ -172,7 +198,7 @@ class KarnoppLS:
             "n_samples_neg": int(sweep.n[1, sweep.selected[1]]),
             "condition_number": cond,
             "plateau_start": plateau_start(sweep, se),
-            "fs_hz": self.fs,
+            "fs_hz": p.fs,
             "fir": {"order": self.fir_order, "cutoff": self.fir_cutoff},
         }
         return IdentificationResult(method="karnopp_ls", status="ok", params=est,
