@@ -8,28 +8,36 @@ methods on one recording and assembles the friction model a rig file can use.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
-from fricq.errors import FricqError, MethodError
+from fricq.errors import MethodError, check_choice
 from fricq.identify.base import IdentificationResult, Prepared, prepare
 from fricq.identify.breakaway import BreakawayMethod
-from fricq.identify.ellipse import EllipseMethod
+from fricq.identify.ellipse import EllipseMethod, corrected
 from fricq.identify.fs_search import search_static_friction
 from fricq.identify.karnopp_ls import KarnoppLS
-from fricq.identify.ramp import RampMethod
+from fricq.identify.model import Check, FrictionModel, Parameter, assemble_model
+from fricq.identify.ramp import RampMethod, pool_ramp_results
 from fricq.io.recording import Recording
-from fricq.rig import FrictionParams, Rig
+from fricq.rig import Rig
 
 __all__ = [
     "METHODS",
     "BreakawayMethod",
+    "Check",
     "EllipseMethod",
+    "FrictionModel",
     "IdentificationResult",
     "IdentifyReport",
     "KarnoppLS",
+    "ManyReport",
+    "Parameter",
     "Prepared",
     "identify",
+    "identify_many",
     "prepare",
 ]
 
@@ -44,25 +52,28 @@ METHODS: dict[str, Callable[..., Any]] = {
 #: Methods run when none are named.
 DEFAULT_METHODS = ("ellipse", "karnopp_ls", "breakaway")
 
-#: ``Fs = ALPHA_FS Fc`` when no method measured static friction (seed alternative b).
-ALPHA_FS = 1.2
+#: Units of the per-method diagnostics the JSON reports (beside the old keys).
+DIAGNOSTIC_UNITS = {"regularity": "1 (> 1: a regular oscillation; <= 1: inconclusive)",
+                    "period_s": "s", "expansion": "%", "speed_centre": "m/s",
+                    "segment_s": "s", "threshold_pos": "m/s", "threshold_neg": "m/s",
+                    "plateau_start": "m/s", "rate_hz": "Hz", "fs_hz": "Hz", "count_m": "m"}
 
 
 @dataclass(frozen=True, slots=True)
 class IdentifyReport:
-    """Every method's result on one log, and the assembled Karnopp model.
+    """Every method's result on one log and the friction model assembled from them.
 
     Attributes
     ----------
     source : str
         The log.
+    rig : str
+        The rig file used, or ``"seed default"``.
     methods : dict of str to IdentificationResult
-        Per method, in the order run.
-    model : FrictionParams or None
-        Karnopp model: ``Fc, Fv, DV`` from the regression, ``Fs`` from the best available
-        static estimate (see ``model_notes``); None when the regression failed.
-    model_notes : tuple of str
-        Where each part of the model came from.
+        Per method, in the order run (``ellipse_corrected`` after ``karnopp_ls``).
+    model : FrictionModel
+        The answer: every parameter with unit, interval and source, and the checks
+        (:func:`fricq.identify.model.assemble_model`).
     fits : dict
         Per method, the fit object behind the result (points, ellipses, sweep) for the
         figures; not part of the JSON.
@@ -70,21 +81,21 @@ class IdentifyReport:
 
     source: str
     methods: dict[str, IdentificationResult]
-    model: FrictionParams | None
-    model_notes: tuple[str, ...] = field(default=())
+    model: FrictionModel
+    rig: str = "seed default"
     fits: dict[str, Any] = field(default_factory=dict, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON contract of ``fricq identify``."""
-        out: dict[str, Any] = {"source": self.source,
-                               "methods": {k: r.to_dict() for k, r in self.methods.items()}}
-        if self.model is not None:
-            m = self.model
-            out["model"] = {"model": "karnopp", "Fs_pos": m.Fs_pos, "Fs_neg": m.Fs_neg,
-                            "Fc_pos": m.Fc_pos, "Fc_neg": m.Fc_neg, "Fv_pos": m.Fv_pos,
-                            "Fv_neg": m.Fv_neg, "DV": m.DV}
-            out["model_notes"] = list(self.model_notes)
-        return out
+        """The JSON contract of ``fricq identify``: the model and its checks first."""
+        methods = {}
+        for k, r in self.methods.items():
+            d = r.to_dict()
+            units = {key: u for key, u in DIAGNOSTIC_UNITS.items() if key in d}
+            if units:
+                d["units"] = units
+            methods[k] = d
+        return {"source": self.source, "rig": self.rig, "model": self.model.to_dict(),
+                "checks": [c.to_dict() for c in self.model.checks], "methods": methods}
 
 
 def _run(method: Any, rec: Recording, rig: Rig) -> tuple[IdentificationResult, Any]:
@@ -94,40 +105,9 @@ def _run(method: Any, rec: Recording, rig: Rig) -> tuple[IdentificationResult, A
             return fit.result, fit
         return method.identify(rec, rig), None
     except MethodError as err:
-        failed = IdentificationResult(method=method.name, status="failed", reason=err.message)
+        name = method.name if getattr(method, "viscous", None) is None else "ellipse_corrected"
+        failed = IdentificationResult(method=name, status="failed", reason=err.message)
         return failed, None
-
-
-def _model(results: dict[str, IdentificationResult]) -> tuple[FrictionParams | None,
-                                                              tuple[str, ...]]:
-    ls = results.get("karnopp_ls")
-    if ls is None or ls.status != "ok":
-        return None, ()
-    p = ls.params
-    notes = ["Fc, Fv, DV from karnopp_ls"]
-    fs = {}
-    el = results.get("ellipse")
-    br = results.get("breakaway")
-    search = ls.diagnostics.get("Fs_search")
-    for side in ("pos", "neg"):
-        fc = max(p[f"Fc_{side}"], 0.0)
-        if br is not None and br.status == "ok" and br.params[f"Fs_{side}"] >= fc:
-            fs[side] = br.params[f"Fs_{side}"]
-            notes.append(f"Fs_{side} from the break-aways")
-        elif search is not None:
-            fs[side] = max(search[f"Fs_{side}"], fc)
-            notes.append(f"Fs_{side} from the Karnopp velocity-error search (seed eq. 3.11)")
-        elif el is not None and el.status == "ok" and el.params[f"Fs_{side}"] >= fc:
-            fs[side] = el.params[f"Fs_{side}"]
-            notes.append(f"Fs_{side} from the ellipse expansion")
-        else:
-            fs[side] = ALPHA_FS * fc
-            notes.append(f"Fs_{side} = {ALPHA_FS} Fc_{side} (no static estimate available)")
-    model = FrictionParams(
-        model="karnopp", Fs_pos=fs["pos"], Fs_neg=fs["neg"],
-        Fc_pos=max(p["Fc_pos"], 0.0), Fc_neg=max(p["Fc_neg"], 0.0),
-        Fv_pos=max(p["Fv_pos"], 0.0), Fv_neg=max(p["Fv_neg"], 0.0), DV=p["DV"])
-    return model, tuple(notes)
 
 
 def identify(
@@ -137,8 +117,9 @@ def identify(
     methods: Sequence[str] = DEFAULT_METHODS,
     options: dict[str, dict[str, Any]] | None = None,
     fs_search: bool = True,
+    rig_source: str = "seed default",
 ) -> IdentifyReport:
-    """Run `methods` on `rec` and assemble the Karnopp model.
+    """Run `methods` on `rec` and assemble the friction model.
 
     Parameters
     ----------
@@ -149,32 +130,130 @@ def identify(
     methods : sequence of str
         Names in :data:`METHODS`.
     options : dict, optional
-        Per-method keyword options, e.g. ``{"karnopp_ls": {"estimate_mass": True}}``.
+        Per-method keyword options, e.g. ``{"karnopp_ls": {"estimate_mass": True}}``;
+        ``ellipse`` options apply to ``ellipse_corrected`` too.
     fs_search : bool
         After a successful regression, search ``Fs±`` by simulation (seed eq. 3.11,
         :func:`fricq.identify.fs_search.search_static_friction`); reported under
-        ``karnopp_ls.Fs_search``.
+        ``karnopp_ls.Fs_search`` (not used by the model: it cannot tell "no static
+        excess" from "not observable").
+    rig_source : str
+        Where `rig` came from (its file, or ``"seed default"``), echoed in the report.
 
     Returns
     -------
     IdentifyReport
         A method that cannot work on this log reports ``failed`` or ``inconclusive`` with
-        its reason instead of raising.
+        its reason instead of raising. When both ``ellipse`` and ``karnopp_ls`` ran and the
+        regression succeeded, ``ellipse_corrected`` (the ellipse on the push minus the
+        regression's viscous term) is added beside the seed's form.
+
+    Raises
+    ------
+    UsageError
+        On a method name not in :data:`METHODS`.
     """
     options = options or {}
-    unknown = [m for m in methods if m not in METHODS]
-    if unknown:
-        msg = f"unknown method {unknown[0]!r} (known: {', '.join(METHODS)})"
-        raise FricqError(msg)
+    for m in methods:
+        check_choice("method", m, METHODS)
     results, fits = {}, {}
     for name in methods:
         results[name], fit = _run(METHODS[name](**options.get(name, {})), rec, rig)
         if fit is not None:
             fits[name] = fit
     ls = results.get("karnopp_ls")
-    if fs_search and ls is not None and ls.status == "ok" and "karnopp_ls" in fits:
-        found = search_static_friction(fits["karnopp_ls"].prepared, rig.mechanics, ls.params)
-        results["karnopp_ls"] = replace(ls, diagnostics={**ls.diagnostics, "Fs_search": found})
-    model, notes = _model(results)
-    return IdentifyReport(source=rec.source, methods=results, model=model, model_notes=notes,
-                          fits=fits)
+    if ls is not None and ls.status == "ok":
+        if fs_search and "karnopp_ls" in fits:
+            found = search_static_friction(fits["karnopp_ls"].prepared, rig.mechanics,
+                                           ls.params)
+            results["karnopp_ls"] = replace(ls, diagnostics={**ls.diagnostics,
+                                                             "Fs_search": found})
+        if "ellipse" in results:
+            method = corrected(EllipseMethod(**options.get("ellipse", {})),
+                               (ls.params["Fv_pos"], ls.params["Fv_neg"]))
+            res, fit = _run(method, rec, rig)
+            results["ellipse_corrected"] = res
+            if fit is not None:
+                fits["ellipse_corrected"] = fit
+    return IdentifyReport(source=rec.source, methods=results, model=assemble_model(results),
+                          rig=rig_source, fits=fits)
+
+
+@dataclass(frozen=True, slots=True)
+class ManyReport:
+    """:func:`identify` over several logs, with the ramp tests pooled.
+
+    Attributes
+    ----------
+    reports : tuple of IdentifyReport
+        One per log, in the order given.
+    pooled : IdentificationResult or None
+        Every ramp test of every log (seed Table 3.2); None unless two or more logs ran
+        ``ramp``.
+    """
+
+    reports: tuple[IdentifyReport, ...]
+    pooled: IdentificationResult | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """One log: its report. Several: ``{"logs": [...], "pooled": {...}}``."""
+        out: dict[str, Any] = (self.reports[0].to_dict() if len(self.reports) == 1
+                               else {"logs": [r.to_dict() for r in self.reports]})
+        if self.pooled is not None:
+            out["pooled"] = {"methods": {"ramp": self.pooled.to_dict()}}
+        return out
+
+
+def _one(args: tuple[Path | str, Path | str | None, Rig, dict[str, Any]]) -> IdentifyReport:
+    from fricq.io import read_log
+
+    path, map_path, rig, kwargs = args
+    return identify(read_log(path, map_path), rig, **kwargs)
+
+
+def identify_many(
+    logs: Sequence[Path | str],
+    rig: Rig,
+    *,
+    map_path: Path | str | None = None,
+    methods: Sequence[str] = DEFAULT_METHODS,
+    options: dict[str, dict[str, Any]] | None = None,
+    rig_source: str = "seed default",
+    jobs: int = 1,
+) -> ManyReport:
+    """Read and identify every log, pooling their ramp tests.
+
+    Parameters
+    ----------
+    logs : sequence of path
+        Log files (any format :func:`fricq.io.read_log` reads).
+    rig : Rig
+        The rig that wrote them.
+    map_path : path, optional
+        Mapping TOML for the logs' columns and units.
+    methods, options, rig_source
+        As for :func:`identify`.
+    jobs : int
+        Logs identified at once, each in its own process (1: in this process).
+
+    Raises
+    ------
+    InputError, RigError
+        On a log that cannot be read (the first in the given order).
+    UsageError
+        On an unknown method, before any log is read.
+    """
+    for m in methods:
+        check_choice("method", m, METHODS)
+    kwargs = {"methods": tuple(methods), "options": options, "rig_source": rig_source}
+    args = [(p, map_path, rig, kwargs) for p in logs]
+    if jobs > 1 and len(args) > 1:
+        from fricq.identify.ramp import _pool_context
+
+        with ProcessPoolExecutor(min(jobs, len(args)), mp_context=_pool_context()) as pool:
+            reports = tuple(pool.map(_one, args))
+    else:
+        reports = tuple(_one(a) for a in args)
+    ramps = [r.methods["ramp"] for r in reports if "ramp" in r.methods]
+    pooled = pool_ramp_results(ramps) if len(ramps) > 1 else None
+    return ManyReport(reports=reports, pooled=pooled)

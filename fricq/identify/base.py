@@ -19,7 +19,8 @@ from fricq.errors import InputError
 from fricq.io.recording import Recording, check_recording
 from fricq.signal import derivative, fir_lowpass, resample_derivatives, resample_uniform
 
-__all__ = ["IdentificationResult", "Prepared", "Status", "prepare", "unwrap_angle"]
+__all__ = ["BootInterval", "IdentificationResult", "Prepared", "Status", "boot_interval",
+           "prepare", "unwrap_angle"]
 
 Status = Literal["ok", "inconclusive", "skipped", "failed"]
 
@@ -69,6 +70,49 @@ class IdentificationResult:
         if self.warnings:
             out["warnings"] = list(self.warnings)
         return out
+
+
+@dataclass(frozen=True, slots=True)
+class BootInterval:
+    """A bootstrap's 95 % interval read so that it always contains its estimate.
+
+    Attributes
+    ----------
+    lo, hi : float
+        Interval bounds, unit of the estimate; ``lo <= estimate <= hi``.
+    se : float
+        Standard deviation of the replicates.
+    bias : float
+        Median replicate minus the estimate.
+    one_sided : bool
+        The estimate lies outside the replicates' 2.5-97.5 % range: the resampling
+        measures a bias of the estimator (a statistic set by extreme points, a fit whose
+        replicates see fewer distinct cycles), not only its spread.
+    """
+
+    lo: float
+    hi: float
+    se: float
+    bias: float
+    one_sided: bool
+
+
+def boot_interval(estimate: float, replicates: FloatArray) -> BootInterval:
+    """95 % interval from bootstrap `replicates` of `estimate` (any unit).
+
+    The percentile interval when it holds the estimate. When the replicates sit to one
+    side, their spread is placed about the estimate instead (``estimate - (median - q2.5)
+    .. estimate + (q97.5 - median)``) and the offset is reported as ``bias``: the interval
+    then says how much the estimate would scatter, the bias how far the resampled
+    estimator drifts, and the caller flags it.
+    """
+    q_lo, med, q_hi = (float(q) for q in np.percentile(replicates, [2.5, 50.0, 97.5]))
+    se = float(np.std(replicates, ddof=1)) if replicates.size > 1 else 0.0
+    bias = med - float(estimate)
+    if q_lo <= estimate <= q_hi:
+        return BootInterval(lo=q_lo, hi=q_hi, se=se, bias=bias, one_sided=False)
+    return BootInterval(lo=float(estimate) - (med - q_lo), hi=float(estimate) + (q_hi - med),
+                        se=se, bias=bias, one_sided=True)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

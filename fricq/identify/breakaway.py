@@ -36,7 +36,7 @@ import numpy as np
 
 from fricq._typing import FloatArray
 from fricq.errors import MethodError
-from fricq.identify.base import IdentificationResult, unwrap_angle
+from fricq.identify.base import IdentificationResult, boot_interval, unwrap_angle
 from fricq.io.recording import Recording, check_recording
 from fricq.physics.cartpole import holding_force, rod_terms
 from fricq.rig import Rig
@@ -208,15 +208,17 @@ class BreakawayMethod:
             diag[f"spread_{side}"] = spread
             boot = np.median(arr[rng.integers(0, arr.size, (self.n_boot, arr.size))], axis=1)
             params[f"Fs_{side}"] = med
-            lo, hi = np.percentile(boot, [2.5, 97.5])
-            intervals[f"Fs_{side}"] = (float(lo), float(hi))
-            se[f"Fs_{side}"] = float(boot.std(ddof=1))
+            b = boot_interval(med, boot)
+            intervals[f"Fs_{side}"] = (b.lo, b.hi)
+            se[f"Fs_{side}"] = b.se
             if not (med > 0 and spread <= self.max_spread):
                 scattered.append(f"Fs_{side}: {med:.3g} N, phases scatter "
                                  f"{100 * spread:.0f} %")
         if scattered:
             reason = ("break-aways set off by command spikes, not by a rising push: "
                       + "; ".join(scattered))
+            # the medians stay in the diagnostics: the model quotes them as a range
+            diag["Fs_median"] = {f"Fs_{s}": float(np.median(v)) for s, v in found.items()}
             return IdentificationResult(method="breakaway", status="inconclusive",
                                         reason=reason, intervals=intervals, diagnostics=diag)
         return IdentificationResult(method="breakaway", status="ok", params=params,

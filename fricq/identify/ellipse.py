@@ -13,14 +13,16 @@ single most extreme point, so noise inflates ``Fs``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal
 
 import numpy as np
 
 from fricq.errors import MethodError
-from fricq.identify.base import IdentificationResult, prepare
+from fricq.identify._turns import encoder_step, near_turns, turn_zones
+from fricq.identify.base import IdentificationResult, boot_interval, prepare
 from fricq.io.recording import Recording
+from fricq.physics.cartpole import rod_terms
 from fricq.rig import Rig
 from fricq.signal import (
     ELLIPSE_FIR_CUTOFF,
@@ -33,7 +35,7 @@ from fricq.signal import (
     sipo_mask,
 )
 
-__all__ = ["EllipseMethod", "EllipseFit"]
+__all__ = ["EllipseFit", "EllipseMethod", "corrected"]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -66,6 +68,21 @@ class EllipseMethod:
         Bootstrap replicates (over whole periods) for the intervals; 0: none.
     seed : int
         Seed of the bootstrap.
+    viscous : (float, float) or None
+        ``(Fv_pos, Fv_neg)`` [N s/m] to take off the push before the fit (beyond the seed):
+        the seed's ellipse assumes Coulomb + static friction only, and a viscous term widens
+        the loop by ``Fv v`` where the cart moves fastest, so its ``Fc`` reads high. With
+        the regression's ``Fv`` removed the loop is the one the seed's method expects; the
+        result is then named ``ellipse_corrected`` (see :func:`corrected`).
+    push : {"motor", "friction"}
+        What is fitted against ``x``: the motor current (the seed), or the friction force
+        the cart equation leaves, ``(beta i + F_rod - (M + M_rod) xdd) / beta`` in amperes
+        (the regression's left-hand side): without the inertia and rod forces the sliding
+        sides of the loop are the friction law itself.
+    sliding_only : bool
+        Fit only the SIPO points whose filter window spans no reversal or stop of the raw
+        encoder (:mod:`fricq.identify._turns`): smeared stick-slip corners pull the fitted
+        ellipse's top above the sliding level.
     """
 
     fs: float = 100.0
@@ -75,6 +92,9 @@ class EllipseMethod:
     segment: tuple[float, float] | None = None
     n_boot: int = 100
     seed: int = 0
+    viscous: tuple[float, float] | None = None
+    push: Literal["motor", "friction"] = "motor"
+    sliding_only: bool = False
     name: str = field(default="ellipse", init=False)
 
     def identify(self, rec: Recording, rig: Rig) -> IdentificationResult:
@@ -85,6 +105,16 @@ class EllipseMethod:
         """Like :meth:`identify`, also returning points and ellipses."""
         p = prepare(rec, fs=self.fs, fir_order=self.fir_order, fir_cutoff=self.fir_cutoff)
         x, i, v = p.x, p.i, p.v
+        method = "ellipse"
+        if self.push == "friction":
+            mech = rig.mechanics
+            m_rod, f_rod = rod_terms(mech, p.theta, p.omega, pivot=False)
+            i = (mech.beta * i + f_rod - (mech.M + m_rod) * p.a) / mech.beta
+        if self.viscous is not None:
+            # push minus the viscous force, per direction (Fv v has the sign of v)
+            fv = np.where(v > 0, self.viscous[0], self.viscous[1])
+            i = i - fv * v / rig.mechanics.beta
+            method = "ellipse_corrected"
         if self.segment is not None:
             sel = (p.t >= self.segment[0]) & (p.t <= self.segment[1])
             if np.count_nonzero(sel) < 10:
@@ -100,42 +130,68 @@ class EllipseMethod:
         diag: dict[str, Any] = {"regularity": float(reg.r),
                 "period_s": None if reg.period_s is None else float(reg.period_s),
                 "segment_s": [float(p.t[sel][0]), float(p.t[sel][-1])]}
+        if self.viscous is not None:
+            diag["Fv_removed"] = {"Fv_pos": self.viscous[0], "Fv_neg": self.viscous[1]}
         if not reg.is_regular:
             why = reg.reason or f"regularity r = {reg.r:.3g} <= 1"
-            res = IdentificationResult(method="ellipse", status="inconclusive",
+            res = IdentificationResult(method=method, status="inconclusive",
                                        reason=f"no regular oscillation: {why}",
                                        diagnostics=diag)
             return EllipseFit(res, x[sel], i[sel], np.zeros(0, bool), None, None)
         xs, is_, vs = x[sel], i[sel], v[sel]
         sipo = sipo_mask(vs, threshold=self.sipo_fraction * float(np.max(np.abs(vs))))
+        if self.sliding_only:
+            sipo &= ~self._near_turns(rec, p.t)[sel]
         beta = rig.mechanics.beta
         fitted, expanded, scale, params = _estimate(xs, is_, sipo, beta)
         lo, hi = fitted.intercepts_at_x(fitted.xc)
-        intervals, se = self._bootstrap(xs, is_, sipo, beta, reg.period_s, fitted)
-        warnings = []
+        intervals, se, bias = self._bootstrap(xs, is_, sipo, beta, reg.period_s, fitted,
+                                              params)
+        warnings = [f"{k}: the bootstrap replicates sit to one side of the estimate (median "
+                    f"{b:+.3g} N from it): the resampling measures a bias, the interval is "
+                    "their spread about the estimate" for k, b in bias.items()]
         if hi <= 0 or lo >= 0:
             warnings.append("the ellipse does not straddle i = 0: the loop is offset, so the "
                             "intercepts measured from i = 0 are not friction levels")
+        if bias:
+            diag["bootstrap_bias"] = bias
+        # the speed where the intercepts are read (the loop's centre line): a viscous term
+        # widens the loop there by Fv times it
+        centre = sipo & (np.abs(xs - fitted.xc) <= 0.1 * float(np.ptp(xs)))
+        speed = float(np.median(np.abs(vs[centre]))) if centre.any() else 0.0
         diag |= {"expansion": float(100.0 * (scale - 1.0)), "n_sipo": int(sipo.sum()),
+                 "speed_centre": speed,
                  "ellipse": {"xc": float(fitted.xc), "ic": float(fitted.yc),
                              "a": float(fitted.a), "b": float(fitted.b),
                              "phi": float(fitted.phi)}}
-        res = IdentificationResult(method="ellipse", status="ok", params=params,
+        res = IdentificationResult(method=method, status="ok", params=params,
                                    intervals=intervals, std_errors=se, diagnostics=diag,
                                    warnings=tuple(warnings))
         return EllipseFit(res, xs, is_, sipo, fitted, expanded)
 
+    def _near_turns(self, rec: Recording, t: np.ndarray) -> np.ndarray:
+        """Samples on grid `t` whose filter window spans a reversal or a stop of the raw
+        encoder (as in :class:`fricq.identify.KarnoppLS`)."""
+        count = encoder_step(rec.x)
+        if count == 0:
+            return np.zeros(t.size, dtype=bool)
+        zones = turn_zones(rec.t, rec.x, count=count, min_gap_s=2.0 / self.fs)
+        return near_turns(t, zones, half_s=(0.5 * self.fir_order + 0.5) / self.fs)
+
     def _bootstrap(self, xs: np.ndarray, i: np.ndarray, sipo: np.ndarray, beta: float,
-                   period_s: float | None, fitted: Ellipse
-                   ) -> tuple[dict[str, tuple[float, float]], dict[str, float]]:
+                   period_s: float | None, fitted: Ellipse, params: dict[str, float]
+                   ) -> tuple[dict[str, tuple[float, float]], dict[str, float],
+                              dict[str, float]]:
         """Block bootstrap over whole oscillation periods (the points of one cycle are not
-        independent): refit on cycles drawn with replacement, each from `fitted`."""
+        independent): refit on cycles drawn with replacement, each from `fitted`. Returns
+        the intervals (:func:`boot_interval`), standard errors and, for the parameters
+        whose replicates sit to one side of the estimate, the bootstrap bias [N]."""
         if self.n_boot <= 0 or not period_s:
-            return {}, {}
+            return {}, {}, {}
         block = max(1, int(round(period_s * self.fs)))
         n_blocks = xs.size // block
         if n_blocks < 3:
-            return {}, {}
+            return {}, {}, {}
         rng = np.random.default_rng(self.seed)
         # the ellipse of a replicate is fitted to every other SIPO point (the spread is
         # between cycles; within one the filtered points are redundant: the seed's FIR
@@ -151,13 +207,14 @@ class EllipseMethod:
             except MethodError:
                 continue  # a resample that is not elliptic says nothing about the spread
         if len(draws) < 10:
-            return {}, {}
-        keys = list(draws[0])
-        arr = np.array([[d[k] for k in keys] for d in draws])
-        lo, hi = np.percentile(arr, [2.5, 97.5], axis=0)
-        sd = arr.std(axis=0, ddof=1)
-        return ({k: (float(lo[j]), float(hi[j])) for j, k in enumerate(keys)},
-                {k: float(sd[j]) for j, k in enumerate(keys)})
+            return {}, {}, {}
+        intervals, se, bias = {}, {}, {}
+        for k in draws[0]:
+            b = boot_interval(params[k], np.array([d[k] for d in draws]))
+            intervals[k], se[k] = (b.lo, b.hi), b.se
+            if b.one_sided:
+                bias[k] = b.bias
+        return intervals, se, bias
 
 
 def _estimate(xs: np.ndarray, i: np.ndarray, sipo: np.ndarray, beta: float, *,
@@ -172,3 +229,17 @@ def _estimate(xs: np.ndarray, i: np.ndarray, sipo: np.ndarray, beta: float, *,
     params = {"Fc_pos": float(beta * abs(hi)), "Fc_neg": float(beta * abs(lo)),
               "Fs_pos": float(beta * abs(hi_s)), "Fs_neg": float(beta * abs(lo_s))}
     return fitted, expanded, scale, params
+
+
+def corrected(method: EllipseMethod, viscous: tuple[float, float]) -> EllipseMethod:
+    """The viscous-corrected variant of `method` (beyond the seed): the ellipse fitted to
+    the friction force minus ``Fv v`` (`viscous` = ``(Fv_pos, Fv_neg)`` [N s/m] from the
+    regression), on the cleanly sliding points, with the regression's filter (order 20,
+    cut-off 0.2 at 100 Hz: the friction force holds an acceleration, which the seed's
+    3 Hz filter would round off the stuck-phase peaks, reading ``Fs`` 9-14 % low).
+
+    Measured in ``docs/identify.md``: on Karnopp limit cycles ``Fc`` within 0.2 % and
+    ``Fs`` within 5 %, where the seed's form reads ``Fc`` 35-70 % high.
+    """
+    return replace(method, viscous=viscous, push="friction", sliding_only=True,
+                   fir_order=20, fir_cutoff=0.2)

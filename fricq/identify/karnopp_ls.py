@@ -23,7 +23,7 @@ from fricq.errors import MethodError
 from fricq.identify._rate import choose_rate
 from fricq.identify._regression import Sweep, block_sums, sweep_thresholds
 from fricq.identify._turns import encoder_step, near_turns, turn_zones
-from fricq.identify.base import IdentificationResult, Prepared, prepare
+from fricq.identify.base import IdentificationResult, Prepared, boot_interval, prepare
 from fricq.io.recording import Recording
 from fricq.physics.cartpole import rod_terms
 from fricq.rig import Rig
@@ -180,7 +180,11 @@ class KarnoppLS:
                 if est[f"{kind}_{side}"] < 0:
                     warnings.append(f"{kind}_{side} came out negative "
                                     f"({est[f'{kind}_{side}']:.4g}): not a friction magnitude")
-        intervals, se, cond = self._bootstrap(sweep, y, v, sh, used, p)
+        intervals, se, cond, bias = self._bootstrap(sweep, y, v, sh, used, p, est)
+        for k, b in bias.items():
+            warnings.append(f"{k}: the bootstrap replicates sit to one side of the estimate "
+                            f"(median {b:+.3g} from it): the interval is their spread about "
+                            "the estimate")
         # DV where the whole Karnopp model (stuck inside the band, sliding outside) fits
         # every sample best; the plateau of the estimates is reported beside it
         est["DV"] = float(min(sweep.thresholds[list(sweep.band)]))
@@ -219,8 +223,9 @@ class KarnoppLS:
         return (*names, "offset"), np.concatenate([out, off[..., None]], axis=-1)
 
     def _bootstrap(self, sweep: Sweep, y: FloatArray, v: FloatArray, sh: FloatArray | None,
-                   used: BoolArray, p: Prepared
-                   ) -> tuple[dict[str, tuple[float, float]], dict[str, float], float]:
+                   used: BoolArray, p: Prepared, est: dict[str, float]
+                   ) -> tuple[dict[str, tuple[float, float]], dict[str, float], float,
+                              dict[str, float]]:
         n_per_block = max(1, int(round(self.block_s * p.fs)))
         blocks = np.arange(v.size) // n_per_block
         n_blocks = int(blocks[-1]) + 1
@@ -229,7 +234,7 @@ class KarnoppLS:
         scale = np.sqrt(np.maximum(np.diag(A), 1e-300))
         cond = float(np.linalg.cond(A / np.outer(scale, scale)))
         if self.n_boot <= 0 or n_blocks < 4:
-            return {}, {}, cond
+            return {}, {}, cond, {}
         rng = np.random.default_rng(self.seed)
         counts = rng.multinomial(n_blocks, np.full(n_blocks, 1.0 / n_blocks), size=self.n_boot)
         A_s = np.einsum("rb,bjk->rjk", counts.astype(float), A_b)
@@ -237,13 +242,16 @@ class KarnoppLS:
         ok = np.linalg.cond(A_s) < 1e12
         if np.count_nonzero(ok) < 10:
             # too few solvable resamples (a cart that barely slides): no honest interval
-            return {}, {}, cond
+            return {}, {}, cond, {}
         boot = np.linalg.solve(A_s[ok], g_s[ok][..., None])[..., 0]
         names, boot = self._public(sweep.names, boot)
-        lo, hi = np.percentile(boot, [2.5, 97.5], axis=0)
-        sd = boot.std(axis=0, ddof=1)
-        return ({k: (float(lo[j]), float(hi[j])) for j, k in enumerate(names)},
-                {k: float(sd[j]) for j, k in enumerate(names)}, cond)
+        intervals, se, bias = {}, {}, {}
+        for j, k in enumerate(names):
+            b = boot_interval(est[k], boot[:, j])
+            intervals[k], se[k] = (b.lo, b.hi), b.se
+            if b.one_sided:
+                bias[k] = b.bias
+        return intervals, se, cond, bias
 
 
 def plateau_start(sweep: Sweep, se: dict[str, float], *, rel_tol: float = 0.01) -> float:
