@@ -15,16 +15,30 @@ from fricq.cli._common import (
     rig_option,
     write_json,
 )
-from fricq.errors import ExitCode, RigError
-from fricq.identify import DEFAULT_METHODS, METHODS, identify
-from fricq.identify.ramp import pool_ramp_results
-from fricq.io import read_log
-from fricq.report.identify_plots import plot_identify
-from fricq.report.identify_text import format_identify
-from fricq.report.markdown import identify_markdown
+from fricq.errors import ExitCode, RigError, UsageError
+from fricq.identify import DEFAULT_METHODS, METHODS, identify_many
+from fricq.report.identify_text import format_identify, markdown_view
 from fricq.rig import load_rig
 
 __all__ = ["register"]
+
+
+def _rate(text: str, fs: float | None) -> float | None:
+    """``--rate`` [Hz] or None for ``auto``; the deprecated ``--fs`` overrides it."""
+    if fs is not None:
+        click.echo("warning: --fs is deprecated; use --rate", err=True)
+        return fs
+    if text.strip().lower() == "auto":
+        return None
+    try:
+        rate = float(text)
+    except ValueError as err:
+        msg = f"--rate: expected 'auto' or a rate in Hz, got {text!r}"
+        raise UsageError(msg) from err
+    if not rate > 0:
+        msg = f"--rate: must be positive, got {text!r}"
+        raise UsageError(msg)
+    return rate
 
 
 def _segment(text: str | None) -> tuple[float, float] | None:
@@ -47,8 +61,11 @@ def _segment(text: str | None) -> tuple[float, float] | None:
 @map_option
 @click.option("--method", "method_text", default=",".join(DEFAULT_METHODS), show_default=True,
               help=f"Comma-separated methods ({', '.join(METHODS)}).")
-@click.option("--fs", type=float, default=100.0, show_default=True,
-              help="Analysis sample rate [Hz].")
+@click.option("--rate", "rate_text", default="auto", show_default=True,
+              help="Analysis rate [Hz] of the regression, or 'auto' (chosen from the log's "
+                   "rate, encoder count and speed; the ellipse then keeps the seed's 100 Hz).")
+@click.option("--fs", type=float, default=None, hidden=True,
+              help="Deprecated spelling of --rate.")
 @click.option("--fir-order", type=int, default=20, show_default=True,
               help="Regression FIR order (0: no filter; the seed used 60).")
 @click.option("--fir-cutoff", type=float, default=0.2, show_default=True,
@@ -64,51 +81,60 @@ def _segment(text: str | None) -> tuple[float, float] | None:
 @click.option("--select", type=click.Choice(["ise", "mse"]), default="ise", show_default=True,
               help="How the threshold sweep chooses (see docs/identify.md).")
 @click.option("--segment", default=None, help="Ellipse segment T0:T1 [s] (default: automatic).")
+@click.option("--jobs", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Logs identified in parallel (one process each).")
 @json_option()
 @plots_option()
 @report_option("a Markdown report (figures linked from --plots)")
 def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path | None,
-                 method_text: str, fs: float, fir_order: int, fir_cutoff: float,
-                 estimate_mass: bool, offset: bool, gravity: bool, dv: float | None,
-                 select: str,
-                 segment: str | None, json_path: str | None, plots_dir: Path | None,
+                 method_text: str, rate_text: str, fs: float | None, fir_order: int,
+                 fir_cutoff: float, estimate_mass: bool, offset: bool, gravity: bool,
+                 dv: float | None, select: str, segment: str | None, jobs: int,
+                 json_path: str | None, plots_dir: Path | None,
                  report_path: Path | None) -> int:
     """Quantify static, Coulomb and viscous friction per direction from closed-loop logs."""
     rig = load_rig(rig_path)
+    rate = _rate(rate_text, fs)
     methods = [m.strip() for m in method_text.split(",") if m.strip()]
     options: dict[str, dict[str, Any]] = {
-        "karnopp_ls": {"fs": fs, "fir_order": fir_order, "fir_cutoff": fir_cutoff,
+        "karnopp_ls": {"fs": rate, "fir_order": fir_order, "fir_cutoff": fir_cutoff,
                        "estimate_mass": estimate_mass, "offset": offset, "gravity": gravity,
                        "dv": dv, "select": select},
-        "ellipse": {"fs": fs, "segment": _segment(segment)},
+        "ellipse": {"fs": 100.0 if rate is None else rate, "segment": _segment(segment)},
     }
-    reports, markdown, ramp_results = [], [], []
-    for path in logs:
-        rec = read_log(path, map_path)
-        report = identify(rec, rig, methods=methods, options=options)
-        if "ramp" in report.methods:
-            ramp_results.append(report.methods["ramp"])
-        figures = (plot_identify(report, rig.mechanics.beta, plots_dir)
-                   if plots_dir is not None else [])
-        reports.append(report.to_dict())
-        base = report_path.parent if report_path is not None else None
-        markdown.append(identify_markdown(reports[-1], figures, base=base))
+    many = identify_many(logs, rig, map_path=map_path, methods=methods, options=options,
+                         rig_source=str(rig_path) if rig_path is not None else "seed default",
+                         jobs=jobs)
+    _render(many, rig.mechanics.beta, json_path, plots_dir, report_path)
+    return ExitCode.OK
+
+
+def _render(many: Any, beta: float, json_path: str | None, plots_dir: Path | None,
+            report_path: Path | None) -> None:
+    """Terminal text, figures, the Markdown report and the JSON of `many`."""
+    markdown = []
+    for report in many.reports:
+        data = report.to_dict()
+        if json_path != "-":
+            click.echo(format_identify(data))
+        figures = []
+        if plots_dir is not None:
+            from fricq.report.identify_plots import plot_identify  # matplotlib: only here
+
+            figures = plot_identify(report, beta, plots_dir)
+        if report_path is not None:
+            from fricq.report.markdown import identify_markdown
+
+            markdown.append(identify_markdown(markdown_view(data), figures,
+                                              base=report_path.parent))
     if report_path is not None:
         report_path.write_text("\n".join(markdown), encoding="utf-8")
-    if json_path != "-":
-        for rep in reports:
-            click.echo(format_identify(rep))
-    out: dict[str, Any] = reports[0] if len(reports) == 1 else {"logs": reports}
-    if len(ramp_results) > 1:
-        # seed Table 3.2: the statistics over every ramp test of every log
-        pooled = pool_ramp_results(ramp_results).to_dict()
-        out["pooled"] = {"methods": {"ramp": pooled}}
-        if json_path != "-":
-            click.echo(format_identify({"source": f"{len(ramp_results)} logs pooled",
-                                        "methods": {"ramp": pooled}}))
+    out = many.to_dict()
+    if "pooled" in out and json_path != "-":
+        n = sum("ramp" in r.methods for r in many.reports)
+        click.echo(format_identify({"source": f"{n} logs pooled", **out["pooled"]}))
     if json_path is not None:
         write_json(out, json_path)
-    return ExitCode.OK
 
 
 def register(group: click.Group) -> None:

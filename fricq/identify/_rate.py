@@ -82,5 +82,5 @@ def choose_rate(rec: Recording) -> RateChoice:
     k = max(1, int(np.ceil(native / wanted - 1e-9)))
     rate = native / k
     rule = (f"{COUNTS_PER_SAMPLE:g} counts of {count:.3g} m per sample at the typical "
-            f"speed {speed:.3g} m/s, a 1/{k} of the log's {native:.4g} Hz")
+            f"speed {speed:.3g} m/s: 1/{k} of the log's {native:.4g} Hz")
     return RateChoice(rate=rate, native=native, count=count, speed=speed, rule=rule)
