@@ -83,6 +83,10 @@ class EllipseMethod:
         Fit only the SIPO points whose filter window spans no reversal or stop of the raw
         encoder (:mod:`fricq.identify._turns`): smeared stick-slip corners pull the fitted
         ellipse's top above the sliding level.
+    cycle_expansion : bool
+        Grow the ellipse by the median over periods of each period's largest radius, not
+        until it holds every point: a cycle breaks away once per direction, so each period
+        measures ``Fs`` once, and one noise spike no longer sets it.
     """
 
     fs: float = 100.0
@@ -95,6 +99,7 @@ class EllipseMethod:
     viscous: tuple[float, float] | None = None
     push: Literal["motor", "friction"] = "motor"
     sliding_only: bool = False
+    cycle_expansion: bool = False
     name: str = field(default="ellipse", init=False)
 
     def identify(self, rec: Recording, rig: Rig) -> IdentificationResult:
@@ -143,7 +148,9 @@ class EllipseMethod:
         if self.sliding_only:
             sipo &= ~self._near_turns(rec, p.t)[sel]
         beta = rig.mechanics.beta
-        fitted, expanded, scale, params = _estimate(xs, is_, sipo, beta)
+        block = (int(round(reg.period_s * self.fs))
+                 if self.cycle_expansion and reg.period_s else 0)
+        fitted, expanded, scale, params = _estimate(xs, is_, sipo, beta, block=block)
         lo, hi = fitted.intercepts_at_x(fitted.xc)
         intervals, se, bias = self._bootstrap(xs, is_, sipo, beta, reg.period_s, fitted,
                                               params)
@@ -203,7 +210,8 @@ class EllipseMethod:
             idx = (picks[:, None] * block + np.arange(block)).ravel()
             try:
                 draws.append(_estimate(xs[idx], i[idx], sipo[idx] & every_other, beta,
-                                       start=fitted, tol=1e-8)[3])
+                                       start=fitted, tol=1e-8,
+                                       block=block if self.cycle_expansion else 0)[3])
             except MethodError:
                 continue  # a resample that is not elliptic says nothing about the spread
         if len(draws) < 10:
@@ -218,12 +226,27 @@ class EllipseMethod:
 
 
 def _estimate(xs: np.ndarray, i: np.ndarray, sipo: np.ndarray, beta: float, *,
-              start: Ellipse | None = None, tol: float = 1e-14
+              start: Ellipse | None = None, tol: float = 1e-14, block: int = 0
               ) -> tuple[Ellipse, Ellipse, float, dict[str, float]]:
     """Steps 3-6: fit (from `start` if given, to `tol`), intercepts, expansion; ``Fc±, Fs±``
-    [N] from ``beta`` [N/A]."""
+    [N] from ``beta`` [N/A]. With `block` > 0 samples (one period) the expansion is the
+    median over whole periods of each period's largest radius instead of the largest of
+    all (at least 1)."""
     fitted = fit_ellipse(xs[sipo], i[sipo], start=start, tol=tol)
-    expanded, scale = expand_to_contain(fitted, xs, i)
+    x_lo, x_hi = float(np.min(xs)), float(np.max(xs))
+    if not x_lo <= fitted.xc <= x_hi:
+        # two nearly straight sides (a flat-topped loop): the best conic can be a far-off
+        # ellipse whose centre line misses the loop; its intercepts say nothing
+        msg = (f"the loop is not elliptic: the fitted ellipse's centre x = {fitted.xc:.3g} m "
+               f"lies outside the loop ({x_lo:.3g} .. {x_hi:.3g} m)")
+        raise MethodError(msg)
+    n_blocks = xs.size // block if block > 0 else 0
+    if n_blocks >= 3:
+        radii = fitted.radius(xs[: n_blocks * block], i[: n_blocks * block])
+        scale = max(1.0, float(np.median(radii.reshape(n_blocks, block).max(axis=1))))
+        expanded = fitted.scaled(scale)
+    else:
+        expanded, scale = expand_to_contain(fitted, xs, i)
     lo, hi = fitted.intercepts_at_x(fitted.xc)
     lo_s, hi_s = expanded.intercepts_at_x(expanded.xc)
     params = {"Fc_pos": float(beta * abs(hi)), "Fc_neg": float(beta * abs(lo)),
@@ -242,4 +265,4 @@ def corrected(method: EllipseMethod, viscous: tuple[float, float]) -> EllipseMet
     ``Fs`` within 5 %, where the seed's form reads ``Fc`` 35-70 % high.
     """
     return replace(method, viscous=viscous, push="friction", sliding_only=True,
-                   fir_order=20, fir_cutoff=0.2)
+                   cycle_expansion=True, fir_order=20, fir_cutoff=0.2)

@@ -66,18 +66,30 @@ def test_quantised_noisy_simulation_gives_fc_within_2_and_fv_within_5_percent(se
         assert lo < res.params[k] < hi
 
 
-def test_identify_assembles_a_karnopp_model_usable_by_the_simulator():
+def test_identify_assembles_a_model_whose_complete_form_is_a_friction_table():
     rig = Rig()
     rec = simulate(rig, duration=40.0).to_recording()
-    report = identify(rec, rig)
+    report = identify(rec, rig, fs_search=False)
     out = report.to_dict()
-    assert set(out["methods"]) == {"ellipse", "karnopp_ls", "breakaway"}
+    assert set(out["methods"]) == {"ellipse", "karnopp_ls", "breakaway", "ellipse_corrected"}
     model = out["model"]
     assert model["model"] == "karnopp"
-    assert model["Fs_pos"] >= model["Fc_pos"] and model["Fs_neg"] >= model["Fc_neg"]
-    # the model is a valid [friction] table
-    from fricq.rig import rig_from_dict
-    rig_from_dict({"friction": model})
+    params = model["parameters"]
+    for name in ("Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV"):
+        assert set(params[name]) >= {"value", "lo", "hi", "unit", "source"}
+    assert params["Fc_pos"]["source"] == "karnopp_ls"
+    for side in ("pos", "neg"):
+        fs = params[f"Fs_{side}"]
+        if fs["value"] is None:  # undetermined: a reason, never Fc copied
+            assert fs["source"] == "undetermined" and fs["reason"]
+            assert f"Fs_{side}" not in model
+        else:
+            assert fs["value"] >= params[f"Fc_{side}"]["value"]
+    if model["complete"]:
+        from fricq.rig import rig_from_dict
+        table = {k: v for k, v in model.items()
+                 if k not in ("parameters", "complete", "warnings")}
+        rig_from_dict({"friction": table})
 
 
 def test_a_log_without_motion_fails_the_regression_with_a_reason():
@@ -90,7 +102,9 @@ def test_a_log_without_motion_fails_the_regression_with_a_reason():
     ls = report.methods["karnopp_ls"]
     assert ls.status == "failed" and "never moves" in ls.reason
     assert report.methods["ellipse"].status in ("inconclusive", "failed")
-    assert report.model is None
+    # nothing to assemble from: every parameter undetermined, each with its reason
+    for p in report.model.parameters.values():
+        assert p.value is None and p.source == "undetermined" and p.reason
 
 
 def test_an_offset_is_the_asymmetric_fit_reparametrised():
@@ -108,15 +122,18 @@ def test_an_offset_is_the_asymmetric_fit_reparametrised():
 EMPS = __import__("pathlib").Path(__file__).parents[2] / "fixtures"
 
 
-def test_emps_real_record_matches_the_published_asymmetric_estimates():
+@pytest.mark.parametrize("estimate_mass", [False, True])
+def test_emps_real_record_with_defaults_matches_the_published_asymmetric_estimates(
+        estimate_mass):
     from fricq.io import read_log
     from fricq.rig import load_rig
     rec = read_log(EMPS / "io" / "emps" / "DATA_EMPS.mat", EMPS / "emps" / "map.toml")
     rig = load_rig(EMPS / "emps" / "rig.toml")
-    # a fine encoder on a fast-reversing axis: analysed at its own 1 kHz (the default
-    # 100 Hz analysis with its 10 Hz filter is for coarse encoders like the seed rig's)
-    res = KarnoppLS(fs=1000.0, estimate_mass=True).identify(rec, rig)
-    p = res.params
+    # the defaults: the rate is chosen from the log (its position is not quantised, so
+    # its own 1 kHz; at the seed's 100 Hz the 10 Hz filter rounds the reversals, Fc -3.5 %)
+    res = KarnoppLS(estimate_mass=estimate_mass).identify(rec, rig)
+    assert res.diagnostics["rate_hz"] == pytest.approx(1000.0)
+    p = res.params | ({} if estimate_mass else {"M": rig.mechanics.M})
     # Janot, Gautier & Brunot 2019 (EMPS_Description.pdf), Script_IDIM_LS_Asym_Fric.m;
     # tolerances are the (the pipelines differ: filter, decimation, threshold)
     assert p["M"] == pytest.approx(95.154, rel=0.01)

@@ -20,12 +20,12 @@ def test_coulomb_static_log_gives_fc_and_fs_better_than_the_seeds_ellipse(seed):
                                            current_noise=0.02))
     rec = simulate(rig, duration=90.0, seed=seed,
                    x0=(0, np.deg2rad(0.1 + 0.2 * seed), 0, 0)).to_recording()
-    rep = identify(rec, rig)
+    rep = identify(rec, rig, fs_search=False)
     model = rep.model
-    assert model is not None
-    assert "Fs_pos from the break-aways" in rep.model_notes
-    assert model.Fc_pos == pytest.approx(5.0, rel=0.02)
-    assert model.Fc_neg == pytest.approx(9.0, rel=0.02)
-    assert model.Fs_pos == pytest.approx(6.0, rel=0.05)
-    assert model.Fs_neg == pytest.approx(10.0, rel=0.05)
-    assert model.Fv_pos < 0.5 and model.Fv_neg < 0.5  # N s/m, true 0
+    assert model.parameters["Fs_pos"].source == "breakaway"
+    assert model.parameters["Fc_pos"].source == "karnopp_ls"
+    assert model.value("Fc_pos") == pytest.approx(5.0, rel=0.02)
+    assert model.value("Fc_neg") == pytest.approx(9.0, rel=0.02)
+    assert model.value("Fs_pos") == pytest.approx(6.0, rel=0.05)
+    assert model.value("Fs_neg") == pytest.approx(10.0, rel=0.05)
+    assert abs(model.value("Fv_pos")) < 0.5 and abs(model.value("Fv_neg")) < 0.5  # true 0
