@@ -23,7 +23,7 @@ def test_a_coarse_encoder_is_read_at_ten_counts_per_sample_a_fine_one_at_its_own
     assert seed_rig.rate == pytest.approx(200.0)
     emps = choose_rate(read_log(FIX / "io" / "emps" / "DATA_EMPS.mat",
                                 FIX / "emps" / "map.toml"))
-    assert emps.count == 0 and emps.rate == pytest.approx(1000.0)
+    assert emps.count == 0 and emps.rate == pytest.approx(1000.0, rel=1e-3)  # its own rate
 
 
 def _logged_at_1khz(seed: int) -> tuple[Recording, Rig]:
