@@ -27,13 +27,12 @@ TRUTH = {"Fs_pos": 6.0, "Fs_neg": 10.0, "Fc_pos": 5.0, "Fc_neg": 9.0, "Fv_pos": 
 
 
 def flagged(rep, method: str, name: str) -> bool:
-    """The report says `method`'s `name` is biased: a failed check distrusts it, or its
-    bootstrap replicates sat to one side of it."""
+    """The report says `method`'s `name` is biased: a failed check distrusts it, its
+    bootstrap replicates sat to one side of it, or the method states a known bias."""
     if (method, name) in rep.model.distrusted():
         return True
-    res = rep.methods[method]
-    return name in res.diagnostics.get("bootstrap_bias", {}) or any(
-        w.startswith(f"{name}: the bootstrap") for w in res.warnings)
+    diag = rep.methods[method].diagnostics
+    return name in diag.get("bootstrap_bias", {}) or name in diag.get("biased", {})
 
 
 def main(n_seeds: int = 50, duration: float = 20.0) -> None:

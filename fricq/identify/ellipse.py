@@ -162,6 +162,15 @@ class EllipseMethod:
                             "intercepts measured from i = 0 are not friction levels")
         if bias:
             diag["bootstrap_bias"] = bias
+        if self.cycle_expansion:
+            # measured (docs/identify.md, benchmarks/bench_identify_coverage.py): the
+            # filter rounds each stuck phase's peak push, so Fs reads low by a few per cent
+            # that no resampling of the filtered loop can see
+            diag["biased"] = {k: "low: the filter rounds the stuck-phase peaks (4-7 % on "
+                              "simulated Karnopp limit cycles)" for k in ("Fs_pos", "Fs_neg")}
+            warnings.append("Fs reads a few per cent low (4-7 % on simulated Karnopp limit "
+                            "cycles): the filter rounds the stuck-phase peaks; the interval "
+                            "is the spread between periods only")
         # the speed where the intercepts are read (the loop's centre line): a viscous term
         # widens the loop there by Fv times it
         centre = sipo & (np.abs(xs - fitted.xc) <= 0.1 * float(np.ptp(xs)))

@@ -213,6 +213,20 @@ def _check_fc(el: IdentificationResult, ls: IdentificationResult, side: str) -> 
     return Check(name, (el.method, ls.method), (ve, vl), False, finding, ls.method)
 
 
+def _check_seed_fs(el: IdentificationResult, ec: IdentificationResult, side: str) -> Check:
+    """The seed's ellipse against its viscous-corrected variant on ``Fs``."""
+    name = f"Fs_{side}"
+    ve, vc = el.params[name], ec.params[name]
+    if _agree(el, ec, name):
+        return Check(name, (el.method, ec.method), (ve, vc), True,
+                     f"{el.method} {ve:.4g} N and {ec.method} {vc:.4g} N agree", ec.method)
+    fv = ec.diagnostics.get("Fv_removed", {}).get(f"Fv_{side}", 0.0)
+    finding = (f"{el.method} {ve:.4g} N vs {ec.method} {vc:.4g} N: the seed's expansion grows "
+               f"a loop widened by the viscous force (Fv_{side} {fv:.3g} N s/m removed in "
+               f"{ec.method}) until it holds the single most extreme point; trust {ec.method}")
+    return Check(name, (el.method, ec.method), (ve, vc), False, finding, ec.method)
+
+
 def _check_fs(br: IdentificationResult, ec: IdentificationResult, side: str) -> Check:
     name = f"Fs_{side}"
     vb, ve = br.params[name], ec.params[name]
@@ -240,8 +254,13 @@ def _static(side: str, results: dict[str, IdentificationResult], fc: Parameter |
                          and c.methods[0] == "ellipse_corrected"), None)
         if fc_check is not None and fc_check.agree and ec.params[name] >= ls.params[
                 f"Fc_{side}"]:
-            return _from(ec, name, "the break-aways were not conclusive: "
-                         + results["breakaway"].reason if "breakaway" in results else "")
+            notes = []
+            if "breakaway" in results:
+                notes.append(f"breakaway {results['breakaway'].status}: "
+                             f"{results['breakaway'].reason}")
+            if name in ec.diagnostics.get("biased", {}):
+                notes.append(f"reads {ec.diagnostics['biased'][name]}")
+            return _from(ec, name, "; ".join(notes))
         why.append("the viscous-corrected ellipse's Fc disagrees with the regression's")
     bad = results.get("breakaway")
     if bad is not None:
@@ -279,6 +298,8 @@ def assemble_model(results: dict[str, IdentificationResult]) -> FrictionModel:
             for other in (el, ec):
                 if other is not None:
                     checks.append(_check_fc(other, ls, side))
+        if el is not None and ec is not None:
+            checks.append(_check_seed_fs(el, ec, side))
         if br is not None and ec is not None:
             checks.append(_check_fs(br, ec, side))
     params: dict[str, Parameter] = {}

@@ -76,8 +76,8 @@ def _method_block(name: str, res: dict[str, Any]) -> list[str]:
     if isinstance(res.get("period_s"), float):
         lines.append(f"      period     {res['period_s']:.4g} s")
     if isinstance(res.get("expansion"), float):
-        lines.append(f"      expansion  {res['expansion']:.3g} % (radii grown to hold every "
-                     "point: gives Fs)")
+        lines.append(f"      expansion  {res['expansion']:.3g} % (radii grown to the loop's "
+                     "extreme points: gives Fs)")
     if isinstance(res.get("rate_hz"), float):
         lines += _wrap(f"analysis rate {res['rate_hz']:.4g} Hz: {res.get('rate_rule', '')}",
                        "      ")

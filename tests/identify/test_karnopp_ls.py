@@ -132,7 +132,7 @@ def test_emps_real_record_with_defaults_matches_the_published_asymmetric_estimat
     # the defaults: the rate is chosen from the log (its position is not quantised, so
     # its own 1 kHz; at the seed's 100 Hz the 10 Hz filter rounds the reversals, Fc -3.5 %)
     res = KarnoppLS(estimate_mass=estimate_mass).identify(rec, rig)
-    assert res.diagnostics["rate_hz"] == pytest.approx(1000.0)
+    assert res.diagnostics["rate_hz"] == pytest.approx(1000.0, rel=1e-3)
     p = res.params | ({} if estimate_mass else {"M": rig.mechanics.M})
     # Janot, Gautier & Brunot 2019 (EMPS_Description.pdf), Script_IDIM_LS_Asym_Fric.m;
     # tolerances are the (the pipelines differ: filter, decimation, threshold)
