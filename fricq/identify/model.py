@@ -150,7 +150,7 @@ class FrictionModel:
 
     def distrusted(self) -> set[tuple[str, str]]:
         """``(method, parameter)`` pairs a failed check says not to use."""
-        out = set()
+        out: set[tuple[str, str]] = set()
         for c in self.checks:
             if not c.agree:
                 out.update((m, c.parameter) for m in c.methods if m != c.trust)
