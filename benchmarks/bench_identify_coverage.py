@@ -55,7 +55,7 @@ def main(n_seeds: int = 50, duration: float = 20.0) -> None:
                                                   100 * (value / TRUTH[name] - 1)))
         for name, p in rep.model.parameters.items():
             if name in TRUTH and p.value is not None and p.lo is not None:
-                stats[("model", name)].append((p.lo <= TRUTH[name] <= p.hi, False,
+                stats[("model", name)].append((p.lo <= TRUTH[name] <= p.hi, bool(p.bias),
                                                100 * (p.value / TRUTH[name] - 1)))
     took = time.perf_counter() - t0
     print(f"{n_seeds} seeds x {duration:g} s, {took:.0f} s")

@@ -97,16 +97,33 @@ class BootInterval:
     one_sided: bool
 
 
-def boot_interval(estimate: float, replicates: FloatArray) -> BootInterval:
+def _expanded_tail(n_units: int | None) -> float:
+    """Lower tail probability of the expanded percentile interval (Hesterberg 2015, "What
+    teachers should know about the bootstrap", section 4.2): a bootstrap over `n_units`
+    resampled blocks is too narrow by ``sqrt((n - 1) / n)`` and by the normal quantile
+    standing in for Student's; the tails are moved out to ``Phi(-sqrt(n / (n - 1))
+    t_{0.975, n-1})``. None or fewer than 3 units: the plain 2.5 %."""
+    if n_units is None or n_units < 3:
+        return 0.025
+    from scipy import stats
+
+    t = float(stats.t.ppf(0.975, n_units - 1))
+    return float(stats.norm.cdf(-np.sqrt(n_units / (n_units - 1)) * t))
+
+
+def boot_interval(estimate: float, replicates: FloatArray, *, n_units: int | None = None
+                  ) -> BootInterval:
     """95 % interval from bootstrap `replicates` of `estimate` (any unit).
 
-    The percentile interval when it holds the estimate. When the replicates sit to one
-    side, their spread is placed about the estimate instead (``estimate - (median - q2.5)
-    .. estimate + (q97.5 - median)``) and the offset is reported as ``bias``: the interval
-    then says how much the estimate would scatter, the bias how far the resampled
-    estimator drifts, and the caller flags it.
+    The percentile interval, expanded for the number of resampled units `n_units` (blocks,
+    periods, phases: :func:`_expanded_tail`), when it holds the estimate. When the
+    replicates sit to one side, their spread is placed about the estimate instead
+    (``estimate - (median - q_lo) .. estimate + (q_hi - median)``) and the offset is
+    reported as ``bias``: the interval then says how much the estimate would scatter, the
+    bias how far the resampled estimator drifts, and the caller flags it.
     """
-    q_lo, med, q_hi = (float(q) for q in np.percentile(replicates, [2.5, 50.0, 97.5]))
+    tail = 100.0 * _expanded_tail(n_units)
+    q_lo, med, q_hi = (float(q) for q in np.percentile(replicates, [tail, 50.0, 100 - tail]))
     se = float(np.std(replicates, ddof=1)) if replicates.size > 1 else 0.0
     bias = med - float(estimate)
     if q_lo <= estimate <= q_hi:

@@ -208,7 +208,7 @@ class BreakawayMethod:
             diag[f"spread_{side}"] = spread
             boot = np.median(arr[rng.integers(0, arr.size, (self.n_boot, arr.size))], axis=1)
             params[f"Fs_{side}"] = med
-            b = boot_interval(med, boot)
+            b = boot_interval(med, boot, n_units=arr.size)
             intervals[f"Fs_{side}"] = (b.lo, b.hi)
             se[f"Fs_{side}"] = b.se
             if not (med > 0 and spread <= self.max_spread):

@@ -168,6 +168,11 @@ class EllipseMethod:
             # that no resampling of the filtered loop can see
             diag["biased"] = {k: "low: the filter rounds the stuck-phase peaks (4-7 % on "
                               "simulated Karnopp limit cycles)" for k in ("Fs_pos", "Fs_neg")}
+            # the fitted top of a nearly flat loop is off its level by a fraction of a per
+            # cent to 2 % (measured), more than the periods scatter
+            diag["biased"] |= {k: "structural: an ellipse's top over a flat-topped loop "
+                               "(within 2 % on simulated Karnopp limit cycles)"
+                               for k in ("Fc_pos", "Fc_neg")}
             warnings.append("Fs reads a few per cent low (4-7 % on simulated Karnopp limit "
                             "cycles): the filter rounds the stuck-phase peaks; the interval "
                             "is the spread between periods only")
@@ -227,7 +232,8 @@ class EllipseMethod:
             return {}, {}, {}
         intervals, se, bias = {}, {}, {}
         for k in draws[0]:
-            b = boot_interval(params[k], np.array([d[k] for d in draws]))
+            b = boot_interval(params[k], np.array([d[k] for d in draws]),
+                              n_units=n_blocks)
             intervals[k], se[k] = (b.lo, b.hi), b.se
             if b.one_sided:
                 bias[k] = b.bias

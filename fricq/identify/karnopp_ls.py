@@ -247,7 +247,7 @@ class KarnoppLS:
         names, boot = self._public(sweep.names, boot)
         intervals, se, bias = {}, {}, {}
         for j, k in enumerate(names):
-            b = boot_interval(est[k], boot[:, j])
+            b = boot_interval(est[k], boot[:, j], n_units=n_blocks)
             intervals[k], se[k] = (b.lo, b.hi), b.se
             if b.one_sided:
                 bias[k] = b.bias

@@ -61,6 +61,8 @@ class Parameter:
         The method it came from, or ``undetermined``.
     reason : str
         For an undetermined parameter why; else a note (empty when none).
+    bias : str
+        A bias its source states and its interval does not hold (empty when none).
     """
 
     name: str
@@ -70,6 +72,7 @@ class Parameter:
     unit: str
     source: str
     reason: str = ""
+    bias: str = ""
 
     @property
     def determined(self) -> bool:
@@ -82,6 +85,8 @@ class Parameter:
                                "unit": self.unit, "source": self.source}
         if self.reason:
             out["reason"] = self.reason
+        if self.bias:
+            out["bias"] = self.bias
         return out
 
 
@@ -149,11 +154,15 @@ class FrictionModel:
                    ("Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV"))
 
     def distrusted(self) -> set[tuple[str, str]]:
-        """``(method, parameter)`` pairs a failed check says not to use."""
+        """``(method, parameter)`` pairs a failed check says not to use. An ellipse
+        distrusted on ``Fc`` of a direction is distrusted on its ``Fs`` too: both are read
+        off the same fitted loop, ``Fs`` as ``Fc`` times the expansion."""
         out: set[tuple[str, str]] = set()
         for c in self.checks:
             if not c.agree:
                 out.update((m, c.parameter) for m in c.methods if m != c.trust)
+        out |= {(m, "Fs" + p[2:]) for m, p in out
+                if m.startswith("ellipse") and p.startswith("Fc_")}
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -175,8 +184,9 @@ def _ok(results: dict[str, IdentificationResult], name: str) -> IdentificationRe
 
 def _from(res: IdentificationResult, name: str, note: str = "") -> Parameter:
     lo, hi = res.intervals.get(name, (None, None))
+    bias = str(res.diagnostics.get("biased", {}).get(name, ""))
     return Parameter(name=name, value=res.params[name], lo=lo, hi=hi, unit=unit_of(name),
-                     source=res.method, reason=note)
+                     source=res.method, reason=note, bias=bias)
 
 
 def _half_width(res: IdentificationResult, name: str) -> float:
@@ -258,8 +268,6 @@ def _static(side: str, results: dict[str, IdentificationResult], fc: Parameter |
             if "breakaway" in results:
                 notes.append(f"breakaway {results['breakaway'].status}: "
                              f"{results['breakaway'].reason}")
-            if name in ec.diagnostics.get("biased", {}):
-                notes.append(f"reads {ec.diagnostics['biased'][name]}")
             return _from(ec, name, "; ".join(notes))
         why.append("the viscous-corrected ellipse's Fc disagrees with the regression's")
     bad = results.get("breakaway")

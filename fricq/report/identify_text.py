@@ -48,7 +48,10 @@ def _param_line(name: str, p: dict[str, Any]) -> list[str]:
         return _wrap(f"undetermined: {rng}{p.get('reason', '')}", "      ",
                      first=f"    {name:8s} ")
     ci = f"[{_num(p['lo'])}, {_num(p['hi'])}]" if p["lo"] is not None else ""
-    return [f"    {name:8s} {p['value']:10.4g} {p['unit']:6s} {ci:22s} {p['source']}"]
+    line = [f"    {name:8s} {p['value']:10.4g} {p['unit']:6s} {ci:22s} {p['source']}"]
+    if p.get("bias"):
+        line += _wrap(f"reads {p['bias']}", "      ", first="      ")
+    return line
 
 
 def _model_block(model: dict[str, Any]) -> list[str]:
