@@ -149,6 +149,6 @@ def test_the_text_leads_with_the_model_in_units_and_fits_in_100_columns(bundled)
     assert "(> 1: a regular oscillation; <= 1: inconclusive)" in text
     assert " s\n" in text and "period_s" not in text
     assert "expansion  26.8 %" in text
-    for line in lines[3:10]:
-        assert line.split()[0] in ("Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos",
-                                   "Fv_neg", "DV")
+    rows = [ln.split()[0] for ln in lines[3:text.count("\n", 0, text.index("checks"))]]
+    names = [r for r in rows if r != "reads"]  # "reads ...": a bias the source states
+    assert names == ["Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV"]
