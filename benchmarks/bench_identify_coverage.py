@@ -29,7 +29,7 @@ TRUTH = {"Fs_pos": 6.0, "Fs_neg": 10.0, "Fc_pos": 5.0, "Fc_neg": 9.0, "Fv_pos": 
 def flagged(rep, method: str, name: str) -> bool:
     """The report says `method`'s `name` is biased: a failed check distrusts it, its
     bootstrap replicates sat to one side of it, or the method states a known bias."""
-    if (method, name) in rep.model.distrusted():
+    if (method, name) in rep.answer.distrusted():
         return True
     diag = rep.methods[method].diagnostics
     return name in diag.get("bootstrap_bias", {}) or name in diag.get("biased", {})
@@ -53,7 +53,7 @@ def main(n_seeds: int = 50, duration: float = 20.0) -> None:
                     stats[(method, name)].append((lo <= TRUTH[name] <= hi,
                                                   flagged(rep, method, name),
                                                   100 * (value / TRUTH[name] - 1)))
-        for name, p in rep.model.parameters.items():
+        for name, p in rep.answer.parameters.items():
             if name in TRUTH and p.value is not None and p.lo is not None:
                 stats[("model", name)].append((p.lo <= TRUTH[name] <= p.hi, bool(p.bias),
                                                100 * (p.value / TRUTH[name] - 1)))

@@ -22,7 +22,7 @@ from fricq.identify.karnopp_ls import KarnoppLS
 from fricq.identify.model import Check, FrictionModel, Parameter, assemble_model
 from fricq.identify.ramp import RampMethod, pool_ramp_results
 from fricq.io.recording import Recording
-from fricq.rig import Rig
+from fricq.rig import FrictionParams, Rig
 
 __all__ = [
     "METHODS",
@@ -71,9 +71,17 @@ class IdentifyReport:
         The rig file used, or ``"seed default"``.
     methods : dict of str to IdentificationResult
         Per method, in the order run (``ellipse_corrected`` after ``karnopp_ls``).
-    model : FrictionModel
+    answer : FrictionModel
         The answer: every parameter with unit, interval and source, and the checks
-        (:func:`fricq.identify.model.assemble_model`).
+        (:func:`fricq.identify.model.assemble_model`); the JSON's ``model``.
+    model : FrictionParams or None
+        A Karnopp model to *simulate* with (``fricq diagnose``'s baseline, a compensator):
+        the answer's values where determined; an undetermined ``Fs`` is stood in for by
+        the best static value available (velocity-error search, the ellipse, ``1.2 Fc``),
+        as ``model_notes`` says. Not the answer: report ``answer``. None without a
+        regression.
+    model_notes : tuple of str
+        Where each part of `model` came from.
     fits : dict
         Per method, the fit object behind the result (points, ellipses, sweep) for the
         figures; not part of the JSON.
@@ -81,7 +89,9 @@ class IdentifyReport:
 
     source: str
     methods: dict[str, IdentificationResult]
-    model: FrictionModel
+    answer: FrictionModel
+    model: FrictionParams | None = None
+    model_notes: tuple[str, ...] = ()
     rig: str = "seed default"
     fits: dict[str, Any] = field(default_factory=dict, compare=False)
 
@@ -94,8 +104,46 @@ class IdentifyReport:
             if units:
                 d["units"] = units
             methods[k] = d
-        return {"source": self.source, "rig": self.rig, "model": self.model.to_dict(),
-                "checks": [c.to_dict() for c in self.model.checks], "methods": methods}
+        return {"source": self.source, "rig": self.rig, "model": self.answer.to_dict(),
+                "checks": [c.to_dict() for c in self.answer.checks], "methods": methods}
+
+
+#: ``Fs = ALPHA_FS Fc`` in the simulatable stand-in when nothing measured static friction
+#: (seed alternative b); never in the answer.
+ALPHA_FS = 1.2
+
+
+def _simulatable(results: dict[str, IdentificationResult], answer: FrictionModel
+                 ) -> tuple[FrictionParams | None, tuple[str, ...]]:
+    """:attr:`IdentifyReport.model`: the answer, with stand-ins for an undetermined Fs."""
+    ls = results.get("karnopp_ls")
+    if ls is None or ls.status != "ok":
+        return None, ()
+    notes = ["Fc, Fv, DV from karnopp_ls"]
+    search = ls.diagnostics.get("Fs_search")
+    el = results.get("ellipse")
+    fs = {}
+    for side in ("pos", "neg"):
+        fc = max(ls.params[f"Fc_{side}"], 0.0)
+        p = answer.parameters[f"Fs_{side}"]
+        if p.value is not None and p.value >= fc:
+            fs[side] = p.value
+            notes.append(f"Fs_{side} from {p.source}")
+        elif search is not None:
+            fs[side] = max(search[f"Fs_{side}"], fc)
+            notes.append(f"Fs_{side} stand-in: the velocity-error search (undetermined)")
+        elif el is not None and el.status == "ok" and el.params[f"Fs_{side}"] >= fc:
+            fs[side] = el.params[f"Fs_{side}"]
+            notes.append(f"Fs_{side} stand-in: the seed's ellipse (undetermined)")
+        else:
+            fs[side] = ALPHA_FS * fc
+            notes.append(f"Fs_{side} stand-in: {ALPHA_FS} Fc_{side} (undetermined)")
+    p = ls.params
+    model = FrictionParams(
+        model="karnopp", Fs_pos=fs["pos"], Fs_neg=fs["neg"],
+        Fc_pos=max(p["Fc_pos"], 0.0), Fc_neg=max(p["Fc_neg"], 0.0),
+        Fv_pos=max(p["Fv_pos"], 0.0), Fv_neg=max(p["Fv_neg"], 0.0), DV=p["DV"])
+    return model, tuple(notes)
 
 
 def _run(method: Any, rec: Recording, rig: Rig) -> tuple[IdentificationResult, Any]:
@@ -175,8 +223,10 @@ def identify(
             results["ellipse_corrected"] = res
             if fit is not None:
                 fits["ellipse_corrected"] = fit
-    return IdentifyReport(source=rec.source, methods=results, model=assemble_model(results),
-                          rig=rig_source, fits=fits)
+    answer = assemble_model(results)
+    model, notes = _simulatable(results, answer)
+    return IdentifyReport(source=rec.source, methods=results, answer=answer, model=model,
+                          model_notes=notes, rig=rig_source, fits=fits)
 
 
 @dataclass(frozen=True, slots=True)

@@ -55,13 +55,13 @@ def test_every_interval_contains_its_estimate(bundled):
             continue
         for key, (lo, hi) in res.intervals.items():
             assert lo <= res.params[key] <= hi, (name, key)
-    for key, p in bundled.model.parameters.items():
+    for key, p in bundled.answer.parameters.items():
         if p.value is not None and p.lo is not None:
             assert p.lo <= p.value <= p.hi, key
 
 
 def test_the_bundled_log_answer_is_near_the_truth(bundled):
-    m = bundled.model
+    m = bundled.answer
     for side in ("pos", "neg"):
         # the targets: Coulomb 2 %, viscous 5 % (regression); static 10 % (the
         # viscous-corrected ellipse, the break-aways being spike-triggered here)
@@ -72,13 +72,13 @@ def test_the_bundled_log_answer_is_near_the_truth(bundled):
 
 
 def test_the_seeds_ellipse_is_distrusted_for_the_viscous_friction_it_assumes_away(bundled):
-    checks = [c for c in bundled.model.checks if c.methods == ("ellipse", "karnopp_ls")]
+    checks = [c for c in bundled.answer.checks if c.methods == ("ellipse", "karnopp_ls")]
     assert len(checks) == 2
     for c in checks:
         assert not c.agree and c.trust == "karnopp_ls"
         assert "assumes no viscous friction" in c.finding and "Fv v" in c.finding
-        assert ("ellipse", c.parameter) in bundled.model.distrusted()
-    corrected = [c for c in bundled.model.checks if c.methods[0] == "ellipse_corrected"]
+        assert ("ellipse", c.parameter) in bundled.answer.distrusted()
+    corrected = [c for c in bundled.answer.checks if c.methods[0] == "ellipse_corrected"]
     assert corrected and all(c.agree for c in corrected)
 
 
@@ -96,7 +96,7 @@ def test_the_viscous_corrected_ellipse_on_karnopp_limit_cycles(seed):
         # a loop flattened into two straight sides has no elliptic fit (seed 5 here):
         # the method says so, and static friction is then left undetermined
         assert res.status == "failed" and "not elliptic" in res.reason
-        assert rep.model.value("Fs_pos") is None
+        assert rep.answer.value("Fs_pos") is None
         return
     for side in ("pos", "neg"):
         # the targets for the corrected variant: Fc 5 %, Fs 10 %
@@ -117,6 +117,9 @@ def test_static_friction_without_a_conclusive_method_is_undetermined_with_a_rang
         assert fs["lo"] == out["parameters"][f"Fc_{side}"]["value"]
         assert f"Fs_{side}" not in out  # never copied from Fc into the flat table
     assert out["complete"] is False
+    # a model to simulate with still exists, its stand-in said so (never the answer)
+    assert rep.model is not None
+    assert any(n.startswith("Fs_pos stand-in") for n in rep.model_notes)
 
 
 def test_a_negative_viscous_term_warns_and_points_to_diagnose():

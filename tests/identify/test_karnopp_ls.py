@@ -102,8 +102,9 @@ def test_a_log_without_motion_fails_the_regression_with_a_reason():
     ls = report.methods["karnopp_ls"]
     assert ls.status == "failed" and "never moves" in ls.reason
     assert report.methods["ellipse"].status in ("inconclusive", "failed")
+    assert report.model is None
     # nothing to assemble from: every parameter undetermined, each with its reason
-    for p in report.model.parameters.values():
+    for p in report.answer.parameters.values():
         assert p.value is None and p.source == "undetermined" and p.reason
 
 

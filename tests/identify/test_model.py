@@ -21,7 +21,7 @@ def test_coulomb_static_log_gives_fc_and_fs_better_than_the_seeds_ellipse(seed):
     rec = simulate(rig, duration=90.0, seed=seed,
                    x0=(0, np.deg2rad(0.1 + 0.2 * seed), 0, 0)).to_recording()
     rep = identify(rec, rig, fs_search=False)
-    model = rep.model
+    model = rep.answer
     assert model.parameters["Fs_pos"].source == "breakaway"
     assert model.parameters["Fc_pos"].source == "karnopp_ls"
     assert model.value("Fc_pos") == pytest.approx(5.0, rel=0.02)
