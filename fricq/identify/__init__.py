@@ -122,13 +122,13 @@ def _simulatable(results: dict[str, IdentificationResult], answer: FrictionModel
     notes = ["Fc, Fv, DV from karnopp_ls"]
     search = ls.diagnostics.get("Fs_search")
     el = results.get("ellipse")
-    fs = {}
+    fs: dict[str, float] = {}
     for side in ("pos", "neg"):
         fc = max(ls.params[f"Fc_{side}"], 0.0)
-        p = answer.parameters[f"Fs_{side}"]
-        if p.value is not None and p.value >= fc:
-            fs[side] = p.value
-            notes.append(f"Fs_{side} from {p.source}")
+        par = answer.parameters[f"Fs_{side}"]
+        if par.value is not None and par.value >= fc:
+            fs[side] = par.value
+            notes.append(f"Fs_{side} from {par.source}")
         elif search is not None:
             fs[side] = max(search[f"Fs_{side}"], fc)
             notes.append(f"Fs_{side} stand-in: the velocity-error search (undetermined)")
