@@ -23,6 +23,10 @@ SEED_MODEL = FrictionParams(
     sigma1=2.0 * math.sqrt(1100.0))
 
 
+#: Keys of an identify ``model`` block that describe the answer, not the friction law.
+_ANSWER_KEYS = frozenset({"parameters", "complete", "warnings"})
+
+
 def model_from_dict(block: dict[str, Any], *, source: str = "<dict>") -> FrictionParams:
     """A friction model from an identify ``model`` block or a ``[friction]`` table.
 
@@ -30,12 +34,23 @@ def model_from_dict(block: dict[str, Any], *, source: str = "<dict>") -> Frictio
     except ``vs``, which follows the block's ``DV`` as ``DV / 0.6`` (an identify model has
     no Stribeck velocity; the LuGre observer needs one).
 
+    An identify ``model`` block also carries its answer (``parameters``, ``complete``,
+    ``warnings``); those are read, not passed on: a block with ``complete = false`` (a
+    parameter the log could not determine) is refused rather than filled with defaults.
+
     Raises
     ------
     RigError
-        On an unknown key or an impossible value, naming the key.
+        On an unknown key or an impossible value, naming the key, or an incomplete model.
     """
-    table = dict(block)
+    table = {k: v for k, v in block.items() if k not in _ANSWER_KEYS}
+    if block.get("complete") is False:
+        missing = [name for name, p in (block.get("parameters") or {}).items()
+                   if isinstance(p, dict) and p.get("value") is None]
+        msg = ("the identified model is incomplete (undetermined: "
+               f"{', '.join(missing) or 'see its parameters'}); give the missing values in a "
+               "rig file's [friction] or identify a log that determines them")
+        raise RigError(msg, source=source)
     if "vs" not in table and "DV" in table and isinstance(table["DV"], int | float):
         table["vs"] = table["DV"] * VS_PER_DV
     return rig_from_dict({"friction": table}, source=source).friction

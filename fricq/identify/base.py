@@ -19,7 +19,8 @@ from fricq.errors import InputError
 from fricq.io.recording import Recording, check_recording
 from fricq.signal import derivative, fir_lowpass, resample_derivatives, resample_uniform
 
-__all__ = ["IdentificationResult", "Prepared", "Status", "prepare", "unwrap_angle"]
+__all__ = ["BootInterval", "IdentificationResult", "Prepared", "Status", "boot_interval",
+           "prepare", "unwrap_angle"]
 
 Status = Literal["ok", "inconclusive", "skipped", "failed"]
 
@@ -69,6 +70,66 @@ class IdentificationResult:
         if self.warnings:
             out["warnings"] = list(self.warnings)
         return out
+
+
+@dataclass(frozen=True, slots=True)
+class BootInterval:
+    """A bootstrap's 95 % interval read so that it always contains its estimate.
+
+    Attributes
+    ----------
+    lo, hi : float
+        Interval bounds, unit of the estimate; ``lo <= estimate <= hi``.
+    se : float
+        Standard deviation of the replicates.
+    bias : float
+        Median replicate minus the estimate.
+    one_sided : bool
+        The estimate lies outside the replicates' 2.5-97.5 % range: the resampling
+        measures a bias of the estimator (a statistic set by extreme points, a fit whose
+        replicates see fewer distinct cycles), not only its spread.
+    """
+
+    lo: float
+    hi: float
+    se: float
+    bias: float
+    one_sided: bool
+
+
+def _expanded_tail(n_units: int | None) -> float:
+    """Lower tail probability of the expanded percentile interval (Hesterberg 2015, "What
+    teachers should know about the bootstrap", section 4.2): a bootstrap over `n_units`
+    resampled blocks is too narrow by ``sqrt((n - 1) / n)`` and by the normal quantile
+    standing in for Student's; the tails are moved out to ``Phi(-sqrt(n / (n - 1))
+    t_{0.975, n-1})``. None or fewer than 3 units: the plain 2.5 %."""
+    if n_units is None or n_units < 3:
+        return 0.025
+    from scipy import stats
+
+    t = float(stats.t.ppf(0.975, n_units - 1))
+    return float(stats.norm.cdf(-np.sqrt(n_units / (n_units - 1)) * t))
+
+
+def boot_interval(estimate: float, replicates: FloatArray, *, n_units: int | None = None
+                  ) -> BootInterval:
+    """95 % interval from bootstrap `replicates` of `estimate` (any unit).
+
+    The percentile interval, expanded for the number of resampled units `n_units` (blocks,
+    periods, phases: :func:`_expanded_tail`), when it holds the estimate. When the
+    replicates sit to one side, their spread is placed about the estimate instead
+    (``estimate - (median - q_lo) .. estimate + (q_hi - median)``) and the offset is
+    reported as ``bias``: the interval then says how much the estimate would scatter, the
+    bias how far the resampled estimator drifts, and the caller flags it.
+    """
+    tail = 100.0 * _expanded_tail(n_units)
+    q_lo, med, q_hi = (float(q) for q in np.percentile(replicates, [tail, 50.0, 100 - tail]))
+    se = float(np.std(replicates, ddof=1)) if replicates.size > 1 else 0.0
+    bias = med - float(estimate)
+    if q_lo <= estimate <= q_hi:
+        return BootInterval(lo=q_lo, hi=q_hi, se=se, bias=bias, one_sided=False)
+    return BootInterval(lo=float(estimate) - (med - q_lo), hi=float(estimate) + (q_hi - med),
+                        se=se, bias=bias, one_sided=True)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

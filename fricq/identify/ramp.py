@@ -31,10 +31,7 @@ band, ``sqrt(2 M DV / (beta rate))``); a wrong ``DV`` shifts ``Fs`` slightly (me
 from __future__ import annotations
 
 import math
-import multiprocessing
-import os
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,6 +45,7 @@ from fricq._typing import FloatArray
 from fricq.errors import MethodError
 from fricq.identify.base import IdentificationResult
 from fricq.io.recording import Recording, check_recording
+from fricq.parallel import default_jobs, in_worker, map_jobs
 from fricq.physics.cartpole import holding_force, rod_terms
 from fricq.physics.simulate import simulate, simulate_batch
 from fricq.rig import FrictionParams, Rig
@@ -466,7 +464,7 @@ class _Model:
         """Simulated positions at the window's samples, one row per parameter vector."""
         self.calls += len(zs)
         out = np.empty((len(zs), self.w.t.size))
-        if _serial_kernels():
+        if in_worker():
             # a forked worker must not enter the OpenMP runtime its parent started: the
             # single-run kernel is serial, and the processes fill the cores already
             for j, z in enumerate(zs):
@@ -671,29 +669,6 @@ def _fit_job(args: tuple[Recording, Rig, RampSegment, dict[str, Any]]) -> RampTe
     return fit_ramp_test(rec, rig, seg, **opts)
 
 
-_IN_WORKER = False
-
-
-def _worker_init() -> None:
-    global _IN_WORKER
-    _IN_WORKER = True
-
-
-def _serial_kernels() -> bool:
-    """True in any child process: one of ours, or a caller's pool (``fricq batch``) that
-    may have been forked from a process with numba's OpenMP threads running."""
-    return _IN_WORKER or multiprocessing.parent_process() is not None
-
-
-def _pool_context() -> multiprocessing.context.BaseContext:
-    # fork starts workers in milliseconds and needs no ``if __name__ == "__main__"`` guard in
-    # the caller's script; the workers stay out of numba's OpenMP pool (see _Model), which
-    # is what makes forking after the parent used it safe. Elsewhere: spawn.
-    if "fork" in multiprocessing.get_all_start_methods():
-        return multiprocessing.get_context("fork")
-    return multiprocessing.get_context("spawn")
-
-
 def _crop(rec: Recording, seg: RampSegment) -> tuple[Recording, RampSegment]:
     """The test's samples only (plus the rod-fit margin), so a worker gets little to copy."""
     lo = int(np.searchsorted(rec.t, seg.t0 - 2 * _ROD_FIT_S))
@@ -704,10 +679,9 @@ def _crop(rec: Recording, seg: RampSegment) -> tuple[Recording, RampSegment]:
 
 
 def _n_workers(n_jobs: int, n_tests: int) -> int:
-    if _serial_kernels():
+    if in_worker():
         return 1  # already one of several processes: no pool inside a pool
-    cores = os.cpu_count() or 1
-    n = cores if n_jobs <= 0 else n_jobs
+    n = default_jobs() if n_jobs <= 0 else n_jobs
     # below ~2 tests per worker the process start-up costs more than it saves
     return max(1, min(n, n_tests // 2))
 
@@ -773,12 +747,7 @@ class RampMethod:
                 "rel_step": self.rel_step, "n_sub": self.n_sub, "i_smooth_s": self.i_smooth_s}
         n_workers = _n_workers(self.n_jobs, len(jobs))
         args = [(sub, rig, moved, opts) for sub, moved, _ in jobs]
-        if n_workers == 1:
-            fits = [_fit_job(a) for a in args]
-        else:
-            with ProcessPoolExecutor(n_workers, mp_context=_pool_context(),
-                                     initializer=_worker_init) as pool:
-                fits = list(pool.map(_fit_job, args))
+        fits = map_jobs(_fit_job, args, jobs=n_workers)
         # report the windows in the original recordings' time and indices
         tests = tuple(_replace_segment(f, seg) for f, (_, _, seg) in zip(fits, jobs,
                                                                           strict=True))
