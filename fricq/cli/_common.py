@@ -11,9 +11,10 @@ from typing import Any
 
 import click
 
+from fricq.outputs import OutputError, check_output, write_text
 from fricq.rig import Rig, load_rig
 
-__all__ = ["json_option", "map_option", "plots_option", "progress_bar", "report_option",
+__all__ = ["write_text", "json_option", "map_option", "plots_option", "progress_bar", "report_option",
            "rig_option", "write_json"]
 
 rig_option = click.option(
@@ -27,13 +28,38 @@ def load_rig_option(path: Path | None) -> Rig:
     return load_rig(path)
 
 
-def write_json(data: Any, path: str | Path) -> None:
-    """Write `data` as indented JSON to `path`, or to stdout when `path` is ``-``."""
+def write_json(data: Any, path: str | Path, *, inputs: tuple[str | Path, ...] = ()) -> None:
+    """Write `data` as indented JSON to `path`, or to stdout when `path` is ``-``.
+
+    Through :func:`fricq.outputs.write_text`: atomic, and never over an input of the
+    command (the files it read, plus `inputs`).
+    """
     text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False)
     if str(path) == "-":
         click.echo(text)
     else:
-        Path(path).write_text(text + "\n", encoding="utf-8")
+        write_text(path, text + "\n", inputs=inputs)
+
+
+def _output_path(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+    """Check an output path when the command line is parsed, before any work is done
+    (missing folder, a directory in the way, a name too long); inputs are checked again
+    when the file is written."""
+    if value is not None and str(value) != "-":
+        try:
+            check_output(value)
+        except OutputError as err:
+            raise click.BadParameter(err.message, param=param) from None
+    return value
+
+
+def _output_dir(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+    if value is not None and not Path(value).is_dir():
+        parent = Path(value).parent
+        if not parent.is_dir():
+            msg = f"folder {parent} does not exist"
+            raise click.BadParameter(msg, param=param)
+    return value
 
 
 map_option = click.option(
@@ -46,21 +72,21 @@ def json_option(what: str = "the result") -> Callable[[Any], Any]:
     """``--json PATH`` (``-``: stdout) into ``json_path``."""
     return click.option(
         "--json", "json_path", type=click.Path(dir_okay=False, allow_dash=True),
-        default=None, help=f"Write {what} as JSON ('-': stdout).")
+        default=None, callback=_output_path, help=f"Write {what} as JSON ('-': stdout).")
 
 
 def plots_option(what: str = "the figures") -> Callable[[Any], Any]:
     """``--plots DIR`` into ``plots_dir``."""
     return click.option(
         "--plots", "plots_dir", type=click.Path(file_okay=False, path_type=Path),
-        default=None, help=f"Write {what} into this folder.")
+        default=None, callback=_output_dir, help=f"Write {what} into this folder.")
 
 
 def report_option(what: str = "a Markdown report") -> Callable[[Any], Any]:
     """``--report PATH.md`` into ``report_path``."""
     return click.option(
         "--report", "report_path", type=click.Path(dir_okay=False, path_type=Path),
-        default=None, help=f"Write {what}.")
+        default=None, callback=_output_path, help=f"Write {what}.")
 
 
 @contextmanager

@@ -15,7 +15,8 @@ from typing import Any
 import click
 
 from fricq.batch import Job, parse_gate, run_batch, trends
-from fricq.cli._common import json_option, map_option, rig_option, write_json
+from fricq.cli._common import json_option, map_option, rig_option, write_json, write_text
+from fricq.outputs import note_input, prepare_dir
 from fricq.errors import ExitCode, InputError
 from fricq.identify import DEFAULT_METHODS, METHODS
 from fricq.report.batch import batch_markdown, junit_xml, write_table
@@ -78,11 +79,13 @@ def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path |
     if jobs < 1:
         msg = "must be >= 1"
         raise click.BadParameter(msg, param_hint="--jobs")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    prepare_dir(out_dir)
     figures = str(out_dir / "figures") if html_path is not None else None
     job_list = [Job(log=p, rig_text=dump_rig(rig), map_path=str(map_path) if map_path else None,
                     methods=methods, figures_dir=figures, diagnose=run_diagnose)
                 for p in _expand(patterns)]
+    for j in job_list:  # read by the workers: protect them from the outputs here
+        note_input(j.log)
     bar: Any = None
     if not quiet:
         bar = click.progressbar(length=len(job_list), label="identifying",
@@ -99,14 +102,13 @@ def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path |
     data = report.to_dict()
     write_table(report.rows, out_dir / "results.csv")
     write_json(data, out_dir / "results.json")
-    (junit_path or out_dir / "junit.xml").write_text(junit_xml(data), encoding="utf-8")
+    write_text(junit_path or out_dir / "junit.xml", junit_xml(data))
     summary = batch_markdown(data, fields=_SUMMARY_FIELDS)
-    (out_dir / "summary.md").write_text(summary, encoding="utf-8")
+    write_text(out_dir / "summary.md", summary)
     if html_path is not None:
         tr = [t for t in trends(report.rows) if t.field in _SUMMARY_FIELDS]
         figs = [save(plot_trends(tr), out_dir / "figures" / "trends.png")] if tr else []
-        html_path.write_text(batch_html(data, fields=_SUMMARY_FIELDS, trend_figures=figs),
-                             encoding="utf-8")
+        write_text(html_path, batch_html(data, fields=_SUMMARY_FIELDS, trend_figures=figs))
     if json_path is not None:
         write_json(data, json_path)
     if json_path != "-":

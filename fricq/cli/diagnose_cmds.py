@@ -14,6 +14,7 @@ from fricq.cli._common import (
     report_option,
     rig_option,
     write_json,
+    write_text,
 )
 from fricq.diagnose import diagnose
 from fricq.diagnose.text import format_diagnosis, markdown_diagnosis
@@ -61,7 +62,7 @@ def diagnose_cmd(log: Path, rig_path: Path | None, map_path: Path | None,
         figures = [str(p.resolve().relative_to(base.resolve())) if p.resolve().is_relative_to(
             base.resolve()) else str(p) for p in paths]
     if report_path is not None:
-        report_path.write_text(markdown_diagnosis(data, figures), encoding="utf-8")
+        write_text(report_path, markdown_diagnosis(data, figures))
     if json_path != "-":
         click.echo(format_diagnosis(data))
     if json_path is not None:

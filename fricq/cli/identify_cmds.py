@@ -14,6 +14,7 @@ from fricq.cli._common import (
     report_option,
     rig_option,
     write_json,
+    write_text,
 )
 from fricq.errors import ExitCode, RigError
 from fricq.identify import DEFAULT_METHODS, METHODS, identify
@@ -94,7 +95,7 @@ def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path |
         base = report_path.parent if report_path is not None else None
         markdown.append(identify_markdown(reports[-1], figures, base=base))
     if report_path is not None:
-        report_path.write_text("\n".join(markdown), encoding="utf-8")
+        write_text(report_path, "\n".join(markdown))
     if json_path != "-":
         for rep in reports:
             click.echo(format_identify(rep))

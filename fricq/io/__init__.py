@@ -11,14 +11,19 @@ Recording`` and ``inventory(path) -> LogInventory``, registered in :data:`FORMAT
 
 from __future__ import annotations
 
+import os
+import stat
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
+from typing import Any, TypeVar
 
-from fricq.errors import InputError
+from fricq.errors import FricqError, InputError
 from fricq.io import csv, frqlog, mat, mcap, parquet, rosbag
 from fricq.io.inventory import Channel, LogInventory
 from fricq.io.mapping import Mapping, load_mapping, parse_mapping
 from fricq.io.recording import SIGNALS, Recording, check_recording
+from fricq.outputs import atomic_path, check_output, note_input
 
 __all__ = [
     "FORMATS",
@@ -49,15 +54,63 @@ FORMATS: dict[str, ModuleType] = {
 }
 
 
+_T = TypeVar("_T")
+
+#: Formats whose third-party parsers may fail on corrupt data with their own exception
+#: types; those are reported as an unreadable file (a backstop: the readers name most
+#: problems themselves, with the chunk or record).
+_THIRD_PARTY = ("rosbag", "mcap", "parquet")
+
+
 def _existing(path: str | Path) -> Path:
+    """`path` if it is a non-empty regular file or a folder (a bag), else InputError.
+
+    Named pipes, devices and sockets are refused: reading one can wait forever.
+    """
     p = Path(path)
-    if not p.exists():
+    source = str(p)
+    try:
+        st = p.stat()
+    except FileNotFoundError:
         msg = "file not found"
-        raise InputError(msg, source=str(p))
-    if p.is_file() and p.stat().st_size == 0:
+        raise InputError(msg, source=source) from None
+    except OSError as err:
+        msg = f"cannot read ({err.strerror or err})"
+        raise InputError(msg, source=source) from err
+    if stat.S_ISDIR(st.st_mode):
+        if not os.access(p, os.R_OK | os.X_OK):
+            msg = "cannot read the folder (permission denied)"
+            raise InputError(msg, source=source)
+    elif not stat.S_ISREG(st.st_mode):
+        kind = ("a named pipe" if stat.S_ISFIFO(st.st_mode) else
+                "a socket" if stat.S_ISSOCK(st.st_mode) else "a device")
+        msg = f"not a regular file ({kind}); give a log file or a ROS 2 bag folder"
+        raise InputError(msg, source=source)
+    elif st.st_size == 0:
         msg = "file is empty (0 bytes)"
-        raise InputError(msg, source=str(p))
+        raise InputError(msg, source=source)
+    elif not os.access(p, os.R_OK):
+        msg = "cannot read (permission denied)"
+        raise InputError(msg, source=source)
+    note_input(p)
     return p
+
+
+def _guarded(fmt: str, source: str, call: Callable[[], _T]) -> _T:
+    """Run a reader; for third-party formats turn a parser's own exception into InputError."""
+    if fmt not in _THIRD_PARTY:
+        return call()
+    try:
+        return call()
+    except (FricqError, KeyboardInterrupt):
+        raise
+    except MemoryError as err:
+        msg = f"cannot read as {fmt}: a size in the file asks for more memory than exists"
+        raise InputError(msg, source=source) from err
+    except Exception as err:  # noqa: BLE001 - corrupt data in a third-party parser
+        detail = " ".join(str(err).split())[:300]
+        msg = f"cannot read as {fmt} (corrupt or truncated: {type(err).__name__}: {detail})"
+        raise InputError(msg, source=source) from err
 
 
 def detect_format(path: str | Path) -> str:
@@ -123,7 +176,8 @@ def read_log(
     m = _mapping(mapping)
     if max_nonfinite_fraction is not None:
         m = (m or Mapping()).with_options(max_nonfinite_fraction=max_nonfinite_fraction)
-    rec = FORMATS[detect_format(p)].read(p, m)
+    fmt = detect_format(p)
+    rec: Recording = _guarded(fmt, str(p), lambda: FORMATS[fmt].read(p, m))
     return check_recording(rec, min_samples=min_samples)
 
 
@@ -141,21 +195,35 @@ def inspect_log(path: str | Path) -> LogInventory:
         With :meth:`LogInventory.suggest_mapping` for a mapping file to start from.
     """
     p = _existing(path)
-    return FORMATS[detect_format(p)].inventory(p)  # type: ignore[no-any-return]
+    fmt = detect_format(p)
+    inv: LogInventory = _guarded(fmt, str(p), lambda: FORMATS[fmt].inventory(p))
+    return inv
 
 
 def write_csv(recording: Recording, path: str | Path) -> None:
     """Write the canonical columns of `recording` as CSV (header ``t,i,x,...``).
 
-    Floats are written with enough digits to read back exactly.
+    Floats are written with enough digits to read back exactly. The file is written
+    next to `path` and renamed into place (never half a file), never over the file the
+    recording came from (:mod:`fricq.outputs`).
     """
     frame = recording.to_frame()
-    frame.to_csv(Path(path), index=False, float_format=None)
+    with atomic_path(path, inputs=_sources(recording)) as tmp:
+        frame.to_csv(tmp, index=False, float_format=None)
 
 
 def write_parquet(recording: Recording, path: str | Path) -> None:
-    """Write `recording` as Parquet (the ``parquet`` extra); metadata as JSON."""
-    parquet.write(recording, Path(path))
+    """Write `recording` as Parquet (the ``parquet`` extra); metadata as JSON. Atomic and
+    never over the recording's source, as :func:`write_csv`."""
+    with atomic_path(path, inputs=_sources(recording)) as tmp:
+        parquet.write(recording, tmp)
+
+
+def _sources(recording: Recording) -> tuple[Any, ...]:
+    src = Path(recording.source)
+    if src.is_dir():
+        return tuple(f for f in src.rglob("*") if f.is_file())
+    return (src,) if src.is_file() else ()
 
 
 def write_recording(recording: Recording, path: str | Path) -> str:
@@ -168,6 +236,8 @@ def write_recording(recording: Recording, path: str | Path) -> str:
     """
     p = Path(path)
     suffix = p.suffix.lower()
+    if suffix in (".csv", ".parquet", ".pq"):
+        check_output(p, inputs=_sources(recording))  # before any work
     if suffix == ".csv":
         write_csv(recording, p)
         return "csv"
