@@ -74,7 +74,8 @@ def _si(raw: FloatArray, name: str, mapping: Mapping, *, inplace: bool = False) 
     return to_si(raw, name, unit, resolution=mapping.resolution.get(name))
 
 
-def _check_nonfinite(n_bad: int, n_total: int, what: str, mapping: Mapping, source: str) -> None:
+def _check_nonfinite(n_bad: int, n_total: int, what: str, mapping: Mapping, source: str,
+                     first: str = "") -> None:
     if n_total == 0:
         msg = f"no samples in {what}"
         raise InputError(msg, source=source)
@@ -87,7 +88,8 @@ def _check_nonfinite(n_bad: int, n_total: int, what: str, mapping: Mapping, sour
         )
         raise InputError(msg, source=source)
     if n_bad:
-        msg = f"{source}: dropped {n_bad} of {n_total} {what} holding NaN/inf"
+        at = f" (the first: {first})" if first else ""
+        msg = f"{source}: dropped {n_bad} of {n_total} {what} holding NaN/inf{at}"
         warnings.warn(msg, DataWarning, stacklevel=4)
 
 
@@ -194,17 +196,15 @@ def assemble_table(
     mine = _sole_owners(raw) if owned else set()
     values: dict[str, FloatArray] = {}
     for k, v in raw.items():
-        if k == "t":
-            values[k] = _si(v, k, mapping, inplace=k in mine)
-        else:
-            values[k] = to_canonical(k, v, mapping, inplace=k in mine)
+        values[k] = to_canonical(k, v, mapping, inplace=k in mine)  # t too: t_scale, t_offset
         if values[k] is not v:
             mine.add(k)  # a fresh array from the conversion
     del raw
     n = int(values["t"].size)
     finite = _finite_rows(list(values.values()))
     n_bad = 0 if finite is None else n - int(np.count_nonzero(finite))
-    _check_nonfinite(n_bad, n, f"{row_name}s", mapping, source)
+    first = f"{row_name} {int(np.argmin(finite)) + 1}" if finite is not None and n_bad else ""
+    _check_nonfinite(n_bad, n, f"{row_name}s", mapping, source, first)
     if finite is not None and n_bad:
         m = n - n_bad
         for k, v in values.items():
@@ -265,6 +265,7 @@ def assemble_series(
     """
     clean: dict[str, Series] = {}
     by_time: dict[int, BoolArray] = {}
+    series = _scale_time(series, mapping)
     for name, s in series.items():
         finite = by_time.setdefault(id(s.t), np.isfinite(s.t).copy())
         v = to_canonical(name, s.v, mapping)
@@ -300,6 +301,19 @@ def assemble_series(
     meta["dropped_nonfinite"] = n_bad_total
     meta["dropped_in_gaps"] = n_gap
     return _finish(t, values, gaps, mapping, source=source, meta=meta)
+
+
+def _scale_time(series: dict[str, Series], mapping: Mapping) -> dict[str, Series]:
+    """Apply ``t_scale``/``t_offset`` to every topic's time stamps (each array once)."""
+    if mapping.scale.get("t", 1.0) == 1.0 and not mapping.offset.get("t", 0.0):
+        return series
+    done: dict[int, FloatArray] = {}
+    out = {}
+    for name, s in series.items():
+        if id(s.t) not in done:
+            done[id(s.t)] = to_canonical("t", np.asarray(s.t, dtype=np.float64), mapping)
+        out[name] = Series(done[id(s.t)], s.v, s.origin)
+    return out
 
 
 def _finish(

@@ -92,20 +92,33 @@ def to_float(values: Any, *, column: str, time: bool, source: str) -> FloatArray
         return s.to_numpy(dtype=np.float64, na_value=np.nan)
     if pd.api.types.is_datetime64_any_dtype(s.dtype):
         return _unix_seconds(s)
-    numbers = pd.to_numeric(s, errors="coerce")
+    try:
+        numbers = pd.to_numeric(s, errors="coerce")
+    except (OverflowError, TypeError, ValueError):  # e.g. a 400-digit integer
+        numbers = pd.Series([_float_or_nan(v) for v in s], index=s.index, dtype=np.float64)
     n_text = int(numbers.isna().sum() - s.isna().sum())
     if n_text == 0 or (not time and numbers.notna().any()):
         return numbers.to_numpy(dtype=np.float64, na_value=np.nan)
     if time:
         try:
             return _unix_seconds(pd.to_datetime(s.astype(str), format="mixed"))
-        except (ValueError, TypeError) as err:
+        except (ValueError, TypeError, OverflowError) as err:
             first = s.dropna().iloc[0] if s.notna().any() else ""
             msg = f"time column {column!r} holds neither numbers nor date-times (e.g. {first!r})"
             raise InputError(msg, source=source) from err
     first = s.dropna().iloc[0]
     msg = f"column {column!r} is not numeric (e.g. {first!r}); map another column"
     raise InputError(msg, source=source)
+
+
+def _float_or_nan(value: Any) -> float:
+    """`value` as a float; NaN for text, inf for numbers beyond float range."""
+    try:
+        return float(value)
+    except OverflowError:
+        return float("inf")
+    except (TypeError, ValueError):
+        return float("nan")
 
 
 def _unix_seconds(s: pd.Series) -> FloatArray:
@@ -122,10 +135,14 @@ def column_values(
 
     A ``date+time`` spec joins the text of its columns with spaces and parses date-times.
     """
-    parts = combined_parts(spec, names)
-    if parts is None:
-        return to_float(get(spec), column=spec, time=signal == "t", source=source)
-    text = pd.Series(get(parts[0])).astype(str)
-    for p in parts[1:]:
-        text = text + " " + pd.Series(get(p)).astype(str)
-    return to_float(text, column=spec, time=True, source=source)
+    try:
+        parts = combined_parts(spec, names)
+        if parts is None:
+            return to_float(get(spec), column=spec, time=signal == "t", source=source)
+        text = pd.Series(get(parts[0])).astype(str)
+        for p in parts[1:]:
+            text = text + " " + pd.Series(get(p)).astype(str)
+        return to_float(text, column=spec, time=True, source=source)
+    except UnicodeDecodeError as err:
+        msg = f"column {spec!r} holds bytes that are not UTF-8 text ({err.reason})"
+        raise InputError(msg, source=source) from err

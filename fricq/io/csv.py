@@ -12,6 +12,7 @@ from __future__ import annotations
 import bz2
 import gzip
 import lzma
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +43,11 @@ _BOM = b"\xef\xbb\xbf"
 _SCAN_BYTES = 1 << 20  # buffer of the comment scan
 _BLOCK_BYTES = 1 << 20  # pyarrow block: the unit of its parallel parse
 _RELEASE_BYTES = 8 << 20  # give freed arrow memory back after this much
+#: Longest text line accepted [bytes]: thousands of columns fit; a longer "line" is not
+#: a log row, and parsing it costs minutes and gigabytes (issue 18).
+MAX_LINE_BYTES = 1 << 20
+#: What a broken compressed stream raises, beside OSError and EOFError.
+_STREAM_ERRORS = (OSError, EOFError, lzma.LZMAError, zlib.error)
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,6 +60,16 @@ class _Layout:
     header: bool
     bom: bool
     numeric: tuple[bool, ...]  # per column: the first data row holds a number there
+
+
+@dataclass(frozen=True, slots=True)
+class _Scan:
+    """What one pass over the whole (decompressed) text found."""
+
+    late_comments: bool  # a '#' after the preamble
+    lines: int  # physical lines after the preamble (the last one may lack its newline)
+    skipped: int  # of those, blank or '#'-comment lines (the parser skips them)
+    quotes: bool  # a '"' after the preamble
 
 
 def _compression(path: Path) -> str | None:
@@ -90,9 +106,12 @@ def _split(line: str, delimiter: str | None) -> list[str]:
 
 
 def _pick_delimiter(lines: list[str]) -> str | None:
+    """The delimiter with one positive count on most probed lines (a ragged row among them
+    must not turn a CSV into one white-space column; the parser names that row later)."""
     for d in _DELIMITERS:
-        counts = {line.count(d) for line in lines}
-        if len(counts) == 1 and counts.pop() > 0:
+        counts = [line.count(d) for line in lines]
+        common = max(set(counts), key=counts.count)
+        if common > 0 and counts.count(common) * 4 >= len(counts) * 3:
             return d
     return None
 
@@ -101,8 +120,8 @@ def _probe(path: Path, source: str) -> _Layout:
     try:
         with _open(path) as fh:
             head = fh.read(_PROBE_BYTES)
-    except (OSError, EOFError, lzma.LZMAError) as err:
-        msg = f"cannot read ({err})"
+    except _STREAM_ERRORS as err:
+        msg = f"cannot read ({_stream_detail(err, path)})"
         raise InputError(msg, source=source) from err
     bom = head.startswith(_BOM)
     text = head[len(_BOM) if bom else 0 :].decode("utf-8", errors="replace")
@@ -136,28 +155,99 @@ def _unique(names: list[str]) -> list[str]:
     return out
 
 
-def _has_late_comments(path: Path, layout: _Layout) -> bool:
-    """True when a ``#`` occurs after the preamble (then the C parser is needed).
+def _stream_detail(err: BaseException, path: Path) -> str:
+    detail = " ".join(str(err).split()) or type(err).__name__
+    if isinstance(err, zlib.error | EOFError | lzma.LZMAError) or _compression(path):
+        return f"corrupt or truncated {(_compression(path) or '').lstrip('.')} stream: {detail}"
+    return detail
+
+
+def _scan(path: Path, layout: _Layout, source: str) -> _Scan:
+    """One pass over the text after the preamble: late comments, quotes, line counts, and
+    no line longer than :data:`MAX_LINE_BYTES` (else InputError naming the line).
 
     Read through one reused buffer, not ``mmap``: mapped file pages count in the resident
-    set, so a mapped scan would raise the peak memory by the whole file size.
+    set, so a mapped scan would raise the peak memory by the whole file size. Compressed
+    files are decompressed once more for it (the price of refusing a runaway line before
+    the parser tries to hold it).
     """
-    if _compression(path):
-        return True  # scanning would cost a second decompression: use the C parser
-    buf = bytearray(_SCAN_BYTES)
-    with path.open("rb", buffering=0) as fh:
-        skip = layout.skip
-        while (n := fh.readinto(buf)) > 0:
-            start = 0
-            while skip and start < n:  # pass the preamble lines
-                nl = buf.find(b"\n", start, n)
-                if nl < 0:
-                    start = n
-                    break
-                start, skip = nl + 1, skip - 1
-            if not skip and buf.find(b"#", start, n) >= 0:
-                return True
-    return False
+    size = max(_SCAN_BYTES, 2 * MAX_LINE_BYTES)
+    buf = bytearray(size)
+    late = quotes = False
+    lines = skipped = 0
+    skip = layout.skip
+    carry = 0  # bytes of the current (unfinished) line before this buffer
+    offset = 0  # file offset of buf[0]
+    last = b"\n"  # the byte before buf[0]
+    try:
+        fh = _open(path) if _compression(path) else path.open("rb", buffering=0)
+        with fh:
+            while (n := _fill(fh, buf)) > 0:
+                view = buf if n == size else buf[:n]
+                start = 0
+                while skip and start < n:  # pass the preamble lines
+                    nl = view.find(b"\n", start)
+                    if nl < 0:
+                        start = n
+                        break
+                    start, skip = nl + 1, skip - 1
+                if not skip:
+                    body = view if start == 0 else view[start:]
+                    hashes = b"#" in body
+                    late = late or hashes
+                    quotes = quotes or b'"' in body
+                    lines += body.count(b"\n")
+                    # blank and comment lines, counted as the parser skips them
+                    for pattern, present in ((b"\n\n", True), (b"\n\r\n", True),
+                                             (b"\n#", hashes)):
+                        if present and pattern in body:
+                            skipped += body.count(pattern)
+                    if start > 0 or last == b"\n":
+                        skipped += body[:1] in (b"\n", b"#")
+                    carry = _check_lines(body, carry, offset + start, lines, layout, source)
+                last = bytes(view[n - 1 : n])
+                offset += n
+    except _STREAM_ERRORS as err:
+        msg = f"cannot read ({_stream_detail(err, path)})"
+        raise InputError(msg, source=source) from err
+    if last != b"\n":
+        lines += 1  # a last line without its newline
+    return _Scan(late, lines, skipped, quotes)
+
+
+def _fill(fh: IO[bytes], buf: bytearray) -> int:
+    """Fill `buf` as far as the stream allows (compressed streams return short reads)."""
+    view = memoryview(buf)
+    n = 0
+    while n < len(buf) and (k := fh.readinto(view[n:])):
+        n += k
+    return n
+
+
+def _check_lines(body: bytes, carry: int, at: int, lines: int, layout: _Layout,
+                 source: str) -> int:
+    """Raise if a line in `body` (which starts `carry` bytes into a line) is too long;
+    return the length of the unfinished line at its end. Steps by whole windows
+    (``rfind``), not line by line."""
+    pos = 0
+    n = len(body)
+    while True:
+        nl = body.rfind(b"\n", pos, pos + MAX_LINE_BYTES + 1 - carry)
+        if nl < 0:
+            if n - pos + carry > MAX_LINE_BYTES:
+                line = layout.skip + lines - body.count(b"\n", pos) + 1
+                msg = (f"line {line} (from byte {at + pos - carry}) is longer than"
+                       f" {MAX_LINE_BYTES >> 20} MiB: not a table row (a missing newline?)")
+                raise InputError(msg, source=source)
+            return n - pos + carry
+        pos, carry = nl + 1, 0
+        if pos >= n:
+            return 0
+
+
+def _has_late_comments(path: Path, layout: _Layout) -> bool:
+    """True when a ``#`` occurs after the preamble (then the C parser is needed)."""
+    return _scan(path, layout, str(path)).late_comments
 
 
 def _arrow_pool() -> Any:
@@ -257,21 +347,59 @@ def _arrow_available() -> bool:
 
 
 def _load(path: Path, layout: _Layout, usecols: list[str] | None, source: str) -> dict[str, Any]:
-    """Read `usecols` (all when None) into ``{name: values}``."""
+    """Read `usecols` (all when None) into ``{name: values}``.
+
+    Every row must be read: rows merged by an unbalanced quote are an error naming the
+    line, not a silently shorter table.
+    """
     cols = usecols if usecols is not None else layout.names
-    fast = layout.delimiter is not None and _arrow_available()
+    scan = _scan(path, layout, source)
+    fast = layout.delimiter is not None and _arrow_available() and not _compression(path)
     try:
-        if fast and not _has_late_comments(path, layout):
+        if fast and not scan.late_comments:
             try:
-                return _read_arrow(path, layout, cols)
+                data = _read_arrow(path, layout, cols)
+                _check_rows(path, layout, scan, _rows(data), source)
+                return data
             except _arrow_invalid():
                 pass  # e.g. text in a numeric column: the C parser coerces and counts it
-        df = _read_pandas(path, layout, cols)
-    except (ValueError, OSError, EOFError, lzma.LZMAError) as err:
-        detail = " ".join(str(err).split())
-        msg = f"cannot parse as delimited text ({detail})"
+        # all columns: with `usecols` the C parser drops the extra fields of a ragged row
+        # silently; without, it names the line
+        df = _read_pandas(path, layout, None)
+    except (ValueError, OverflowError, *_STREAM_ERRORS) as err:
+        detail = _stream_detail(err, path) if isinstance(err, _STREAM_ERRORS) else " ".join(
+            str(err).split())
+        msg = f"cannot parse as delimited text ({detail[:300]})"
         raise InputError(msg, source=source) from err
-    return {c: df[c] for c in cols}
+    data = {c: df[c] for c in cols}
+    _check_rows(path, layout, scan, len(df), source)
+    return data
+
+
+def _rows(data: dict[str, Any]) -> int:
+    return len(next(iter(data.values()))) if data else 0
+
+
+def _check_rows(path: Path, layout: _Layout, scan: _Scan, rows: int, source: str) -> None:
+    """Raise when the parser returned fewer rows than the file has data lines."""
+    expected = scan.lines - scan.skipped
+    if rows >= expected or not scan.quotes:
+        return  # without quotes no line can swallow another (blank-line counts may differ)
+    line = _odd_quote_line(path, layout)
+    where = f" (an unbalanced quote on line {line})" if line else ""
+    msg = (f"{expected - rows} of {expected} data lines were merged into other rows{where};"
+           " fix the quoting")
+    raise InputError(msg, source=source)
+
+
+def _odd_quote_line(path: Path, layout: _Layout) -> int | None:
+    """1-based number of the first line after the preamble with an odd number of quotes
+    (the slow search, run only to name the line of an error)."""
+    with _open(path) as fh:
+        for k, raw in enumerate(fh, start=1):
+            if k > layout.skip and raw.count(b'"') % 2:
+                return k
+    return None
 
 
 def _used(specs: dict[str, str], names: list[str]) -> list[str]:

@@ -104,6 +104,12 @@ FLAGS = {"stale": FLAG_STALE, "late": FLAG_LATE, "saturated": FLAG_SATURATED,
 _HEADER_KEY = b'{"frqlog":'
 _MAX_HEADER = 1 << 22
 _MAX_FOOTER = 1 << 20
+_MAX_RECORD = 1 << 16  # bytes per record: far above the 128 of this version
+_MAX_DEPTH = 64  # JSON nesting in header and footer (the writer uses 5)
+#: Struct codes a column may have (plain numbers: no objects, strings or padding).
+_CODES = frozenset("bBhHiIlLqQefd?")
+#: Columns the reader itself needs.
+_NEEDED = ("t_sample", "flags", "i_cmd")
 
 
 def header_columns() -> list[dict[str, str]]:
@@ -151,16 +157,71 @@ def sniff(path: Path) -> bool:
         return fh.read(len(_HEADER_KEY)) == _HEADER_KEY
 
 
+def _json(data: bytes, what: str, at: int, source: str) -> dict[str, Any]:
+    """Parse a JSON object of the header or footer, nesting bounded; errors name the byte."""
+    try:
+        obj = json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        msg = f"tick-log {what} at byte {at + err.start} is not UTF-8 text"
+        raise InputError(msg, source=source) from err
+    except json.JSONDecodeError as err:
+        msg = f"tick-log {what} is not valid JSON ({err.msg} at byte {at + err.pos})"
+        raise InputError(msg, source=source) from err
+    except RecursionError as err:
+        msg = f"tick-log {what} at byte {at} is nested too deeply"
+        raise InputError(msg, source=source) from err
+    if not isinstance(obj, dict):
+        msg = f"tick-log {what} at byte {at} is a JSON {type(obj).__name__}, not an object"
+        raise InputError(msg, source=source)
+    if _depth(obj) > _MAX_DEPTH:
+        msg = f"tick-log {what} at byte {at} is nested deeper than {_MAX_DEPTH} levels"
+        raise InputError(msg, source=source)
+    return obj
+
+
+def _depth(obj: Any) -> int:
+    """Nesting depth of parsed JSON, without recursion."""
+    deepest, stack = 0, [(obj, 1)]
+    while stack:
+        item, d = stack.pop()
+        deepest = max(deepest, d)
+        if deepest > _MAX_DEPTH:
+            break
+        if isinstance(item, dict):
+            stack.extend((v, d + 1) for v in item.values())
+        elif isinstance(item, list):
+            stack.extend((v, d + 1) for v in item)
+    return deepest
+
+
 def _dtype(header: dict[str, Any], source: str) -> np.dtype:
     try:
-        cols = [(str(c["name"]), "<" + str(c["type"])) for c in header["columns"]]
+        columns = header["columns"]
+        if not isinstance(columns, list) or not columns:
+            raise TypeError("'columns' must be a non-empty list")
+        cols = []
+        for c in columns:
+            code = str(c["type"])
+            if code not in _CODES:
+                raise ValueError(f"column {c['name']!r} has type {code!r}")
+            cols.append((str(c["name"]), "<" + code))
         dtype = np.dtype(cols)
-        size = int(header["record_size"])
+        size = header["record_size"]
+        if isinstance(size, bool) or not isinstance(size, int):
+            raise TypeError(f"record_size {size!r} is not an integer")
     except (KeyError, TypeError, ValueError) as err:
         msg = f"tick-log header without a usable column list ({err})"
         raise InputError(msg, source=source) from err
+    if not 0 < size <= _MAX_RECORD:
+        msg = f"tick-log header: record_size {size} outside 1..{_MAX_RECORD} bytes"
+        raise InputError(msg, source=source)
     if dtype.itemsize != size:
         msg = f"tick-log columns make {dtype.itemsize}-byte records, header says {size}"
+        raise InputError(msg, source=source)
+    names = dtype.names or ()
+    missing = [n for n in _NEEDED if n not in names]
+    if missing:
+        msg = f"tick-log header has no column {missing[0]!r} (columns: {', '.join(names)})"
         raise InputError(msg, source=source)
     return dtype
 
@@ -170,11 +231,7 @@ def _header(fh: Any, source: str) -> tuple[dict[str, Any], int]:
     if not line.startswith(_HEADER_KEY) or not line.endswith(b"\n"):
         msg = "not a fricq tick log (no JSON header line starting with {\"frqlog\":)"
         raise InputError(msg, source=source)
-    try:
-        header = json.loads(line)
-    except json.JSONDecodeError as err:
-        msg = f"tick-log header is not valid JSON ({err.msg})"
-        raise InputError(msg, source=source) from err
+    header = _json(line, "header", 0, source)
     if header.get("frqlog") != FORMAT_VERSION:
         msg = f"tick-log version {header.get('frqlog')!r} (this fricq reads {FORMAT_VERSION})"
         raise InputError(msg, source=source)
@@ -191,11 +248,7 @@ def _footer(fh: Any, start: int, size: int, rec: int, source: str
     while pos >= 0:
         at = tail_start + pos
         if (at - start) % rec == 0 and tail[pos:pos + rec] == END_MARKER.ljust(rec, b"\0"):
-            try:
-                footer = json.loads(tail[pos + rec:])
-            except json.JSONDecodeError as err:
-                msg = f"tick-log footer is not valid JSON ({err.msg})"
-                raise InputError(msg, source=source) from err
+            footer = _json(tail[pos + rec:], "footer", at + rec, source)
             return footer, at - start
         pos = tail.rfind(END_MARKER, 0, pos)
     return None, size - start
@@ -236,6 +289,16 @@ def read_ticks(path: str | Path) -> TickLog:
                    trailing_bytes=0 if footer is not None else area - n * dtype.itemsize)
 
 
+def _has_rod(header: dict[str, Any]) -> bool:
+    """False only when the header's rig says the rod mass is 0 (a plain axis)."""
+    rig = header.get("rig")
+    inner = rig.get("rig") if isinstance(rig, dict) else None
+    m = inner.get("m", 1.0) if isinstance(inner, dict) else 1.0
+    if isinstance(m, bool) or not isinstance(m, int | float):
+        return True
+    return float(m) > 0.0
+
+
 def _fresh_rows(rec: np.ndarray) -> np.ndarray:
     """Ticks with a new sample: not stale, and a sample time later than all before."""
     keep = (rec["flags"] & FLAG_STALE) == 0
@@ -271,7 +334,7 @@ def read(path: Path, mapping: Mapping | None) -> Recording:
     log = read_ticks(path)
     source = log.source
     rec = log.records[_fresh_rows(log.records)]
-    has_rod = float(log.header.get("rig", {}).get("rig", {}).get("m", 1.0)) > 0.0
+    has_rod = _has_rod(log.header)
     columns: dict[str, np.ndarray] = {
         name: rec[name].astype(np.float64) for name in rec.dtype.names or ()
         if name not in ("theta", "thetadot") or has_rod}
@@ -290,7 +353,7 @@ def read(path: Path, mapping: Mapping | None) -> Recording:
         "footer": log.footer,
         "stale_ticks": int(log.records.size - rec.size),
     }
-    if "truth" in log.header:
+    if isinstance(log.header.get("truth"), dict):
         meta["truth"] = log.header["truth"]
     arrays = {k: columns[spec] for k, spec in specs.items() if k != "t"}
     return assemble_table(columns[specs["t"]], arrays, mapping or Mapping(), source=source,
@@ -305,7 +368,7 @@ def inventory(path: Path) -> LogInventory:
     if rec.size > 1:
         duration = float(rec["t_sample"][-1] - rec["t_sample"][0]) * 1e-9
         rate = (rec.size - 1) / duration if duration > 0 else math.nan
-    units = {c["name"]: c.get("unit", "") for c in log.header["columns"]}
+    units = {str(c["name"]): str(c.get("unit", "")) for c in log.header["columns"]}
     channels = tuple(
         Channel(name, f"{rec.dtype[name]} [{units.get(name) or '-'}]", int(rec.size), rate,
                 duration)

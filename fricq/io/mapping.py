@@ -291,6 +291,13 @@ def _number(value: Any, key: str, source: str | None) -> float:
 
 
 def _check_numbers(m: Mapping) -> None:
+    for signal, k in m.scale.items():
+        if not k > 0:
+            msg = "must be > 0 (a factor; flip a signal with <signal>_sign = -1)"
+            raise RigError(msg, key=f"options.{signal}_scale", source=m.source)
+    if "t" in m.sign:
+        msg = "time cannot be negated (newest-first logs are reversed by themselves)"
+        raise RigError(msg, key="options.t_sign", source=m.source)
     for signal, s in m.sign.items():
         if s not in (1.0, -1.0):
             msg = "must be 1 or -1"

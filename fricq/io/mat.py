@@ -42,11 +42,27 @@ def _load_v5(path: Path, source: str) -> dict[str, Any]:
 
     try:
         data = scipy.io.loadmat(path, simplify_cells=True)
-    except (ValueError, TypeError, OSError, NotImplementedError) as err:
-        detail = " ".join(str(err).split())
-        msg = f"cannot read as a MATLAB file ({detail})"
+    except MemoryError as err:
+        msg = "cannot read as a MATLAB file (a size in it asks for more memory than exists)"
+        raise InputError(msg, source=source) from err
+    except Exception as err:  # noqa: BLE001 - scipy's parser fails on corrupt data in
+        # many ways (zlib.error, struct.error, IndexError, ...): all mean a damaged file
+        msg = f"cannot read as a MATLAB file ({_detail(err)})"
         raise InputError(msg, source=source) from err
     return {k: v for k, v in data.items() if not k.startswith("__")}
+
+
+def _detail(err: BaseException) -> str:
+    text = " ".join(str(err).split())[:200]
+    return f"{type(err).__name__}: {text}" if text else type(err).__name__
+
+
+def _array(value: Any) -> np.ndarray | None:
+    """`value` as an array, or None for what numpy cannot hold (ragged cells)."""
+    try:
+        return np.asarray(value)
+    except (ValueError, TypeError):
+        return None
 
 
 def _load_v73(path: Path, source: str) -> dict[str, Any]:
@@ -70,9 +86,8 @@ def _load_v73(path: Path, source: str) -> dict[str, Any]:
     try:
         with h5py.File(path, "r") as fh:
             return walk(fh)
-    except OSError as err:
-        detail = " ".join(str(err).split())
-        msg_0 = f"cannot read as MATLAB v7.3/HDF5 ({detail})"
+    except Exception as err:  # noqa: BLE001 - h5py/HDF5 errors on a damaged file
+        msg_0 = f"cannot read as MATLAB v7.3/HDF5 ({_detail(err)})"
         raise InputError(msg_0, source=source) from err
 
 
@@ -92,8 +107,8 @@ def _resolve(data: dict[str, Any], path: FieldPath, source: str) -> FloatArray:
                 raise InputError(msg, source=source)
             obj = obj[part]
         else:
-            arr = np.asarray(obj)
-            if arr.ndim != 2:
+            arr = _array(obj)
+            if arr is None or arr.ndim != 2:
                 msg_0 = f"variable {spec!r}: [index] needs a matrix"
                 raise InputError(msg_0, source=source)
             axis = 1 if arr.shape[0] >= arr.shape[1] else 0
@@ -101,7 +116,10 @@ def _resolve(data: dict[str, Any], path: FieldPath, source: str) -> FloatArray:
                 msg = f"variable {spec!r}: index {part} out of range ({arr.shape[axis]} signals)"
                 raise InputError(msg, source=source)
             obj = arr[:, part] if axis == 1 else arr[part, :]
-    arr = np.asarray(obj)
+    arr = _array(obj)
+    if arr is None:
+        msg = f"variable {spec!r} is a cell or struct array (need a numeric vector)"
+        raise InputError(msg, source=source)
     if arr.dtype.kind not in "fiub" or (arr.ndim == 2 and min(arr.shape) > 1) or arr.ndim > 2:
         shape = "x".join(map(str, arr.shape))
         msg = f"variable {spec!r} is {shape} {arr.dtype} (need a numeric vector; add [k])"
@@ -173,8 +191,8 @@ def _scalars(data: dict[str, Any]) -> dict[str, float]:
     """Scalar numeric variables (gains, constants): kept in meta for provenance."""
     out = {}
     for k, v in data.items():
-        arr = np.asarray(v) if not isinstance(v, dict) else np.empty(0)
-        if arr.size == 1 and arr.dtype.kind in "fiu":
+        arr = _array(v) if not isinstance(v, dict) else None
+        if arr is not None and arr.size == 1 and arr.dtype.kind in "fiu":
             out[k] = float(arr.ravel()[0])
     return out
 
@@ -184,14 +202,14 @@ def inventory(path: Path) -> LogInventory:
     source = str(path)
     data = _load(path, source)
     rate = duration = math.nan
-    t = data.get("t", data.get("time"))
-    if t is not None and np.asarray(t).size > 1:
-        tt = np.asarray(t, dtype=np.float64).ravel()
+    t = _array(data.get("t", data.get("time")))
+    if t is not None and t.dtype.kind in "fiub" and t.size > 1:
+        tt = t.astype(np.float64).ravel()
         duration = float(tt[-1] - tt[0])
-        rate = (tt.size - 1) / duration if duration > 0 else math.nan
+        rate = (tt.size - 1) / duration if duration > 0 and math.isfinite(duration) \
+            else math.nan
     channels = []
-    for name, v in _flatten(data):
-        arr = np.asarray(v)
+    for name, arr in _flatten(data):
         kind = f"{arr.dtype} {'x'.join(map(str, arr.shape))}"
         n = max(arr.shape) if arr.ndim else 1
         channels.append(
@@ -203,11 +221,14 @@ def inventory(path: Path) -> LogInventory:
     return LogInventory(source, "mat", tuple(channels), notes)
 
 
-def _flatten(data: dict[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
-    out: list[tuple[str, Any]] = []
+def _flatten(data: dict[str, Any], prefix: str = "", depth: int = 0
+             ) -> list[tuple[str, np.ndarray]]:
+    """Numeric arrays below `data` by dotted name (structs nested at most 32 deep)."""
+    out: list[tuple[str, np.ndarray]] = []
     for k, v in data.items():
         if isinstance(v, dict):
-            out.extend(_flatten(v, f"{prefix}{k}."))
-        elif np.asarray(v).dtype.kind in "fiub":
-            out.append((prefix + k, v))
+            if depth < 32:
+                out.extend(_flatten(v, f"{prefix}{k}.", depth + 1))
+        elif (arr := _array(v)) is not None and arr.dtype.kind in "fiub":
+            out.append((prefix + k, arr))
     return out

@@ -16,6 +16,17 @@ __all__ = ["SIGNALS", "Recording", "check_recording"]
 #: Canonical signal names, in column order.
 SIGNALS = ("t", "i", "x", "theta", "xdot", "thetadot")
 
+#: Median sample interval bounds [s]: outside, the time column is in another unit (or
+#: scaled wrong) and the methods' sample rates would overflow or be meaningless.
+MIN_SAMPLE_TIME = 1e-9
+MAX_SAMPLE_TIME = 86_400.0
+#: A uniform grid over the time span at the median interval may hold at most
+#: ``GRID_FACTOR * n + GRID_EXTRA`` points: more means a stray time stamp (1e12 s among
+#: seconds), and resampling would ask for petabytes.
+GRID_FACTOR = 50
+GRID_EXTRA = 1_000_000
+_PROBE = 10_001  # intervals sampled to estimate the median
+
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Recording:
@@ -126,4 +137,31 @@ def check_recording(rec: Recording, *, min_samples: int = 2) -> Recording:
         kind = "duplicate" if dt[k] == 0 else "decreasing"
         msg = f"{kind} time stamp at row {k + 1} (t = {rec.t[k + 1]:.6g} s)"
         raise InputError(msg, source=rec.source)
+    if n > 2:
+        _check_span(rec.t, rec.source)
     return rec
+
+
+def _check_span(t: FloatArray, source: str) -> None:
+    """Refuse time stamps whose median interval or span no method could resample.
+
+    The median interval is estimated from at most :data:`_PROBE` intervals spread over
+    the log (exact for shorter logs), so the check costs no pass over the data.
+    """
+    n = t.size
+    idx = np.unique(np.linspace(0, n - 2, min(n - 1, _PROBE)).astype(np.intp))
+    dt = float(np.median(t[idx + 1] - t[idx]))
+    if not MIN_SAMPLE_TIME <= dt <= MAX_SAMPLE_TIME:
+        msg = (f"median sample interval {dt:.3g} s is outside {MIN_SAMPLE_TIME:g} s to"
+               f" {MAX_SAMPLE_TIME:g} s: time in another unit? (map units.t or"
+               " options.t_scale)")
+        raise InputError(msg, source=source)
+    span = float(t[-1] - t[0])
+    limit = GRID_FACTOR * n + GRID_EXTRA
+    if span / dt > limit:
+        steps = np.diff(t)
+        k = int(np.argmax(steps))
+        msg = (f"time stamps span {span:.6g} s, {span / dt:.3g} median intervals of"
+               f" {dt:.3g} s for {n} samples; the longest step is at row {k + 2}"
+               f" ({t[k]:.9g} s to {t[k + 1]:.9g} s): a stray time stamp?")
+        raise InputError(msg, source=source)
