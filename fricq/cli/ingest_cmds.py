@@ -9,6 +9,7 @@ import click
 
 from fricq.cli._common import map_option
 from fricq.errors import ExitCode
+from fricq.outputs import escape_control
 
 __all__ = ["register"]
 
@@ -27,15 +28,16 @@ def inspect_cmd(log: Path, map_path: Path | None, as_json: bool) -> int:
     if as_json:
         click.echo(json.dumps(inv.to_dict(), indent=2, default=str))
     else:
-        click.echo(inv.to_text())
+        # names come from the file: no escape sequence of theirs reaches the terminal
+        click.echo(escape_control(inv.to_text(), keep="\n"))
         click.echo("")
-        click.echo(inv.suggest_mapping(), nl=False)
+        click.echo(escape_control(inv.suggest_mapping(), keep="\n"), nl=False)
     if map_path is not None:
         rec = read_log(log, map_path)
-        click.echo(
+        click.echo(escape_control(
             f"# with {map_path}: {rec.n_samples} samples, {rec.duration:.6g} s,"
             f" median dt {rec.sample_time:.6g} s, signals {', '.join(rec.signals())}"
-        )
+        ))
     return ExitCode.OK
 
 
@@ -67,9 +69,9 @@ def convert_cmd(log: Path, map_path: Path | None, out: Path, min_samples: int) -
     rec = read_log(log, map_path, min_samples=min_samples)
     fmt = write_recording(rec, out)
     notes = "; ".join(rec.meta.get("notes", []))
-    click.echo(
+    click.echo(escape_control(
         f"{out}: {rec.n_samples} samples, {rec.duration:.6g} s ({fmt})"
-        + (f"; {notes}" if notes else ""),
+        + (f"; {notes}" if notes else "")),
         err=True,
     )
     return ExitCode.OK

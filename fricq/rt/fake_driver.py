@@ -154,7 +154,7 @@ class FakeCart:
         self.events: list[dict[str, Any]] = []
         self.counters = {"received": 0, "applied": 0, "answered": 0, "bad_frames": 0,
                          "ignored_seq": 0, "dropped": 0, "corrupted": 0, "duplicated": 0,
-                         "not_applied": 0}
+                         "not_applied": 0, "oversized": 0}
         self.armed = False
         self.latched = 0
         self.fault_code = _p.FAULT_NONE
@@ -420,6 +420,11 @@ class MemoryLink:
         self.closed = True
 
 
+#: Receive buffer: larger than any frame, so an oversized datagram is seen (and counted)
+#: as such instead of being cut to a frame's length.
+_RECV_BYTES = 2048
+
+
 def serve_udp(cart: FakeCart, host: str = "127.0.0.1", port: int = 0, *,
               on_ready: Callable[[str, int], None] | None = None,
               silence_exit_s: float = 60.0, exit_on_bye: bool = True,
@@ -499,10 +504,17 @@ def _serve(cart: FakeCart, sock: socket.socket, stop: dict[str, str], silence_ex
             continue
         while True:
             try:
-                data, peer = sock.recvfrom(512)
+                data, sender = sock.recvfrom(_RECV_BYTES)
             except (BlockingIOError, InterruptedError):
                 break
             except OSError:
                 break
             last_rx = time.monotonic_ns()
+            if len(data) > _p.COMMAND.size:  # no FRQ1 command is longer: count, ignore
+                cart.counters["received"] += 1
+                cart.counters["oversized"] += 1
+                continue
+            bad = cart.counters["bad_frames"]
             cart.receive(data, last_rx)
+            if cart.counters["bad_frames"] == bad:
+                peer = sender  # answers go to whoever sent the last valid frame

@@ -27,6 +27,12 @@ from fricq.rt.driver import DriverInfo, DriverRequest, Sample
 __all__ = ["Frq1Driver", "Transport", "UdpTransport", "make_udp_driver", "parse_address"]
 
 
+#: Receive buffer: larger than any frame, so an oversized datagram is seen whole (and
+#: counted) instead of being cut to a frame's length.
+_RECV_BYTES = 2048
+_MAX_FRAME = max(_p.STATE.size, _p.INFO.size)
+
+
 class Transport(Protocol):
     """A datagram link to one driver."""
 
@@ -94,7 +100,7 @@ class UdpTransport:
         sock, clock = self.sock, self.clock
         while True:
             try:
-                return sock.recv(512)
+                return sock.recv(_RECV_BYTES)
             except BlockingIOError:
                 pass
             except OSError as err:  # ECONNREFUSED: nobody listens at the port any more
@@ -150,7 +156,8 @@ class Frq1Driver:
         self.name = name
         self.control_timeout_ns = int(control_timeout_ns)
         self.control_attempts = int(control_attempts)
-        self.counters = {"sent": 0, "corrupt": 0, "version": 0, "stale": 0, "foreign": 0}
+        self.counters = {"sent": 0, "corrupt": 0, "version": 0, "stale": 0, "foreign": 0,
+                         "oversized": 0}
         self._seq = 0
         self._consumed = 0
         self._pending: Sample | None = None
@@ -169,6 +176,9 @@ class Frq1Driver:
         return self._seq
 
     def _decode(self, frame: bytes) -> _p.State | _p.Info | None:
+        if len(frame) > _MAX_FRAME:  # no FRQ1 answer is longer: count it, never parse it
+            self.counters["oversized"] += 1
+            return None
         try:
             if frame[:4] == _p.MAGIC_INFO:
                 return _p.decode_info(frame)
