@@ -12,10 +12,13 @@ Every file a command writes goes through :func:`write_text`, :func:`write_bytes`
   disk is one :class:`OutputError` line naming the path.
 
 Inputs are the files passed as ``inputs=`` plus, inside :func:`protect_inputs` (the CLI
-enters it for each command), every file the process opened for reading: the readers
-call :func:`note_input`, and an audit hook (:func:`sys.addaudithook`) notes the other reads
-(rig, model and mapping files) and refuses any ``open`` for writing or rename onto one of
-them, whichever library does it.
+enters it for each command with its command line), the files the command read: the readers
+call :func:`note_input`, and an audit hook (:func:`sys.addaudithook`) notes every read of a
+file named on the command line (rig, model and mapping files) and refuses any ``open`` for
+writing or rename onto a noted input, whichever library does it. Files not named on the
+command line (caches a library reads and rewrites, its own modules) are left alone.
+An output named on the command line that is the same file as another argument is refused
+before the command starts (:func:`named_twice`).
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import os
 import stat
 import sys
 import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -37,6 +40,7 @@ __all__ = [
     "atomic_path",
     "check_output",
     "escape_control",
+    "named_twice",
     "note_input",
     "prepare_dir",
     "protect_inputs",
@@ -49,6 +53,8 @@ PathLike = str | os.PathLike[str]
 
 #: (st_dev, st_ino) -> path of every input noted while protection is on.
 _INPUTS: dict[tuple[int, int], str] = {}
+#: (st_dev, st_ino) -> the command-line arguments naming that file.
+_ARGV: dict[tuple[int, int], list[str]] = {}
 _STATE = {"active": 0, "hooked": False, "busy": False}
 _WRITE_FLAGS = os.O_WRONLY | os.O_RDWR | os.O_TRUNC | os.O_APPEND
 
@@ -123,7 +129,7 @@ def _audit(event: str, args: tuple[Any, ...]) -> None:
             writing = (isinstance(mode, str) and any(c in mode for c in "wax+")) or (
                 mode is None and isinstance(flags, int) and flags & _WRITE_FLAGS)
             if not writing:
-                if (k := _key(path)) is not None:
+                if _ARGV and (k := _key(path)) is not None and k in _ARGV:
                     _INPUTS.setdefault(k, os.fsdecode(path))
                 return
             target = path
@@ -139,21 +145,49 @@ def _audit(event: str, args: tuple[Any, ...]) -> None:
 
 
 @contextmanager
-def protect_inputs() -> Iterator[None]:
-    """Within the block, every file read counts as an input and no write may replace one.
+def protect_inputs(argv: Sequence[str] = ()) -> Iterator[None]:
+    """Within the block, the files read that `argv` names (and those given to
+    :func:`note_input`) are inputs, and no write may replace one.
 
-    Re-entrant; the inputs noted are forgotten when the outermost block ends.
+    Re-entrant (an inner block adds its `argv`); everything noted is forgotten when the
+    outermost block ends.
     """
     if not _STATE["hooked"]:
         sys.addaudithook(_audit)  # cannot be removed; inert outside this block
         _STATE["hooked"] = True
     _STATE["active"] += 1
+    for token in argv:
+        for part in _path_parts(token):
+            if (k := _key(part)) is not None:
+                _ARGV.setdefault(k, []).append(part)
     try:
         yield
     finally:
         _STATE["active"] -= 1
         if not _STATE["active"]:
             _INPUTS.clear()
+            _ARGV.clear()
+
+
+def _path_parts(token: str) -> list[str]:
+    """The file names an argument may hold: itself, after ``--opt=``, comma-separated."""
+    parts = [token]
+    if token.startswith("--") and "=" in token:
+        parts.append(token.partition("=")[2])
+    parts.extend(p for t in list(parts) if "," in t for p in t.split(","))
+    return [p for p in parts if p and len(p) < 4096]
+
+
+def named_twice(path: PathLike) -> str | None:
+    """Another command-line argument naming the same file as `path` (an input given as an
+    output too, maybe through a link), or None."""
+    k = _key(path)
+    if k is None or k not in _ARGV:
+        return None
+    others = [a for a in _ARGV[k] if a != os.fsdecode(path)]
+    if others:
+        return others[0]
+    return _ARGV[k][0] if len(_ARGV[k]) > 1 else None
 
 
 def _over_input_msg(input_path: str) -> str:
@@ -193,7 +227,7 @@ def check_output(path: PathLike, *, inputs: Iterable[PathLike] = ()) -> Path:
     hit = _input_at(p, inputs)
     if hit is not None:
         raise OutputError(_over_input_msg(hit), source=source)
-    if len(p.name.encode()) > 255:
+    if len(os.fsencode(p.name)) > 255:
         raise OutputError("cannot write: the file name is too long", source=source)
     if p.is_dir():
         raise OutputError("cannot write: a directory is in the way", source=source)

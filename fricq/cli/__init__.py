@@ -88,7 +88,7 @@ def _say(text: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI and return (and exit with) its exit code."""
     args = sys.argv[1:] if argv is None else argv
-    with _process_setup():
+    with _process_setup(), protect_inputs(args):
         code = _run(args)
     if argv is None:
         sys.exit(int(code))

@@ -11,10 +11,10 @@ from typing import Any
 
 import click
 
-from fricq.outputs import OutputError, check_output, write_text
+from fricq.outputs import OutputError, check_output, named_twice, write_text
 from fricq.rig import Rig, load_rig
 
-__all__ = ["write_text", "json_option", "map_option", "plots_option", "progress_bar", "report_option",
+__all__ = ["check_output_option", "json_option", "write_text", "map_option", "plots_option", "progress_bar", "report_option",
            "rig_option", "write_json"]
 
 rig_option = click.option(
@@ -34,18 +34,27 @@ def write_json(data: Any, path: str | Path, *, inputs: tuple[str | Path, ...] = 
     Through :func:`fricq.outputs.write_text`: atomic, and never over an input of the
     command (the files it read, plus `inputs`).
     """
-    text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False)
+    try:
+        text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False)
+    except ValueError:  # NaN or inf somewhere: null in strict JSON
+        from fricq.rt.ticklog import jsonable
+
+        text = json.dumps(jsonable(data), indent=2, sort_keys=False, allow_nan=False)
     if str(path) == "-":
         click.echo(text)
     else:
         write_text(path, text + "\n", inputs=inputs)
 
 
-def _output_path(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+def check_output_option(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
     """Check an output path when the command line is parsed, before any work is done
     (missing folder, a directory in the way, a name too long); inputs are checked again
     when the file is written."""
     if value is not None and str(value) != "-":
+        twin = named_twice(value)
+        if twin is not None:
+            msg = f"{value}: refusing to write over an input of this command ({twin})"
+            raise OutputError(msg)
         try:
             check_output(value)
         except OutputError as err:
@@ -54,6 +63,9 @@ def _output_path(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
 
 
 def _output_dir(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+    if value is not None and named_twice(value) is not None:
+        msg = f"{value}: refusing to make a folder over an input of this command"
+        raise OutputError(msg)
     if value is not None and not Path(value).is_dir():
         parent = Path(value).parent
         if not parent.is_dir():
@@ -72,7 +84,7 @@ def json_option(what: str = "the result") -> Callable[[Any], Any]:
     """``--json PATH`` (``-``: stdout) into ``json_path``."""
     return click.option(
         "--json", "json_path", type=click.Path(dir_okay=False, allow_dash=True),
-        default=None, callback=_output_path, help=f"Write {what} as JSON ('-': stdout).")
+        default=None, callback=check_output_option, help=f"Write {what} as JSON ('-': stdout).")
 
 
 def plots_option(what: str = "the figures") -> Callable[[Any], Any]:
@@ -86,7 +98,7 @@ def report_option(what: str = "a Markdown report") -> Callable[[Any], Any]:
     """``--report PATH.md`` into ``report_path``."""
     return click.option(
         "--report", "report_path", type=click.Path(dir_okay=False, path_type=Path),
-        default=None, callback=_output_path, help=f"Write {what}.")
+        default=None, callback=check_output_option, help=f"Write {what}.")
 
 
 @contextmanager

@@ -15,7 +15,14 @@ from typing import Any
 import click
 
 from fricq.batch import Job, parse_gate, run_batch, trends
-from fricq.cli._common import json_option, map_option, rig_option, write_json, write_text
+from fricq.cli._common import (
+    check_output_option,
+    json_option,
+    map_option,
+    rig_option,
+    write_json,
+    write_text,
+)
 from fricq.outputs import note_input, prepare_dir
 from fricq.errors import ExitCode, InputError
 from fricq.identify import DEFAULT_METHODS, METHODS
@@ -54,9 +61,11 @@ def _expand(patterns: tuple[str, ...]) -> list[str]:
               help="Folder for results.csv/.json, junit.xml, summary.md and the cache.")
 @json_option("the results")
 @click.option("--junit", "junit_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="JUnit XML path (default: OUT/junit.xml).")
+              default=None, callback=check_output_option,
+              help="JUnit XML path (default: OUT/junit.xml).")
 @click.option("--html", "html_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Write a self-contained HTML report (with figures).")
+              default=None, callback=check_output_option,
+              help="Write a self-contained HTML report (with figures).")
 @click.option("--fail-if", "gates", multiple=True,
               help='Gate, e.g. "karnopp_ls.Fc_neg > 12" (repeatable).')
 @click.option("--diagnose", "run_diagnose", is_flag=True,
@@ -121,7 +130,7 @@ def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path |
 @click.option("--by", type=click.Choice(["time", "file"]), default="time", show_default=True,
               help="Order logs by their time (content, name or mtime) or by file name.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="Write the trend figure here.")
+              default=None, callback=check_output_option, help="Write the trend figure here.")
 @click.option("--level", type=float, default=0.01, show_default=True,
               help="Significance level of the drift test.")
 @json_option("the trends")

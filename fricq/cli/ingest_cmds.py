@@ -63,9 +63,6 @@ def convert_cmd(log: Path, map_path: Path | None, out: Path, min_samples: int) -
     """Write LOG as the canonical recording (t, i, x[, theta, xdot, thetadot]; SI units)."""
     from fricq.io import read_log, write_recording
 
-    if out.resolve() == log.resolve():
-        msg = "the output would overwrite the input log"
-        raise click.UsageError(msg)
     rec = read_log(log, map_path, min_samples=min_samples)
     fmt = write_recording(rec, out)
     notes = "; ".join(rec.meta.get("notes", []))
