@@ -216,3 +216,97 @@ def test_csv_reader_reads_any_generated_layout(
     rec = read_log(p)
     np.testing.assert_array_equal(rec.i, i)
     np.testing.assert_array_equal(rec.x, x)
+
+
+# -- corrupt and hostile CSV (issue 18) ------------------------------------------------
+
+def _rows(n: int = 3000) -> list[str]:
+    return ["t,i,x"] + [f"{k * 0.001!r},{(k % 7) * 0.1!r},{k * 1e-4!r}" for k in range(n)]
+
+
+def test_an_unbalanced_quote_is_an_error_naming_its_line(tmp_path: Path) -> None:
+    lines = _rows()
+    lines[50] = '"' + lines[50]
+    p = _write(tmp_path, "q.csv", "\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=r"q\.csv: .*(row 50|line 51)"):
+        read_log(p)
+
+
+def test_two_unbalanced_quotes_cannot_swallow_the_rows_between(tmp_path: Path) -> None:
+    lines = _rows()
+    lines[50] = lines[50].replace(",", ',"', 1)
+    lines[2000] = lines[2000].replace(",", '",', 1)
+    p = _write(tmp_path, "q2.csv", "\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=r"q2\.csv: .*(line|row)"):
+        read_log(p)
+
+
+@pytest.mark.parametrize("k", [3, 12, 19])
+def test_a_ragged_row_among_the_first_rows_is_named(tmp_path: Path, k: int) -> None:
+    lines = _rows()
+    lines[k] += ",9.5"
+    p = _write(tmp_path, "ragged.csv", "\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=f"Expected 3 fields in line {k + 1}, saw 4"):
+        read_log(p)
+
+
+def test_a_ten_million_character_line_is_refused_quickly(tmp_path: Path) -> None:
+    p = tmp_path / "long.csv"
+    p.write_bytes(b"t,i,x\n0,0,0\n" + b"1" * 10_000_000 + b"\n2,0,0\n")
+    with pytest.raises(InputError, match=r"line 3 \(from byte 12\) is longer than 1 MiB"):
+        read_log(p)
+    with pytest.raises(InputError, match="longer than 1 MiB"):
+        inspect_log(p)
+
+
+def test_a_long_line_in_a_gzip_csv_is_refused_too(tmp_path: Path) -> None:
+    p = tmp_path / "long.csv.gz"
+    p.write_bytes(gzip.compress(b"t,i,x\n0,0,0\n1,0,0\n" + b"2" * 3_000_000 + b"\n"))
+    with pytest.raises(InputError, match="line 4 .* longer than 1 MiB"):
+        read_log(p)
+
+
+def test_a_corrupt_gzip_csv_is_a_named_error(tmp_path: Path) -> None:
+    data = bytearray(gzip.compress("\n".join(_rows()).encode()))
+    data[len(data) // 2] ^= 0xFF
+    p = tmp_path / "bad.csv.gz"
+    p.write_bytes(bytes(data))
+    before = digest(p)
+    with pytest.raises(InputError, match=r"bad\.csv\.gz: .*corrupt or truncated gz stream"):
+        read_log(p)
+    assert digest(p) == before
+
+
+def test_a_named_pipe_is_refused_without_waiting(tmp_path: Path) -> None:
+    import os
+
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    with pytest.raises(InputError, match="not a regular file \\(a named pipe\\)"):
+        read_log(fifo)
+
+
+def test_a_400_digit_number_is_a_counted_nonfinite_row(tmp_path: Path) -> None:
+    lines = _rows()
+    lines[30] = "0.0295," + "9" * 400 + ",0.1"
+    p = _write(tmp_path, "big.csv", "\n".join(lines) + "\n")
+    with pytest.warns(DataWarning, match="dropped 1 of 3000 data rows .*first: data row 30"):
+        rec = read_log(p)
+    assert rec.n_samples == 2999 and np.isfinite(rec.i).all()
+
+
+def test_a_stray_time_stamp_is_refused_before_any_resampling(tmp_path: Path) -> None:
+    lines = _rows()
+    lines[-1] = "1e12,0,0"
+    p = _write(tmp_path, "stray.csv", "\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=r"span 1e\+12 s.*row 3000.*a stray time stamp"), \
+            warnings.catch_warnings():
+        warnings.simplefilter("ignore", DataWarning)
+        read_log(p)
+
+
+def test_time_in_the_wrong_unit_is_refused(tmp_path: Path) -> None:
+    lines = ["t,i,x"] + [f"{k * 1e-303!r},0.1,{k * 1e-4!r}" for k in range(100)]
+    p = _write(tmp_path, "tiny.csv", "\n".join(lines) + "\n")
+    with pytest.raises(InputError, match="median sample interval 1e-303 s is outside"):
+        read_log(p)
