@@ -228,14 +228,18 @@ def check_output(path: PathLike, *, inputs: Iterable[PathLike] = ()) -> Path:
     if hit is not None:
         raise OutputError(_over_input_msg(hit), source=source)
     if len(os.fsencode(p.name)) > 255:
-        raise OutputError("cannot write: the file name is too long", source=source)
+        msg = "cannot write: the file name is too long"
+        raise OutputError(msg, source=source)
     if p.is_dir():
-        raise OutputError("cannot write: a directory is in the way", source=source)
+        msg = "cannot write: a directory is in the way"
+        raise OutputError(msg, source=source)
     parent = p.parent
     if not parent.exists():
-        raise OutputError(f"cannot write: folder {parent} does not exist", source=source)
+        msg = f"cannot write: folder {parent} does not exist"
+        raise OutputError(msg, source=source)
     if not parent.is_dir():
-        raise OutputError(f"cannot write: {parent} is not a folder", source=source)
+        msg = f"cannot write: {parent} is not a folder"
+        raise OutputError(msg, source=source)
     return p
 
 
@@ -331,10 +335,12 @@ def prepare_dir(path: PathLike, *, inputs: Iterable[PathLike] = ()) -> Path:
     if p.exists() and not p.is_dir():
         hit = _input_at(p, inputs)
         detail = f"it is an input of this command ({hit})" if hit else "a file is in the way"
-        raise OutputError(f"cannot make the folder: {detail}", source=source)
+        msg = f"cannot make the folder: {detail}"
+        raise OutputError(msg, source=source)
     if not p.exists():
         if not p.parent.is_dir():
-            raise OutputError(f"cannot make the folder: {p.parent} does not exist",
+            msg = f"cannot make the folder: {p.parent} does not exist"
+            raise OutputError(msg,
                               source=source)
         try:
             p.mkdir()
@@ -344,7 +350,8 @@ def prepare_dir(path: PathLike, *, inputs: Iterable[PathLike] = ()) -> Path:
             msg, code = _os_message(err, p)
             raise OutputError(msg, source=source, exit_code=code) from err
     if not os.access(p, os.W_OK | os.X_OK):
-        raise OutputError("cannot write in this folder: permission denied", source=source)
+        msg_0 = "cannot write in this folder: permission denied"
+        raise OutputError(msg_0, source=source)
     return p
 
 

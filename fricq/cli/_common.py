@@ -11,11 +11,17 @@ from typing import Any
 
 import click
 
-from fricq.outputs import OutputError, check_output, named_twice, write_text
+from fricq.outputs import (
+    OutputError,
+    check_output,
+    named_twice,
+    prepare_dir,
+    write_text,
+)
 from fricq.rig import Rig, load_rig
 
-__all__ = ["check_output_option", "json_option", "write_text", "map_option", "plots_option", "progress_bar", "report_option",
-           "rig_option", "write_json"]
+__all__ = ["check_output_option", "json_option", "map_option", "plots_option", "progress_bar",
+           "report_option", "rig_option", "write_json", "write_text"]
 
 rig_option = click.option(
     "--rig", "rig_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -66,11 +72,11 @@ def _output_dir(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
     if value is not None and named_twice(value) is not None:
         msg = f"{value}: refusing to make a folder over an input of this command"
         raise OutputError(msg)
-    if value is not None and not Path(value).is_dir():
-        parent = Path(value).parent
-        if not parent.is_dir():
-            msg = f"folder {parent} does not exist"
-            raise click.BadParameter(msg, param=param)
+    if value is not None:
+        try:
+            prepare_dir(value)  # made now: a bad place is one line before any work
+        except OutputError as err:
+            raise click.BadParameter(err.message, param=param) from None
     return value
 
 

@@ -23,9 +23,9 @@ from fricq.cli._common import (
     write_json,
     write_text,
 )
-from fricq.outputs import note_input, prepare_dir
 from fricq.errors import ExitCode, InputError
 from fricq.identify import DEFAULT_METHODS, METHODS
+from fricq.outputs import note_input, prepare_dir
 from fricq.report.batch import batch_markdown, junit_xml, write_table
 from fricq.report.html import batch_html
 from fricq.report.plots import save

@@ -198,17 +198,20 @@ def _dtype(header: dict[str, Any], source: str) -> np.dtype:
     try:
         columns = header["columns"]
         if not isinstance(columns, list) or not columns:
-            raise TypeError("'columns' must be a non-empty list")
+            msg = "'columns' must be a non-empty list"
+            raise TypeError(msg)
         cols = []
         for c in columns:
             code = str(c["type"])
             if code not in _CODES:
-                raise ValueError(f"column {c['name']!r} has type {code!r}")
+                msg = f"column {c['name']!r} has type {code!r}"
+                raise ValueError(msg)
             cols.append((str(c["name"]), "<" + code))
         dtype = np.dtype(cols)
         size = header["record_size"]
         if isinstance(size, bool) or not isinstance(size, int):
-            raise TypeError(f"record_size {size!r} is not an integer")
+            msg = f"record_size {size!r} is not an integer"
+            raise TypeError(msg)
     except (KeyError, TypeError, ValueError) as err:
         msg = f"tick-log header without a usable column list ({err})"
         raise InputError(msg, source=source) from err

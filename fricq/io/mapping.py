@@ -241,6 +241,10 @@ def parse_mapping(data: dict[str, Any], *, source: str | None = None) -> Mapping
             msg = f"unit 'counts' needs {name}_resolution [SI units per count] in [options]"
             raise RigError(msg, key=f"units.{name}", source=source)
     _check_numbers(mapping)
+    for name in mapping.resolution:  # a key that would be ignored is refused
+        if name not in units or UNITS[name][units[name]] is not None:
+            msg = f"used only with units.{name} = 'counts' (would be ignored)"
+            raise RigError(msg, key=f"options.{name}_resolution", source=source)
     return mapping
 
 

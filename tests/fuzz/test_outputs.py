@@ -165,7 +165,8 @@ def test_atomic_write_leaves_the_old_file_when_the_write_fails(tmp_path):
     p.write_text("old")
     with pytest.raises(RuntimeError), atomic_path(p) as tmp:
         tmp.write_text("half")
-        raise RuntimeError("interrupted")
+        msg = "interrupted"
+        raise RuntimeError(msg)
     assert p.read_text() == "old"
     assert [f.name for f in tmp_path.iterdir()] == ["out.json"]  # no temporary left
     write_text(p, "new")

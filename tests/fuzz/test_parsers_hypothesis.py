@@ -166,7 +166,8 @@ def test_any_mapping_file_bytes_are_read_or_named(tmp_path, raw):
 def _table(tmp_path: Path) -> Path:
     p = tmp_path / "log.csv"
     t = np.arange(200) * 0.001
-    p.write_text("t,i,x\n" + "\n".join(f"{float(a)!r},{float(np.sin(a))!r},{float(a) * 2!r}" for a in t) + "\n")
+    rows = (f"{float(a)!r},{float(np.sin(a))!r},{float(a) * 2!r}" for a in t)
+    p.write_text("t,i,x\n" + "\n".join(rows) + "\n")
     return p
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -60,6 +61,13 @@ def test_load_mapping_reads_every_table(tmp_path: Path) -> None:
         ({"options": {"x_resolution": -1.0}}, "options.x_resolution"),
         ({"options": {"i_scale": "big"}}, "options.i_scale"),
         ({"options": {"max_nonfinite_fraction": 2}}, "options.max_nonfinite_fraction"),
+        # keys that would be accepted and ignored (issue 18)
+        ({"options": {"i_scale": 0}}, "options.i_scale"),
+        ({"options": {"t_scale": 0.0}}, "options.t_scale"),
+        ({"options": {"x_scale": -2.0}}, "options.x_scale"),
+        ({"options": {"t_sign": -1}}, "options.t_sign"),
+        ({"options": {"x_resolution": 1e-6}}, "options.x_resolution"),
+        ({"units": {"x": "mm"}, "options": {"x_resolution": 1e-6}}, "options.x_resolution"),
     ],
 )
 def test_parse_mapping_rejects_bad_keys_naming_the_key(data: dict, key: str) -> None:
@@ -110,3 +118,14 @@ def test_the_field_path_parser_accepts_or_raises_value_error_only(text: str) -> 
     except ValueError:
         return
     assert parse_field_path(format_field_path(path)) == path
+
+
+def test_t_scale_and_t_offset_change_the_time_stamps_of_a_table(tmp_path: Path) -> None:
+    from fricq.io import read_log
+
+    p = tmp_path / "ms.csv"
+    p.write_text("t,i,x\n" + "\n".join(f"{k},0.1,{k * 1e-3}" for k in range(100)) + "\n")
+    plain = read_log(p)
+    scaled = read_log(p, parse_mapping({"options": {"t_scale": 1e-3, "t_offset": 2.0}}))
+    np.testing.assert_allclose(scaled.t, plain.t * 1e-3 + 2.0)
+    np.testing.assert_array_equal(scaled.x, plain.x)
