@@ -23,13 +23,14 @@ from __future__ import annotations
 import json
 import math
 import struct
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from fricq.errors import InputError
+from fricq.errors import DataWarning, InputError
 from fricq.io._assemble import assemble_table
 from fricq.io._tables import table_specs
 from fricq.io.inventory import Channel, LogInventory
@@ -253,6 +254,10 @@ def _footer(fh: Any, start: int, size: int, rec: int, source: str
         if (at - start) % rec == 0 and tail[pos:pos + rec] == END_MARKER.ljust(rec, b"\0"):
             footer = _json(tail[pos + rec:], "footer", at + rec, source)
             return footer, at - start
+        if tail[pos:pos + rec] == END_MARKER.ljust(rec, b"\0"):
+            msg = (f"tick-log end marker at byte {at} is not on a record boundary: records"
+                   f" before it were cut or duplicated ({(at - start) % rec} bytes over)")
+            raise InputError(msg, source=source)
         pos = tail.rfind(END_MARKER, 0, pos)
     return None, size - start
 
@@ -336,7 +341,15 @@ def read(path: Path, mapping: Mapping | None) -> Recording:
     """
     log = read_ticks(path)
     source = log.source
-    rec = log.records[_fresh_rows(log.records)]
+    fresh = _fresh_rows(log.records)
+    rec = log.records[fresh]
+    behind = int(np.count_nonzero(~fresh & ((log.records["flags"] & FLAG_STALE) == 0)))
+    if behind:  # not flagged stale, yet no later sample time: a damaged record area
+        first = int(log.records["tick"][np.argmax(~fresh & ((log.records["flags"]
+                                                                & FLAG_STALE) == 0))])
+        msg = (f"{source}: dropped {behind} of {log.records.size} ticks whose sample time"
+               f" is not after the ones before (the first: tick {first})")
+        warnings.warn(msg, DataWarning, stacklevel=3)
     has_rod = _has_rod(log.header)
     columns: dict[str, np.ndarray] = {
         name: rec[name].astype(np.float64) for name in rec.dtype.names or ()

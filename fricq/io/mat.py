@@ -117,7 +117,7 @@ def _resolve(data: dict[str, Any], path: FieldPath, source: str) -> FloatArray:
                 raise InputError(msg, source=source)
             obj = arr[:, part] if axis == 1 else arr[part, :]
     arr = _array(obj)
-    if arr is None:
+    if arr is None or arr.dtype.kind == "O":
         msg = f"variable {spec!r} is a cell or struct array (need a numeric vector)"
         raise InputError(msg, source=source)
     if arr.dtype.kind not in "fiub" or (arr.ndim == 2 and min(arr.shape) > 1) or arr.ndim > 2:
