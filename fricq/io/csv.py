@@ -178,7 +178,6 @@ def _scan(path: Path, layout: _Layout, source: str) -> _Scan:
     skip = layout.skip
     carry = 0  # bytes of the current (unfinished) line before this buffer
     offset = 0  # file offset of buf[0]
-    last = b"\n"  # the byte before buf[0]
     try:
         fh = _open(path) if _compression(path) else path.open("rb", buffering=0)
         with fh:
@@ -193,26 +192,37 @@ def _scan(path: Path, layout: _Layout, source: str) -> _Scan:
                     start, skip = nl + 1, skip - 1
                 if not skip:
                     body = view if start == 0 else view[start:]
-                    hashes = b"#" in body
-                    late = late or hashes
+                    late = late or b"#" in body
                     quotes = quotes or b'"' in body
-                    lines += body.count(b"\n")
-                    # blank and comment lines, counted as the parser skips them
-                    for pattern, present in ((b"\n\n", True), (b"\n\r\n", True),
-                                             (b"\n#", hashes)):
-                        if present and pattern in body:
-                            skipped += body.count(pattern)
-                    if start > 0 or last == b"\n":
-                        skipped += body[:1] in (b"\n", b"#")
-                    carry = _check_lines(body, carry, offset + start, lines, layout, source)
-                last = bytes(view[n - 1 : n])
+                    carry = _check_lines(body, carry, offset + start, source)
                 offset += n
+        if quotes:  # only then can rows merge: count the lines for the row check
+            lines, skipped = _count_lines(path, layout)
     except _STREAM_ERRORS as err:
         msg = f"cannot read ({_stream_detail(err, path)})"
         raise InputError(msg, source=source) from err
-    if last != b"\n":
-        lines += 1  # a last line without its newline
     return _Scan(late, lines, skipped, quotes)
+
+
+def _count_lines(path: Path, layout: _Layout) -> tuple[int, int]:
+    """Lines after the preamble, and how many of them are blank or ``#`` comments (the
+    parser skips those). Vectorised: ``bytes.count`` runs at ~100 MB/s here."""
+    lines = skipped = 0
+    prev = 10  # byte before the current buffer: a newline at the start of the file
+    with _open(path) as fh:
+        while chunk := fh.read(_SCAN_BYTES):
+            a = np.frombuffer(chunk, dtype=np.uint8)
+            nl = a == 10
+            starts = np.concatenate(([prev == 10], nl[:-1]))  # the first byte of a line
+            at = np.flatnonzero(starts)
+            first = a[at]
+            second = np.concatenate((a[1:], [10]))[at]
+            empty = (first == 10) | (first == 35) | ((first == 13) & (second == 10))
+            body = np.arange(at.size) + lines >= layout.skip  # lines after the preamble
+            skipped += int(np.count_nonzero(empty & body))
+            lines += at.size
+            prev = int(a[-1])
+    return lines - layout.skip, skipped
 
 
 def _fill(fh: IO[bytes], buf: bytearray) -> int:
@@ -224,8 +234,7 @@ def _fill(fh: IO[bytes], buf: bytearray) -> int:
     return n
 
 
-def _check_lines(body: bytes, carry: int, at: int, lines: int, layout: _Layout,
-                 source: str) -> int:
+def _check_lines(body: bytes, carry: int, at: int, source: str) -> int:
     """Raise if a line in `body` (which starts `carry` bytes into a line) is too long;
     return the length of the unfinished line at its end. Steps by whole windows
     (``rfind``), not line by line."""
@@ -235,7 +244,7 @@ def _check_lines(body: bytes, carry: int, at: int, lines: int, layout: _Layout,
         nl = body.rfind(b"\n", pos, pos + MAX_LINE_BYTES + 1 - carry)
         if nl < 0:
             if n - pos + carry > MAX_LINE_BYTES:
-                line = layout.skip + lines - body.count(b"\n", pos) + 1
+                line = _line_number(at + pos - carry, source)
                 msg = (f"line {line} (from byte {at + pos - carry}) is longer than"
                        f" {MAX_LINE_BYTES >> 20} MiB: not a table row (a missing newline?)")
                 raise InputError(msg, source=source)
@@ -243,6 +252,17 @@ def _check_lines(body: bytes, carry: int, at: int, lines: int, layout: _Layout,
         pos, carry = nl + 1, 0
         if pos >= n:
             return 0
+
+
+def _line_number(offset: int, source: str) -> int:
+    """1-based line number at byte `offset` of the (decompressed) text (error path only)."""
+    path = Path(source)
+    count = 0
+    with _open(path) as fh:
+        while offset > 0 and (chunk := fh.read(min(_SCAN_BYTES, offset))):
+            count += chunk.count(b"\n")
+            offset -= len(chunk)
+    return count + 1
 
 
 def _has_late_comments(path: Path, layout: _Layout) -> bool:
