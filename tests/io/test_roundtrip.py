@@ -71,3 +71,28 @@ def test_header_time_is_used_when_every_topic_has_a_stamp(written) -> None:
     )
     rec = read_log(paths["db3"], m)
     assert rec.meta["time_base"] == "header" and rec.n_samples == truth.n_samples
+
+
+def test_a_recording_is_never_written_over_the_file_it_came_from(tmp_path: Path) -> None:
+    import os
+
+
+    from fricq.io import write_recording
+    from fricq.outputs import OutputError
+
+    from .conftest import digest, synthetic
+
+    src = tmp_path / "run.csv"
+    write_csv(synthetic(500), src)
+    os.link(src, tmp_path / "link.csv")
+    rec = read_log(src)
+    before = digest(src)
+    for target in (src, tmp_path / "link.csv"):
+        with pytest.raises(OutputError, match="refusing to write over an input"):
+            write_recording(rec, target)
+    assert digest(src) == before
+    out = tmp_path / "copy.csv"
+    assert write_recording(rec, out) == "csv"
+    again = read_log(out)
+    np.testing.assert_array_equal(again.x, rec.x)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["copy.csv", "link.csv", "run.csv"]
