@@ -76,7 +76,6 @@ def test_header_time_is_used_when_every_topic_has_a_stamp(written) -> None:
 def test_a_recording_is_never_written_over_the_file_it_came_from(tmp_path: Path) -> None:
     import os
 
-
     from fricq.io import write_recording
     from fricq.outputs import OutputError
 
