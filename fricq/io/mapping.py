@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import re
+import stat
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -55,6 +56,7 @@ _NAME = r"[A-Za-z_][A-Za-z0-9_]*"
 _SEGMENT_RE = re.compile(rf"({_NAME})((?:\[-?\d+\])*)")
 _INDEX_RE = re.compile(r"\[(-?\d+)\]")
 _PER_SIGNAL = ("scale", "offset", "sign")
+_MAX_MAPPING_BYTES = 1 << 20
 
 
 def parse_field_path(text: str) -> FieldPath:
@@ -197,6 +199,16 @@ def load_mapping(path: str | Path) -> Mapping:
     """
     p = Path(path)
     try:
+        st = p.stat()
+    except OSError:
+        st = None  # reported by the read below
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        msg = "not a regular file (a mapping is a small TOML file)"
+        raise RigError(msg, source=str(p))
+    if st is not None and st.st_size > _MAX_MAPPING_BYTES:
+        msg = f"{st.st_size} bytes: too large for a mapping file (at most 1 MiB)"
+        raise RigError(msg, source=str(p))
+    try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError as err:
         msg = "mapping file not found"
@@ -206,6 +218,9 @@ def load_mapping(path: str | Path) -> Mapping:
         raise RigError(msg, source=str(p)) from err
     except tomllib.TOMLDecodeError as err:
         msg = f"not valid TOML ({err})"
+        raise RigError(msg, source=str(p)) from err
+    except RecursionError as err:  # tomllib recurses on nested arrays
+        msg = "not valid TOML (nested too deeply)"
         raise RigError(msg, source=str(p)) from err
     return parse_mapping(data, source=str(p))
 

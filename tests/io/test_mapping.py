@@ -129,3 +129,16 @@ def test_t_scale_and_t_offset_change_the_time_stamps_of_a_table(tmp_path: Path) 
     scaled = read_log(p, parse_mapping({"options": {"t_scale": 1e-3, "t_offset": 2.0}}))
     np.testing.assert_allclose(scaled.t, plain.t * 1e-3 + 2.0)
     np.testing.assert_array_equal(scaled.x, plain.x)
+
+
+def test_a_mapping_that_is_a_pipe_or_nested_deeply_is_one_named_error(tmp_path: Path) -> None:
+    import os
+
+    fifo = tmp_path / "map.toml"
+    os.mkfifo(fifo)
+    with pytest.raises(RigError, match="map.toml: not a regular file"):
+        load_mapping(fifo)  # would wait for a writer forever
+    deep = tmp_path / "deep.toml"
+    deep.write_text("[options]\nx = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    with pytest.raises(RigError, match="deep.toml: not valid TOML"):
+        load_mapping(deep)
