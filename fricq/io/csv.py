@@ -225,7 +225,7 @@ def _count_lines(path: Path, layout: _Layout) -> tuple[int, int]:
     return lines - layout.skip, skipped
 
 
-def _fill(fh: IO[bytes], buf: bytearray) -> int:
+def _fill(fh: Any, buf: bytearray) -> int:
     """Fill `buf` as far as the stream allows (compressed streams return short reads)."""
     view = memoryview(buf)
     n = 0
@@ -234,7 +234,7 @@ def _fill(fh: IO[bytes], buf: bytearray) -> int:
     return n
 
 
-def _check_lines(body: bytes, carry: int, at: int, source: str) -> int:
+def _check_lines(body: bytes | bytearray, carry: int, at: int, source: str) -> int:
     """Raise if a line in `body` (which starts `carry` bytes into a line) is too long;
     return the length of the unfinished line at its end. Steps by whole windows
     (``rfind``), not line by line."""
