@@ -36,6 +36,8 @@ from tests.fuzz.corpus import (  # noqa: E402
     special_inputs,
 )
 
+#: backstop: named errors that the io dispatch wrapped from a parser's own exception
+#: (ROS bag / MCAP / Parquet readers: those readers could name the chunk themselves).
 VERDICTS = ("ok", "named", "internal", "hang", "traceback", "modified", "unnamed", "multiline")
 
 
@@ -91,9 +93,10 @@ def main() -> int:
     budget = 2 * largest / 2**20 + 200
     c = tally.counts
     print(f"fuzz_readers: {mutants} mutants, {tally.runs} runs in {elapsed:.0f} s")
-    print(f"{'format':14s}" + "".join(f"{v:>10s}" for v in VERDICTS))
+    print(f"{'format':14s}" + "".join(f"{v:>10s}" for v in VERDICTS) + "  backstop")
     for name, counts in tally.per_seed.items():
-        print(f"{name:14s}" + "".join(f"{counts.get(v, 0):10d}" for v in VERDICTS))
+        print(f"{name:14s}" + "".join(f"{counts.get(v, 0):10d}" for v in VERDICTS)
+              + f"{tally.backstop.get(name, 0):10d}")
     print(f"{'all':14s}" + "".join(f"{c.get(v, 0):10d}" for v in VERDICTS))
     print(f"peak memory growth {growth:.0f} MB (largest input {largest / 2**20:.2f} MB,"
           f" target <= {budget:.0f} MB): {'met' if growth <= budget else 'NOT met'}")

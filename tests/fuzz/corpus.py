@@ -360,9 +360,14 @@ class Tally:
     counts: dict[str, int] = field(default_factory=dict)
     per_seed: dict[str, dict[str, int]] = field(default_factory=dict)
     examples: dict[str, list[str]] = field(default_factory=dict)
+    #: named errors per seed that came from the io dispatch backstop (a third-party
+    #: parser's own exception, wrapped), not from the reader naming the problem itself
+    backstop: dict[str, int] = field(default_factory=dict)
 
     def add(self, o: Outcome) -> None:
         self.runs += 1
+        if o.verdict == "named" and BACKSTOP_TEXT in o.stderr:
+            self.backstop[o.seed] = self.backstop.get(o.seed, 0) + 1
         self.counts[o.verdict] = self.counts.get(o.verdict, 0) + 1
         seed = self.per_seed.setdefault(o.seed, {})
         seed[o.verdict] = seed.get(o.verdict, 0) + 1
@@ -372,6 +377,8 @@ class Tally:
                 ex.append(f"{o.seed}/{o.kind} {o.command}: {o.stderr.strip()[:300]}")
 
 
+#: What :func:`fricq.io._guarded` writes when it wraps a parser's own exception.
+BACKSTOP_TEXT = "(corrupt or truncated: "
 _PY_WARNING = re.compile(r"\.py:\d+: \w*Warning|^\s+warnings\.warn")
 
 
