@@ -482,7 +482,11 @@ def inventory(path: Path) -> LogInventory:
     source = str(path)
     layout = _probe(path, source)
     data = _load(path, layout, None, source)
-    rate, duration = _time_stats(data, layout.names, source)
+    try:
+        rate, duration = _time_stats(data, layout.names, source)
+    except UnicodeDecodeError as err:
+        msg = f"a time column holds bytes that are not UTF-8 text ({err.reason})"
+        raise InputError(msg, source=source) from err
     channels = []
     for name in layout.names:
         values = data[name]
