@@ -23,6 +23,7 @@ from typing import Any
 from fricq.batch.runner import BatchReport
 from fricq.batch.trend import trends
 from fricq.errors import InputError
+from fricq.outputs import atomic_path, prepare_dir, write_text
 
 __all__ = ["SUMMARY_FIELDS", "BatchOutputs", "figures_dir", "read_results", "write_outputs"]
 
@@ -82,17 +83,18 @@ def write_outputs(report: BatchReport, folder: str | Path, *, junit: Path | None
     """
     from fricq.report.batch import batch_markdown, junit_xml, write_table
 
-    out = Path(folder)
-    out.mkdir(parents=True, exist_ok=True)
+    # every file atomically (temp file + rename) and never over one of the batch's logs
+    out = prepare_dir(folder)
     data = report.to_dict()
     csv_path, json_path = out / "results.csv", out / "results.json"
-    write_table(report.rows, csv_path)
-    json_path.write_text(json.dumps(data, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    with atomic_path(csv_path) as tmp:
+        write_table(report.rows, tmp)
+    write_text(json_path, json.dumps(data, indent=2, allow_nan=False) + "\n")
     junit_path = junit or out / "junit.xml"
-    junit_path.write_text(junit_xml(data), encoding="utf-8")
+    write_text(junit_path, junit_xml(data))
     markdown = batch_markdown(data, fields=fields)
     summary_path = summary or out / "summary.md"
-    summary_path.write_text(markdown, encoding="utf-8")
+    write_text(summary_path, markdown)
     figures: tuple[Path, ...] = ()
     if html is not None:
         from fricq.report.html import batch_html
@@ -103,8 +105,7 @@ def write_outputs(report: BatchReport, folder: str | Path, *, junit: Path | None
             from fricq.report.trend_plots import plot_trends
 
             figures = (save(plot_trends(found), figures_dir(out) / "trends.png"),)
-        html.write_text(batch_html(data, fields=fields, trend_figures=list(figures)),
-                        encoding="utf-8")
+        write_text(html, batch_html(data, fields=fields, trend_figures=list(figures)))
     return BatchOutputs(folder=out, results_csv=csv_path, results_json=json_path,
                         junit=junit_path, summary=summary_path, html=html, figures=figures,
                         markdown=markdown)

@@ -31,10 +31,18 @@ from typing import Any
 import click
 
 from fricq.errors import UsageError, check_choice
+from fricq.outputs import (
+    OutputError,
+    check_output,
+    named_twice,
+    prepare_dir,
+    write_text,
+)
 from fricq.rig import Rig, load_rig
 
 __all__ = [
     "Command",
+    "check_output_option",
     "deprecated_option",
     "html_option",
     "jobs_option",
@@ -49,6 +57,7 @@ __all__ = [
     "rig_option",
     "warn_deprecated",
     "write_json",
+    "write_text",
 ]
 
 
@@ -222,32 +231,64 @@ def load_rig_option(path: Path | None) -> Rig:
     return load_rig(path)
 
 
+def check_output_option(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+    """Check an output path when the command line is parsed, before any work is done
+    (missing folder, a directory in the way, a name too long); inputs are checked again
+    when the file is written."""
+    if value is not None and str(value) != "-":
+        twin = named_twice(value)
+        if twin is not None:
+            msg = f"{value}: refusing to write over an input of this command ({twin})"
+            raise OutputError(msg)
+        try:
+            check_output(value)
+        except OutputError as err:
+            raise click.BadParameter(err.message, param=param) from None
+    return value
+
+
+def _output_dir(ctx: click.Context, param: click.Parameter, value: Any) -> Any:
+    if value is not None and named_twice(value) is not None:
+        msg = f"{value}: refusing to make a folder over an input of this command"
+        raise OutputError(msg)
+    if value is not None:
+        try:
+            prepare_dir(value)  # made now: a bad place is one line before any work
+        except OutputError as err:
+            raise click.BadParameter(err.message, param=param) from None
+    return value
+
+
 def json_option(what: str = "the result") -> Callable[[Any], Any]:
     """``--json PATH`` (``-``: stdout) into ``json_path``."""
     return click.option(
         "--json", "json_path", type=click.Path(dir_okay=False, allow_dash=True),
-        default=None, metavar="PATH|-", help=f"Write {what} as JSON ('-': stdout).")
+        default=None, metavar="PATH|-", callback=check_output_option,
+        help=f"Write {what} as JSON ('-': stdout).")
 
 
 def plots_option(what: str = "the figures") -> Callable[[Any], Any]:
     """``--plots DIR`` into ``plots_dir``."""
     return click.option(
         "--plots", "plots_dir", type=click.Path(file_okay=False, path_type=Path),
-        default=None, metavar="DIR", help=f"Write {what} into this folder.")
+        default=None, metavar="DIR", callback=_output_dir,
+        help=f"Write {what} into this folder.")
 
 
 def report_option(what: str = "a Markdown report") -> Callable[[Any], Any]:
     """``--report PATH.md`` into ``report_path``."""
     return click.option(
         "--report", "report_path", type=click.Path(dir_okay=False, path_type=Path),
-        default=None, metavar="PATH.md", help=f"Write {what}.")
+        default=None, metavar="PATH.md", callback=check_output_option,
+        help=f"Write {what}.")
 
 
 def html_option(what: str = "a self-contained HTML report") -> Callable[[Any], Any]:
     """``--html PATH`` into ``html_path``."""
     return click.option(
         "--html", "html_path", type=click.Path(dir_okay=False, path_type=Path),
-        default=None, metavar="PATH", help=f"Write {what}.")
+        default=None, metavar="PATH", callback=check_output_option,
+        help=f"Write {what}.")
 
 
 def output_option(help_text: str, *, required: bool = False, default: Path | None = None,
@@ -258,6 +299,7 @@ def output_option(help_text: str, *, required: bool = False, default: Path | Non
         "-o", "--output", dest,
         type=click.Path(dir_okay=dir_okay, file_okay=file_okay, path_type=Path),
         required=required, default=default, show_default=default is not None,
+        callback=_output_dir if dir_okay and not file_okay else check_output_option,
         help=help_text)
 
 
@@ -277,16 +319,25 @@ def jobs_option(what: str = "Worker processes") -> Callable[[Any], Any]:
 # --- output -----------------------------------------------------------------------------
 
 def write_json(data: Any, path: str | Path, *,
-               default: Callable[[Any], Any] | None = None) -> None:
+               default: Callable[[Any], Any] | None = None,
+               inputs: tuple[str | Path, ...] = ()) -> None:
     """Write `data` as indented JSON to `path`, or to stdout when `path` is ``-``.
 
-    `default` converts what JSON cannot hold (``str`` for paths and times).
+    `default` converts what JSON cannot hold (``str`` for paths and times); NaN and
+    infinities become null (strict JSON). Files go through :func:`fricq.outputs.write_text`:
+    atomic, and never over an input of the command (the files it read, plus `inputs`).
     """
-    text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False, default=default)
+    try:
+        text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False, default=default)
+    except ValueError:  # NaN or inf somewhere: null in strict JSON
+        from fricq.rt.ticklog import jsonable
+
+        text = json.dumps(jsonable(data), indent=2, sort_keys=False, allow_nan=False,
+                          default=default)
     if str(path) == "-":
         click.echo(text)
     else:
-        Path(path).write_text(text + "\n", encoding="utf-8")
+        write_text(path, text + "\n", inputs=inputs)
 
 
 @contextmanager

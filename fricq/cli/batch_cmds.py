@@ -16,6 +16,7 @@ import click
 
 from fricq.cli._common import (
     Command,
+    check_output_option,
     deprecated_option,
     html_option,
     jobs_option,
@@ -28,6 +29,7 @@ from fricq.cli._common import (
     write_json,
 )
 from fricq.errors import ExitCode, UsageError, check_choice
+from fricq.outputs import note_input
 
 __all__ = ["register"]
 
@@ -60,7 +62,8 @@ def _expand(patterns: tuple[str, ...]) -> list[str]:
                default=Path("fricq-batch"), dir_okay=True, file_okay=False)
 @json_option("the results")
 @click.option("--junit", "junit_path", type=click.Path(dir_okay=False, path_type=Path),
-              default=None, help="JUnit XML path (default: OUTPUT/junit.xml).")
+              default=None, callback=check_output_option,
+              help="JUnit XML path (default: OUTPUT/junit.xml).")
 @report_option("the Markdown summary (default: OUTPUT/summary.md)")
 @html_option("a self-contained HTML report (with figures)")
 @click.option("--fail-if", "gates", multiple=True,
@@ -94,6 +97,8 @@ def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path |
     job_list = [Job(log=p, rig_text=dump_rig(rig), map_path=str(map_path) if map_path else None,
                     methods=methods, figures_dir=figures, diagnose=run_diagnose)
                 for p in _expand(patterns)]
+    for j in job_list:  # read by the workers: protect them from the outputs here
+        note_input(j.log)
     bar: Any = None
     if not quiet:
         bar = click.progressbar(length=len(job_list), label="identifying", file=sys.stderr)

@@ -14,6 +14,7 @@ from fricq.cli._common import (
     report_option,
     rig_option,
     write_json,
+    write_text,
 )
 from fricq.errors import ExitCode, RigError, UsageError
 from fricq.identify import DEFAULT_METHODS, METHODS, identify_many
@@ -128,7 +129,7 @@ def _render(many: Any, beta: float, json_path: str | None, plots_dir: Path | Non
             markdown.append(identify_markdown(markdown_view(data), figures,
                                               base=report_path.parent))
     if report_path is not None:
-        report_path.write_text("\n".join(markdown), encoding="utf-8")
+        write_text(report_path, "\n".join(markdown))
     out = many.to_dict()
     if "pooled" in out and json_path != "-":
         n = sum("ramp" in r.methods for r in many.reports)

@@ -7,7 +7,8 @@ from pathlib import Path
 import click
 
 from fricq.cli._common import Command, json_option, map_option, output_option, write_json
-from fricq.errors import ExitCode, UsageError
+from fricq.errors import ExitCode
+from fricq.outputs import escape_control
 
 __all__ = ["register"]
 
@@ -43,23 +44,20 @@ def inspect_cmd(log: Path, map_path: Path | None, json_path: str | None) -> int:
     """
     from fricq.io import inspect_log, read_log
 
-    if json_path not in (None, "-") and Path(json_path).resolve() == log.resolve():
-        msg = "the JSON would overwrite the input log"
-        raise UsageError(msg, key="--json")
     inv = inspect_log(log)
     if json_path is not None:
         write_json(inv.to_dict(), json_path, default=str)
     if json_path != "-":
-        click.echo(inv.to_text())
+        # names come from the file: no escape sequence of theirs reaches the terminal
+        click.echo(escape_control(inv.to_text(), keep="\n"))
         click.echo("")
-        click.echo(inv.suggest_mapping(), nl=False)
+        click.echo(escape_control(inv.suggest_mapping(), keep="\n"), nl=False)
     if map_path is not None:
         rec = read_log(log, map_path)
-        click.echo(
+        click.echo(escape_control(
             f"# with {map_path}: {rec.n_samples} samples, {rec.duration:.6g} s,"
-            f" median dt {rec.sample_time:.6g} s, signals {', '.join(rec.signals())}",
-            err=json_path == "-",
-        )
+            f" median dt {rec.sample_time:.6g} s, signals {', '.join(rec.signals())}"
+        ), err=json_path == "-")
     return ExitCode.OK
 
 
@@ -78,15 +76,12 @@ def convert_cmd(log: Path, map_path: Path | None, out: Path, min_samples: int) -
     """Write LOG as the canonical recording (t, i, x[, theta, xdot, thetadot]; SI units)."""
     from fricq.io import read_log, write_recording
 
-    if out.resolve() == log.resolve():
-        msg = "the output would overwrite the input log"
-        raise UsageError(msg, key="--output")
     rec = read_log(log, map_path, min_samples=min_samples)
     fmt = write_recording(rec, out)
     notes = "; ".join(rec.meta.get("notes", []))
-    click.echo(
+    click.echo(escape_control(
         f"{out}: {rec.n_samples} samples, {rec.duration:.6g} s ({fmt})"
-        + (f"; {notes}" if notes else ""),
+        + (f"; {notes}" if notes else "")),
         err=True,
     )
     return ExitCode.OK

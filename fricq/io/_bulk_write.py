@@ -17,10 +17,8 @@ failed write leaves no half file.
 from __future__ import annotations
 
 import contextlib
-import os
 import struct
-import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -28,6 +26,7 @@ import numpy as np
 
 from fricq.errors import InputError, UsageError
 from fricq.io.recording import Recording
+from fricq.outputs import atomic_path
 
 __all__ = [
     "MCAP_TOPIC",
@@ -42,20 +41,11 @@ _ROWS = 65536  # rows per formatted block (fallback writer) and per MCAP chunk
 
 
 @contextlib.contextmanager
-def _atomic(path: Path) -> Iterator[IO[bytes]]:
-    """A binary file in `path`'s folder that replaces `path` only when the write succeeds."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a log is as readable as open()'s
-        with os.fdopen(fd, "wb") as fh:
-            yield fh
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+def _atomic(path: Path, inputs: Iterable[str | Path] = ()) -> Iterator[IO[bytes]]:
+    """A binary file in `path`'s folder that replaces `path` only when the write succeeds,
+    never over an input of the command (:func:`fricq.outputs.atomic_path`)."""
+    with atomic_path(path, inputs=inputs) as tmp, open(tmp, "wb") as fh:
+        yield fh
 
 
 def _columns(recording: Recording) -> dict[str, np.ndarray]:
@@ -87,7 +77,8 @@ def _csv_repr(cols: dict[str, np.ndarray], fh: IO[bytes]) -> None:
         fh.write(b"\n")
 
 
-def write_csv_columns(recording: Recording, path: str | Path, *, engine: str = "auto") -> None:
+def write_csv_columns(recording: Recording, path: str | Path, *, engine: str = "auto",
+                      inputs: Iterable[str | Path] = ()) -> None:
     """Write the canonical columns of `recording` as CSV, every float exact and shortest.
 
     Parameters
@@ -98,10 +89,12 @@ def write_csv_columns(recording: Recording, path: str | Path, *, engine: str = "
         Target file; replaced only when the write succeeds.
     engine : {"auto", "pyarrow", "repr"}
         ``auto`` uses pyarrow when installed, else Python ``repr``.
+    inputs : paths
+        Files the command read, never to be written over.
     """
     p = Path(path)
     cols = _columns(recording)
-    with _atomic(p) as fh:
+    with _atomic(p, inputs) as fh:
         if engine == "repr" or not (engine in ("auto", "pyarrow") and _csv_pyarrow(cols, fh)):
             if engine == "pyarrow":
                 msg = "engine 'pyarrow' needs pyarrow: pip install 'fricq[parquet]'"
@@ -136,7 +129,8 @@ def _message_dtype(n_cols: int) -> np.dtype:
     )
 
 
-def write_mcap(recording: Recording, path: str | Path) -> None:
+def write_mcap(recording: Recording, path: str | Path, *,
+               inputs: Iterable[str | Path] = ()) -> None:
     """Write `recording` as an MCAP file that :func:`fricq.io.mcap.read` reads back exactly.
 
     One CDR message per sample on :data:`MCAP_TOPIC` (schema ``fricq_msgs/msg/Sample``: one
@@ -160,7 +154,7 @@ def write_mcap(recording: Recording, path: str | Path) -> None:
                   "source": str(recording.source or "")}
     metadata = _rec(0x0C, _s("fricq") + _map(meta_items))
     chunk_indexes: list[bytes] = []
-    with _atomic(p) as fh:
+    with _atomic(p, inputs) as fh:
         fh.write(b"\x89MCAP0\r\n" + header + schema + channel)
         pos = fh.tell()
         meta_at = pos
@@ -209,7 +203,8 @@ def write_mcap(recording: Recording, path: str | Path) -> None:
 # ---------------------------------------------------------------- by extension
 
 
-def write_output(recording: Recording, path: str | Path) -> str:
+def write_output(recording: Recording, path: str | Path, *,
+                 inputs: Iterable[str | Path] = ()) -> str:
     """Write `recording` as CSV, Parquet or MCAP by the suffix of `path`; return the format.
 
     Raises
@@ -223,17 +218,17 @@ def write_output(recording: Recording, path: str | Path) -> str:
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix == ".csv":
-        write_csv_columns(recording, p)
+        write_csv_columns(recording, p, inputs=inputs)
         return "csv"
     if suffix in (".parquet", ".pq"):
         from fricq.io import parquet
 
         parquet._pyarrow(str(p))
-        with _atomic(p) as fh:
+        with _atomic(p, inputs) as fh:
             parquet.write(recording, fh)  # type: ignore[arg-type]
         return "parquet"
     if suffix == ".mcap":
-        write_mcap(recording, p)
+        write_mcap(recording, p, inputs=inputs)
         return "mcap"
     msg = "output must end in .csv, .parquet or .mcap"
     raise UsageError(msg, source=str(p))

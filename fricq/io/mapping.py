@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import re
+import stat
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -55,6 +56,7 @@ _NAME = r"[A-Za-z_][A-Za-z0-9_]*"
 _SEGMENT_RE = re.compile(rf"({_NAME})((?:\[-?\d+\])*)")
 _INDEX_RE = re.compile(r"\[(-?\d+)\]")
 _PER_SIGNAL = ("scale", "offset", "sign")
+_MAX_MAPPING_BYTES = 1 << 20
 
 
 def parse_field_path(text: str) -> FieldPath:
@@ -203,6 +205,16 @@ def load_mapping(path: str | Path) -> Mapping:
     """
     p = Path(path)
     try:
+        st = p.stat()
+    except OSError:
+        st = None  # reported by the read below
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        msg = "not a regular file (a mapping is a small TOML file)"
+        raise RigError(msg, source=str(p))
+    if st is not None and st.st_size > _MAX_MAPPING_BYTES:
+        msg = f"{st.st_size} bytes: too large for a mapping file (at most 1 MiB)"
+        raise RigError(msg, source=str(p))
+    try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError as err:
         msg = "mapping file not found"
@@ -212,6 +224,9 @@ def load_mapping(path: str | Path) -> Mapping:
         raise RigError(msg, source=str(p)) from err
     except tomllib.TOMLDecodeError as err:
         msg = f"not valid TOML ({err})"
+        raise RigError(msg, source=str(p)) from err
+    except RecursionError as err:  # tomllib recurses on nested arrays
+        msg = "not valid TOML (nested too deeply)"
         raise RigError(msg, source=str(p)) from err
     return parse_mapping(data, source=str(p))
 
@@ -247,6 +262,10 @@ def parse_mapping(data: dict[str, Any], *, source: str | None = None) -> Mapping
             msg = f"unit 'counts' needs {name}_resolution [SI units per count] in [options]"
             raise RigError(msg, key=f"units.{name}", source=source)
     _check_numbers(mapping)
+    for name in mapping.resolution:  # a key that would be ignored is refused
+        if name not in units or UNITS[name][units[name]] is not None:
+            msg = f"used only with units.{name} = 'counts' (would be ignored)"
+            raise RigError(msg, key=f"options.{name}_resolution", source=source)
     return mapping
 
 
@@ -297,6 +316,13 @@ def _number(value: Any, key: str, source: str | None) -> float:
 
 
 def _check_numbers(m: Mapping) -> None:
+    for signal, k in m.scale.items():
+        if not k > 0:
+            msg = "must be > 0 (a factor; flip a signal with <signal>_sign = -1)"
+            raise RigError(msg, key=f"options.{signal}_scale", source=m.source)
+    if "t" in m.sign:
+        msg = "time cannot be negated (newest-first logs are reversed by themselves)"
+        raise RigError(msg, key="options.t_sign", source=m.source)
     for signal, s in m.sign.items():
         if s not in (1.0, -1.0):
             msg = "must be 1 or -1"
