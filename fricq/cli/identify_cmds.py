@@ -16,7 +16,7 @@ from fricq.cli._common import (
     write_json,
     write_text,
 )
-from fricq.errors import ExitCode, RigError, UsageError
+from fricq.errors import ExitCode, UsageError
 from fricq.identify import DEFAULT_METHODS, METHODS, identify_many
 from fricq.report.identify_text import format_identify, markdown_view
 from fricq.rig import load_rig
@@ -49,10 +49,10 @@ def _segment(text: str | None) -> tuple[float, float] | None:
         t0, t1 = (float(v) for v in text.split(":"))
     except ValueError as err:
         msg = f"expected T0:T1 in seconds, got {text!r}"
-        raise RigError(msg, key="--segment") from err
+        raise UsageError(msg, key="--segment") from err
     if not t1 > t0:
         msg = f"T1 must exceed T0, got {text!r}"
-        raise RigError(msg, key="--segment")
+        raise UsageError(msg, key="--segment")
     return t0, t1
 
 

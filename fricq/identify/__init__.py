@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from fricq.errors import MethodError, check_choice
+from fricq.errors import InputError, MethodError, check_choice
 from fricq.identify.base import IdentificationResult, Prepared, prepare
 from fricq.identify.breakaway import BreakawayMethod
 from fricq.identify.ellipse import EllipseMethod, corrected
@@ -157,6 +157,10 @@ def _run(method: Any, rec: Recording, rig: Rig) -> tuple[IdentificationResult, A
         name = method.name if getattr(method, "viscous", None) is None else "ellipse_corrected"
         failed = IdentificationResult(method=name, status="failed", reason=err.message)
         return failed, None
+    except InputError as err:  # raised below the recording (filters, resampler): name the log
+        if err.source is None:
+            raise InputError(err.message, source=rec.source) from err
+        raise
 
 
 def identify(

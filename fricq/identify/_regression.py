@@ -193,6 +193,9 @@ def sweep_thresholds(
         raise MethodError(msg)
     shared = np.zeros((v.size, 0)) if shared is None else np.asarray(shared, float)
     q = shared.shape[1]
+    if v.size < min_samples:  # a short or cut log leaves (almost) nothing to fit
+        msg = f"only {v.size} usable samples for the regression (needs {min_samples})"
+        raise MethodError(msg)
     vmax = float(np.max(np.abs(v)))
     if not vmax > 0:
         msg = "the cart never moves (velocity is zero throughout)"
