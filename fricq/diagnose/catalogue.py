@@ -24,6 +24,10 @@ __all__ = ["DDPHI", "EFFECTS", "SHOOTING", "Context", "Effect", "count_of"]
 
 #: Effects profiled by multiple shooting instead of the weak form (DIAGNOSE.md 3.5).
 SHOOTING = ("actuator_delay", "actuator_lag")
+#: G1 of a delay or lag [log samples]: above the sub-sample timing the log cannot pin down
+#: (the command's hold and an unstated current loop; on the independent plant a 0.3 ms
+#: current loop was fitted as a 1-sample lag).
+SHOOT_FLOOR = 1.49
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -317,13 +321,13 @@ _ENTRIES = (
            "residual proportional to di/dt; the cost minimum in the delay profile",
            "a current step with the current measured at the motor",
            _delay_grid, _delay_design, lambda c, n, wd, ctx: {"delay": n * wd.dt},
-           lambda p, wd, ctx: (p["delay"], 0.99 * wd.dt, "s"), ("actuator_lag",)),
+           lambda p, wd, ctx: (p["delay"], SHOOT_FLOOR * wd.dt, "s"), ("actuator_lag",)),
     Effect("actuator_lag", "cart", ("tau",), {"tau": (0, 0.05)},
            "a first-order lag of the current loop", "tau di_a/dt = i - i_a",
            "like a delay at low frequency with roll-off at high frequency",
            "a current step with the current measured at the motor",
            _lag_grid, _lag_design, lambda c, n, wd, ctx: {"tau": n * wd.dt},
-           lambda p, wd, ctx: (p["tau"], 0.99 * wd.dt, "s"), ("actuator_delay",)),
+           lambda p, wd, ctx: (p["tau"], SHOOT_FLOOR * wd.dt, "s"), ("actuator_delay",)),
     Effect("current_saturation", "cart", ("i_max",), {"i_max": (0, 100)},
            "the applied current saturates below the logged command",
            "F_e = beta clip(i, -i_max, i_max)",

@@ -1,4 +1,4 @@
-"""``diagnose``: baseline, locate, explain, show (DIAGNOSE.md 3, the issue's four steps).
+"""``diagnose``: baseline, null, selection, evidence, assembly (DIAGNOSE.md 3; issue 13).
 
 1. Baseline: the Karnopp model of :func:`fricq.identify.identify` (or a given one), its
    weak-form residuals and multiple-shooting prediction errors.
@@ -13,30 +13,44 @@
 4. Show: k-step prediction fit % at 50, 100, 200 ms on the last quarter of the record, which
    selection never sees, before and after each finding.
 
-Limitation: the batched simulator holds Karnopp friction and mechanics only, so at the
-second and later steps the replicates are still simulated from the *baseline* model (then
-put through the same accepted terms); see docs/diagnose.md.
+Calibration (issue 13): the sensor chain is read off the log first
+(:mod:`fricq.diagnose.calibrate`); the parametric replicates serve as gate G4's null only
+when the replicate plant can hold that chain and its replicates resemble the recording under
+the baseline model (residual floor, spectrum, whiteness); otherwise the null is a
+moving-block bootstrap of the recording's own baseline residual. Each stage is computed
+once: :func:`_baseline`, :func:`_make_null`, :func:`_select`, :func:`_evidence`,
+:func:`_assemble`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 from scipy.stats import chi2
 
 from fricq._typing import FloatArray
+from fricq.diagnose.calibrate import (
+    SensorChain,
+    block_bootstrap,
+    control_law,
+    infer_sensor_chain,
+    resemblance,
+)
 from fricq.diagnose.catalogue import EFFECTS, SHOOTING, count_of
 from fricq.diagnose.residuals import WeakData, weak_data
 from fricq.diagnose.select import (
     MIN_CV_GAIN,
     CandidateFit,
     Equations,
+    _n_eff,
     build_equations,
     cart_model,
+    fit_candidate_multi,
     fit_one,
+    lsq,
     run_step,
     slide_segments,
     stick_breakaway_segments,
@@ -60,6 +74,17 @@ TIE_GAIN = 0.02
 #: "At the measurement floor": k-step cost within this factor of the quantisation floor.
 FLOOR_RATIO_OK = 1.25
 MAX_TERMS = 3
+#: Block-bootstrap replicates of the regression's intervals (the sanity check).
+SANITY_BOOT = 49
+#: Block length of the weak-row bootstrap [s] (cart; the rod's 1 s windows: longer).
+BLOCK_S = 1.0
+ROD_BLOCK_S = 3.0
+#: Whiteness under the block bootstrap: textbook Ljung-Box level.
+WHITE_P = 0.01
+#: A residual line in time is significant below this false-alarm probability.
+LINE_FAP = 1e-3
+#: Where gate G4's null may come from.
+NULL_KINDS = ("auto", "replicates", "block_bootstrap")
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,6 +156,9 @@ class DiagnosisResult:
         Every candidate of the first step with its gate values (for the report).
     maps : dict
         Arrays for the figures (not in the JSON).
+    sensor_chain : dict
+        What the log told about its sensor chain
+        (:meth:`fricq.diagnose.calibrate.SensorChain.to_dict`).
     """
 
     source: str
@@ -141,53 +169,139 @@ class DiagnosisResult:
     evidence: dict[str, Any]
     candidates: dict[str, dict[str, Any]] = field(default_factory=dict)
     maps: dict[str, Any] = field(default_factory=dict, repr=False)
+    sensor_chain: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON contract of ``fricq diagnose``."""
         return {"source": self.source, "verdict": self.verdict, "baseline": self.baseline,
                 "findings": [f.to_dict() for f in self.findings],
                 "minimum_detectable": self.minimum_detectable, "evidence": self.evidence,
-                "candidates": self.candidates}
+                "candidates": self.candidates, "sensor_chain": self.sensor_chain}
+
+
+# --- worker pool ------------------------------------------------------------------------
+
+def _pool_map(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
+    """``[fn(x) for x in items]`` on two threads (the simulators' kernels are nogil).
+
+    The one place this module runs work in parallel (issue 16: a shared pool helper
+    replaces it at merge).
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    if len(items) <= 1:
+        return [fn(x) for x in items]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return list(pool.map(fn, items))
 
 
 # --- baseline ---------------------------------------------------------------------------
 
-def _baseline_model(rec: Recording, rig: Rig) -> FrictionParams:
+@dataclass(frozen=True, slots=True, eq=False)
+class _Baseline:
+    """Everything the selection shares: computed once per diagnosis."""
+
+    source: str
+    wd: WeakData
+    mech: Any
+    q: float
+    Fs: tuple[float, float]
+    t_sel: float
+    eq: Equations
+    model: FrictionParams
+    chain: SensorChain
+    rig: Rig
+    sanity: dict[str, Any]
+    fit: dict[str, Any]
+
+
+def _identify(rec: Recording, rig: Rig) -> tuple[FrictionParams, dict[str, Any]]:
+    """The Karnopp regression of ``identify`` with its block-bootstrap intervals."""
     try:
-        rep = identify(rec, rig, methods=("karnopp_ls",), options={"karnopp_ls": {"n_boot": 0}})
+        rep = identify(rec, rig, methods=("karnopp_ls",),
+                       options={"karnopp_ls": {"n_boot": SANITY_BOOT}})
     except FricqError:
         raise
     except (ValueError, IndexError) as err:
         msg = f"the baseline identification failed ({err})"
         raise MethodError(msg, source=rec.source) from err
+    res = rep.methods["karnopp_ls"]
     if rep.model is None:
-        reason = rep.methods["karnopp_ls"].reason
-        msg = f"no baseline Karnopp model: {reason}"
+        msg = f"no baseline Karnopp model: {res.reason}"
         raise MethodError(msg, source=rec.source)
-    return rep.model
+    return rep.model, {"params": dict(getattr(res, "params", {}) or {}),
+                       "intervals": dict(getattr(res, "intervals", {}) or {})}
 
 
-def _replicates(rec: Recording, rig: Rig, model: FrictionParams, n_boot: int, seed: int
-                ) -> list[WeakData]:
-    if n_boot <= 0:
-        return []
-    rng = np.random.default_rng(seed)
-    x0 = [(float(rec.x[0]) + rng.uniform(-0.01, 0.01),
-           float(np.deg2rad(rng.uniform(-0.2, 0.2))), 0.0, 0.0) for _ in range(n_boot)]
-    T = rig.controller.sample_time
-    lead = 1.0  # the limit cycle needs a moment to form from rest
-    batch = simulate_batch(rig.with_friction(model), [model] * n_boot,
-                           duration=rec.duration + lead, x0=x0, seed=seed)
-    k0 = int(round(lead / T))
-    out = []
-    for j in range(n_boot):
-        r = Recording(t=batch.t[k0:] - batch.t[k0], i=batch.i[j, k0:], x=batch.x[j, k0:],
-                      theta=batch.theta[j, k0:], source=f"<replicate {j}>")
-        try:
-            out.append(weak_data(r))
-        except InputError:
-            continue
-    return out
+def _weak_se(eq: Equations) -> FloatArray:
+    """Standard errors of the baseline's weak-form coefficients, on the effective n."""
+    X, y, rows = eq.cart_X[eq.cart_rows], eq.cart_y[eq.cart_rows], eq.cart_rows
+    coef = eq.base_coef("cart")
+    r = y - X @ coef
+    n = int(np.count_nonzero(rows))
+    inflate = n / _n_eff(r)
+    sigma2 = float(np.dot(r, r)) / max(n - X.shape[1], 1)
+    cov = np.linalg.pinv(X.T @ X) * sigma2 * inflate
+    return np.sqrt(np.maximum(np.diag(cov), 0.0))
+
+
+def _sanity(eq: Equations, reg: dict[str, Any] | None) -> dict[str, Any]:
+    """Sanity before statistics (issue 13, 3): a baseline that is itself implausible.
+
+    A negative viscous coefficient (weak form or regression), or Coulomb levels that differ
+    between the weak form and the regression by more than their intervals allow (and by
+    more than the effect-size floor of gate G1), say something is missing whatever the
+    gates say.
+    """
+    c, se = eq.base_coef("cart"), _weak_se(eq)
+    weak = {"Fc_pos": float(c[0]), "Fc_neg": float(c[1]), "Fv_pos": float(c[2]),
+            "Fv_neg": float(c[3])}
+    weak_se = dict(zip(weak, (float(v) for v in se[:4]), strict=True))
+    flags: list[str] = []
+    for k in ("Fv_pos", "Fv_neg"):
+        if weak[k] + 2.0 * weak_se[k] < 0:
+            flags.append(f"the weak-form baseline's {k} is negative ({weak[k]:.3g} N s/m)")
+    comparison = {}
+    if reg is not None:
+        p, ci = reg["params"], reg["intervals"]
+        for k in ("Fv_pos", "Fv_neg"):
+            if k in p and p[k] < 0:
+                flags.append(f"the regression's {k} is negative ({p[k]:.3g} N s/m)")
+        floor = max(0.05, 0.05 * eq.ctx.Fc)
+        for k in ("Fc_pos", "Fc_neg"):
+            if k not in p:
+                continue
+            lo, hi = ci.get(k, (p[k], p[k]))
+            se_r = (hi - lo) / 3.92
+            allow = max(2.0 * float(np.hypot(se_r, weak_se[k])), floor)
+            diff = float(p[k]) - weak[k]
+            comparison[k] = {"weak_form": round(weak[k], 4), "regression": round(p[k], 4),
+                             "allowed": round(allow, 4)}
+            if abs(diff) > allow:
+                flags.append(f"{k} differs between the weak form ({weak[k]:.3g} N) and the "
+                             f"regression ({p[k]:.3g} N) by more than their intervals allow")
+    return {"weak_form": {k: round(v, 5) for k, v in weak.items()},
+            "weak_form_se": {k: round(v, 5) for k, v in weak_se.items()},
+            "coulomb_comparison": comparison, "flags": flags, "ok": not flags}
+
+
+def _baseline(rec: Recording, rig: Rig, model: FrictionParams | None,
+              given: Collection[str] | None) -> _Baseline:
+    chain = infer_sensor_chain(rec, rig, given)
+    law = control_law(rec, rig) if chain.command_from_law else None
+    # the noise-free command where the log's own state explains it (see SensorChain)
+    wd = weak_data(rec if law is None else replace(rec, i=law), hold=chain.hold_weight)
+    if model is None:
+        base_model, reg = _identify(rec, rig)
+    else:
+        base_model, reg = model, None
+    mech, q = rig.mechanics, chain.x_step_m or 1e-6
+    Fs = (base_model.Fs_pos, base_model.Fs_neg)
+    t_sel = float(wd.t[0] + SELECT_SHARE * (wd.t[-1] - wd.t[0]))
+    eq = build_equations(wd, mech, [], select_until=t_sel)
+    return _Baseline(source=rec.source, wd=wd, mech=mech, q=q, Fs=Fs, t_sel=t_sel, eq=eq,
+                     model=base_model, chain=chain, rig=rig, sanity=_sanity(eq, reg),
+                     fit=_heldout_fit(wd, eq, Fs, t_sel, q))
 
 
 def _null_model(eq: Equations, model: FrictionParams) -> FrictionParams:
@@ -198,41 +312,163 @@ def _null_model(eq: Equations, model: FrictionParams) -> FrictionParams:
     simulated from a wrong limit cycle calibrates nothing.
     """
     c = eq.base_coef("cart")
-    fc_pos, fc_neg, fv = max(float(c[0]), 0.0), max(float(c[1]), 0.0), max(float(c[2]), 0.0)
-    return FrictionParams(model="karnopp", Fc_pos=fc_pos, Fc_neg=fc_neg, Fv_pos=fv, Fv_neg=fv,
+    fc_pos, fc_neg = max(float(c[0]), 0.0), max(float(c[1]), 0.0)
+    return FrictionParams(model="karnopp", Fc_pos=fc_pos, Fc_neg=fc_neg,
+                          Fv_pos=max(float(c[2]), 0.0), Fv_neg=max(float(c[3]), 0.0),
                           Fs_pos=max(model.Fs_pos, fc_pos), Fs_neg=max(model.Fs_neg, fc_neg),
                           DV=model.DV)
 
 
-def _effect_replicates(rec: Recording, rig: Rig, friction: FrictionParams,
-                       effects: list[tuple[str, dict[str, float]]], n_boot: int, seed: int
+# --- the null: replicates where they resemble the recording, else a block bootstrap ------
+
+@dataclass(slots=True, eq=False)
+class _Null:
+    """Where gate G4's null comes from, and the replicates of the current step."""
+
+    kind: str  # "replicates" | "block_bootstrap" | "none"
+    reason: str
+    n_boot: int
+    seed: int
+    reps: list[WeakData] = field(default_factory=list)
+    eq_reps: list[Equations] = field(default_factory=list)
+    rep_until: list[float] = field(default_factory=list)
+    resemblance: dict[str, Any] = field(default_factory=dict)
+    sim_rig: Rig | None = None
+
+
+def _replicate_rig(base: _Baseline) -> Rig:
+    """The rig with the sensor chain calibrated on the log (what the replicates simulate)."""
+    ch, rig = base.chain, base.rig
+    vf = rig.sensors.velocity_filter_hz
+    if ch.observer is not None and ch.observer["order"] == 1:
+        vf = float(ch.observer["bandwidth_hz"])
+    sensors = replace(rig.sensors, x_resolution=ch.x_step_m, theta_resolution=ch.theta_step_rad,
+                      velocity_filter_hz=vf, current_noise=ch.current_noise_a)
+    return replace(rig, sensors=sensors,
+                   controller=replace(rig.controller, sample_time=ch.control_period_s))
+
+
+def _decimated(t: FloatArray, cols: list[FloatArray], d: int, source: str) -> Recording:
+    return Recording(t=t[::d] - t[0], i=cols[0][::d], x=cols[1][::d], theta=cols[2][::d],
+                     source=source)
+
+
+def _replicates(base: _Baseline, rec: Recording, sim_rig: Rig, n_boot: int, seed: int
+                ) -> list[WeakData]:
+    """Step-0 replicates: the weak-form baseline re-simulated by :func:`simulate_batch`
+    through the calibrated chain, decimated to the log period."""
+    rng = np.random.default_rng(seed)
+    model = _null_model(base.eq, base.model)
+    x0 = [(float(rec.x[0]) + rng.uniform(-0.01, 0.01),
+           float(np.deg2rad(rng.uniform(-0.2, 0.2))), 0.0, 0.0) for _ in range(n_boot)]
+    T = sim_rig.controller.sample_time
+    d = max(1, int(round(base.chain.decimation)))
+    lead = 1.0  # the limit cycle needs a moment to form from rest
+    batch = simulate_batch(sim_rig.with_friction(model), [model] * n_boot,
+                           duration=rec.duration + lead, x0=x0, seed=seed)
+    k0 = int(round(lead / T))
+    out = []
+    for j in range(n_boot):
+        r = _decimated(batch.t[k0:], [batch.i[j, k0:], batch.x[j, k0:],
+                                      batch.theta[j, k0:]], d, f"<replicate {j}>")
+        try:
+            out.append(weak_data(r, hold=base.chain.hold_weight))
+        except InputError:
+            continue
+    return out
+
+
+def _effect_replicates(base: _Baseline, null: _Null, rec: Recording, eq: Equations,
+                       effects: list[tuple[str, dict[str, float]]], seed: int
                        ) -> list[WeakData]:
     """Replicates of a model with catalogue effects, which fricq's batched simulator cannot
-    hold, from the plant of :mod:`fricq.diagnose.generator` (threads: its kernel is nogil)."""
-    from concurrent.futures import ThreadPoolExecutor
-
+    hold, from the plant of :mod:`fricq.diagnose.generator`."""
     from fricq.diagnose.generator import simulate_effects
 
+    assert null.sim_rig is not None
+    rig = null.sim_rig.with_friction(_null_model(eq, base.model))
+    d = max(1, int(round(base.chain.decimation)))
+
     def one(j: int) -> WeakData | None:
-        r = simulate_effects(rig.with_friction(friction), effects, duration=rec.duration,
-                             seed=seed + j)
+        r = simulate_effects(rig, effects, duration=rec.duration, seed=seed + j)
         try:
-            return weak_data(r)
+            return weak_data(_decimated(r.t, [r.i, r.x, r.theta], d, r.source),
+                             hold=base.chain.hold_weight)
         except InputError:
             return None
 
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        out = list(pool.map(one, range(n_boot)))
-    return [w for w in out if w is not None]
+    return [w for w in _pool_map(one, list(range(null.n_boot))) if w is not None]
 
 
-def _refit_path(wd: WeakData, mech: Any, names: list[str], until: float, q: float,
-                Fs: tuple[float, float]) -> Equations:
-    eq = build_equations(wd, mech, [], select_until=until)
-    for name in names:
-        fit = fit_one(name, wd, eq, select_until=until, q=q, Fs=Fs)
-        eq = build_equations(wd, mech, [*eq.accepted, fit], select_until=until, Fc=eq.ctx.Fc)
-    return eq
+def _residual_stats(eq: Equations) -> dict[str, float]:
+    """What the resemblance check compares: residual floor, spectrum and whiteness."""
+    stride = max(1, eq.width // max(1, int(eq.starts[1] - eq.starts[0])))
+    r = eq.residual("cart")
+    rr = r[::stride] - np.mean(r[::stride])
+    spec = np.abs(np.fft.rfft(rr)) ** 2
+    low = float(np.sum(spec[1:max(2, spec.size // 8)]) / max(np.sum(spec[1:]), 1e-300))
+    scale = float(np.sqrt(np.mean(eq.cart_y[eq.cart_rows] ** 2)))
+    return {"residual_rms_rel": float(np.sqrt(np.mean(r**2))) / max(scale, 1e-300),
+            "low_frequency_share": low,
+            "ljung_box_q": ljung_box(rr, lags=10, model_df=eq.cart_X.shape[1])[0]}
+
+
+def _make_null(base: _Baseline, rec: Recording, n_boot: int, seed: int, mode: str) -> _Null:
+    """Replicates when the replicate plant can hold the chain *and* they resemble the
+    recording under the baseline; otherwise the block bootstrap (issue 13, 1)."""
+    if n_boot == 0:
+        return _Null("none", "n_boot = 0", 0, seed)
+    if mode == "block_bootstrap":
+        return _Null("block_bootstrap", "requested", n_boot, seed)
+    obs = base.chain.observer
+    if mode == "auto" and obs is not None and obs["order"] > 1:
+        return _Null("block_bootstrap", "the log's velocity observer is of second order, "
+                     "which the replicate plant cannot hold", n_boot, seed)
+    sim_rig = _replicate_rig(base)
+    reps = _replicates(base, rec, sim_rig, n_boot, seed)
+    until = [float(r.t[0] + SELECT_SHARE * (r.t[-1] - r.t[0])) for r in reps]
+    eq_reps = [build_equations(r, base.mech, [], select_until=u)
+               for r, u in zip(reps, until, strict=True)]
+    ok, detail = resemblance(_residual_stats(base.eq), [_residual_stats(e) for e in eq_reps])
+    if mode == "replicates" or ok:
+        return _Null("replicates", "the replicates resemble the recording" if ok else
+                     "requested", n_boot, seed, reps, eq_reps, until, detail, sim_rig)
+    return _Null("block_bootstrap", "the replicates do not resemble the recording under "
+                 "the baseline model", n_boot, seed, resemblance=detail)
+
+
+def _bootstrap_fits(base: _Baseline, eq: Equations, n_boot: int, seed: int, cache: dict
+                    ) -> list[dict[str, CandidateFit]]:
+    """The identical weak-form step on `n_boot` block-bootstrap replicates of the rows.
+
+    Each replicate keeps the recording's regressors and puts moving blocks of the accepted
+    model's own residual back on its fitted part, in the cart and the rod equation alike:
+    the null "nothing beyond the accepted model, with the residual's own correlation".
+    All replicates share each least-squares solve (:func:`fit_candidate_multi`).
+    """
+    wd = base.wd
+    idx = np.flatnonzero(eq.cart_rows)
+    ridx = np.flatnonzero(eq.rod_rows)
+    cart_fit = eq.cart_X[idx] @ eq.base_coef("cart")
+    rod_fit = eq.rod_X[ridx] @ eq.base_coef("rod")
+    stride = max(1, int(eq.starts[1] - eq.starts[0]))
+    rod_starts = eq.layout("rod")[1]
+    rod_stride = max(1, int(rod_starts[1] - rod_starts[0]))
+    Y = np.repeat(eq.cart_y[:, None], n_boot, axis=1)
+    Y[idx] = cart_fit[:, None] + block_bootstrap(
+        eq.cart_y[idx] - cart_fit, n_boot, int(BLOCK_S / (wd.dt * stride)), seed).T
+    Yr = np.repeat(eq.rod_y[:, None], n_boot, axis=1)
+    Yr[ridx] = rod_fit[:, None] + block_bootstrap(
+        eq.rod_y[ridx] - rod_fit, n_boot, int(ROD_BLOCK_S / (wd.dt * rod_stride)), seed + 1).T
+    done = {f.effect for f in eq.accepted}
+    out: list[dict[str, CandidateFit]] = [{} for _ in range(n_boot)]
+    for name, eff in EFFECTS.items():
+        if not eff.detectable or name in done or name in SHOOTING or name == "presliding":
+            continue
+        fits = fit_candidate_multi(name, wd, eq, Y if eff.equation == "cart" else Yr, cache)
+        for b, f in enumerate(fits):
+            out[b][name] = f
+    return out
 
 
 # --- statistics ------------------------------------------------------------------------
@@ -269,19 +505,20 @@ def _heldout_fit(wd: WeakData, eq: Equations, Fs: tuple[float, float], t0: float
     return out
 
 
-def _closed_loop(rec: Recording, rig: Rig, friction: FrictionParams,
+def _closed_loop(rec: Recording, base: _Baseline, friction: FrictionParams,
                  effects: list[tuple[str, dict[str, float]]], seed: int) -> dict[str, Any]:
     """Limit-cycle amplitude, period and stick fraction: recording versus re-simulation.
 
     The re-simulation runs the closed loop with the model (Karnopp-like base plus the
     accepted effects) in the plant of :mod:`fricq.diagnose.generator`, whose hooks hold
-    every catalogue effect; the measures are :mod:`fricq.validate.measures`.
+    every catalogue effect, through the sensor chain calibrated on the log; the measures
+    are :mod:`fricq.validate.measures`.
     """
     from fricq.diagnose.generator import simulate_effects
 
-    sim = simulate_effects(rig.with_friction(friction), effects, duration=rec.duration,
-                           seed=seed)
-    res = rig.sensors.x_resolution or 1e-5
+    sim = simulate_effects(_replicate_rig(base).with_friction(friction), effects,
+                           duration=rec.duration, seed=seed)
+    res = base.q
 
     def stats(r: Recording) -> tuple[float, float | None, float]:
         return (amplitude(r.x), oscillation_period(r.t, r.x),
@@ -363,15 +600,20 @@ def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
 # --- explain ----------------------------------------------------------------------------
 
 def _null_max(steps: list[dict[str, CandidateFit]]) -> tuple[float, dict[str, float]]:
-    # the replicate's statistic is what the identical selection step would accept: the
-    # largest gain among its candidates that pass gates G1-G3 and G6 (0 when none does)
+    """The family-wise null statistic and each candidate's own null maximum.
+
+    The replicate's statistic is what the identical selection step would accept: the
+    largest gain among its candidates that pass gates G1-G3 and G6 (0 when none does).
+    ``rail_tilt`` stays out of the family maximum (see :func:`_g4`).
+    """
     per: dict[str, float] = {}
     best = 0.0
     for fits in steps:
         for name, f in fits.items():
             g = f.gain if f.passes() else 0.0
             per[name] = max(per.get(name, 0.0), g)
-            best = max(best, g)
+            if name != "rail_tilt":
+                best = max(best, g)
     return best, per
 
 
@@ -428,8 +670,8 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
         kernel = "ddphi" if name == "payload_mass" else "phi"
         col = ewd.project(sig[0], kernel)[rows]
         A = X0[rows]
-        perp = col - A @ np.linalg.lstsq(A, col, rcond=None)[0]
-        res = y0[rows] - A @ np.linalg.lstsq(A, y0[rows], rcond=None)[0]
+        perp = col - A @ lsq(A, col)
+        res = y0[rows] - A @ lsq(A, y0[rows])
         theta = float(np.sqrt(threshold * np.dot(res, res) / max(np.dot(perp, perp), 1e-300)))
         # every size function is linear in the coefficient: scale the G1 floor by it
         unit_size, floor, _u = eff.size(eff.params(np.array([1.0, 0.0]), nl, ewd, eq.ctx),
@@ -444,9 +686,276 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
     return out
 
 
+# --- selection ---------------------------------------------------------------------------
+
+@dataclass(slots=True, eq=False)
+class _Selection:
+    """Forward selection's outcome."""
+
+    findings: list[Finding]
+    eq: Equations
+    first: dict[str, CandidateFit]
+    last: dict[str, CandidateFit]
+    null_history: list[float]
+    null_eqs: list[Equations]
+
+
+def _g4(f: CandidateFit, null_max: float, per: dict[str, float], kind: str) -> bool:
+    """Gate G4 against the step's null.
+
+    ``rail_tilt`` is the asymmetric-versus-symmetric Coulomb test: on a rig whose Coulomb
+    levels differ (the seed's 5 / 9 N) its gain is ~1 on every replicate too, so it is
+    judged against its own null as well and kept out of everyone else's maximum. Under
+    the block bootstrap the shooting candidates (no weak rows to resample) need the lower
+    5 % bound of their segment-bootstrapped gain above the CV floor as well.
+    """
+    if f.effect == "rail_tilt":
+        return f.gain > max(null_max, per.get("rail_tilt", 0.0))
+    if kind == "block_bootstrap" and f.ci_low is not None:
+        return f.gain > null_max and f.ci_low >= MIN_CV_GAIN
+    return f.gain > null_max
+
+
+def _step_null(base: _Baseline, null: _Null, eq: Equations, step: int, cache: dict
+               ) -> tuple[float, dict[str, float], list[Equations]]:
+    if null.kind == "block_bootstrap":
+        rep_fits = _bootstrap_fits(base, eq, null.n_boot, null.seed + 1000 * step, cache)
+        eqs = []
+    elif null.kind == "replicates":
+        eqs = null.eq_reps
+        rep_fits = [run_step(r, e, select_until=u, q=base.q, Fs=base.Fs)
+                    for r, e, u in zip(null.reps, eqs, null.rep_until, strict=True)]
+    else:
+        return 0.0, {}, []
+    null_max, per = _null_max(rep_fits)
+    return null_max, per, eqs
+
+
+def _finding(base: _Baseline, rec: Recording, best: CandidateFit,
+             fits: dict[str, CandidateFit], eq: Equations, new_eq: Equations,
+             done: list[tuple[str, dict[str, float]]], null_max: float, n_null: int,
+             closed_loop: bool, seed: int) -> Finding:
+    wd, Fs, t_sel, q = base.wd, base.Fs, base.t_sel, base.q
+    before = _heldout_fit(wd, eq, Fs, t_sel, q)
+    after = _heldout_fit(wd, new_eq, Fs, t_sel, q)
+    if closed_loop:
+        before["closed_loop"] = _closed_loop(rec, base, _null_model(eq, base.model), done,
+                                             seed)
+        after["closed_loop"] = _closed_loop(rec, base, _null_model(new_eq, base.model),
+                                            [*done, (best.effect, best.params)], seed)
+    alts = _alternatives(best, fits)
+    gates = {"cv_gain": round(best.gain, 4), "folds_won": best.folds_won,
+             "dbic": round(best.dbic, 1), "bootstrap_null_max": round(null_max, 4),
+             "n_boot": n_null, "effect_size": best.size, "floor": best.floor}
+    if best.ci_low is not None:
+        gates["segment_ci_low"] = round(best.ci_low, 4)
+    return Finding(
+        effect=best.effect, parameters={k: float(v) for k, v in best.params.items()},
+        alternatives=alts, where=_where(best, wd, eq),
+        alternative_parameters={a: {k: float(v) for k, v in fits[a].params.items()}
+                                for a in alts if a in fits},
+        fit_before=before, fit_after=after, evidence=_evidence_text(best, null_max, n_null),
+        gates=gates, experiment=EFFECTS[best.effect].experiment)
+
+
+def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, seed: int,
+            report: Callable[[float], None]) -> _Selection:
+    """Forward selection: each step fits every candidate once on the recording and on the
+    step's null, and accepts the best candidate passing every gate."""
+    wd, eq = base.wd, base.eq
+    findings: list[Finding] = []
+    first: dict[str, CandidateFit] = {}
+    fits: dict[str, CandidateFit] = {}
+    history: list[float] = []
+    null_eqs: list[Equations] = []
+    cache: dict = {}
+    for step in range(MAX_TERMS):
+        fits = run_step(wd, eq, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
+        null_max, per, null_eqs = _step_null(base, null, eq, step, cache)
+        report(0.3 + 0.6 * (step + 1) / MAX_TERMS)
+        if step == 0:
+            first = fits
+        history.append(null_max)
+        ok = [f for f in fits.values() if f.passes() and _g4(f, null_max, per, null.kind)]
+        if not ok:
+            break
+        best = max(ok, key=lambda f: f.gain)
+        new_eq = build_equations(wd, base.mech, [*eq.accepted, best], select_until=base.t_sel,
+                                 Fc=eq.ctx.Fc)
+        done = [(f.effect, f.parameters) for f in findings]
+        n_null = len(null_eqs) if null.kind == "replicates" else null.n_boot
+        findings.append(_finding(base, rec, best, fits, eq, new_eq, done, null_max, n_null,
+                                 closed_loop, seed))
+        eq = new_eq
+        if null.kind == "replicates" and step + 1 < MAX_TERMS:
+            # the next step's null: the accepted model (baseline plus the findings)
+            # re-simulated through the calibrated chain, each replicate then put through
+            # the identical path (fit the accepted effects in order)
+            effects = [(f.effect, f.parameters) for f in findings]
+            null.reps = _effect_replicates(base, null, rec, eq, effects,
+                                           seed + 1000 * (step + 1))
+            null.rep_until = [float(r.t[0] + SELECT_SHARE * (r.t[-1] - r.t[0]))
+                              for r in null.reps]
+            null.eq_reps = [_refit_path(r, base.mech, [f.effect for f in findings], u,
+                                        base.q, base.Fs)
+                            for r, u in zip(null.reps, null.rep_until, strict=True)]
+    if findings and null.kind == "replicates":
+        null_eqs = null.eq_reps
+    return _Selection(findings, eq, first, fits, history, null_eqs)
+
+
+def _refit_path(wd: WeakData, mech: Any, names: list[str], until: float, q: float,
+                Fs: tuple[float, float]) -> Equations:
+    eq = build_equations(wd, mech, [], select_until=until)
+    for name in names:
+        fit = fit_one(name, wd, eq, select_until=until, q=q, Fs=Fs)
+        eq = build_equations(wd, mech, [*eq.accepted, fit], select_until=until, Fc=eq.ctx.Fc)
+    return eq
+
+
+# --- evidence ----------------------------------------------------------------------------
+
+def residual_line(wd: WeakData, eq: Equations, *, f_lo: float = 0.2, f_hi: float = 8.0
+                  ) -> dict[str, Any]:
+    """The strongest line of the cart residual's periodogram over *time* (Lomb-Scargle on
+    the non-overlapping clean-slide windows) and its false-alarm probability; significant
+    when that is below :data:`LINE_FAP` and its amplitude reaches gate G1's force floor.
+
+    A force periodic in time from outside the rig is not in the catalogue; this is how
+    its location (its frequency) is given.
+    """
+    from scipy.signal import lombscargle
+
+    stride = max(1, wd.width // max(1, int(wd.starts[1] - wd.starts[0])))
+    rows = np.flatnonzero(eq.cart_rows)
+    r = eq.residual("cart")
+    keep = np.arange(0, rows.size, stride)
+    if keep.size < 20:
+        return {}
+    t = wd.t[wd.starts[rows[keep]] + wd.width // 2]
+    y = r[keep] - np.mean(r[keep])
+    span = float(t[-1] - t[0])
+    freqs = np.arange(max(f_lo, 2.0 / span), f_hi, 0.25 / span)
+    p = lombscargle(t, y, 2 * np.pi * freqs, normalize=True)
+    k = int(np.argmax(p))
+    z = float(p[k]) * (y.size - 3) / 2.0  # normalised power -> exponential statistic
+    n_ind = max(1.0, (f_hi - f_lo) * span)
+    fap = float(1.0 - (1.0 - np.exp(-min(z, 700.0))) ** n_ind)
+    # amplitude of the line as a force: a sinusoid fitted at the peak, over the weak
+    # residual of a unit force (the integral of phi)
+    w = 2 * np.pi * freqs[k]
+    A = np.column_stack([np.sin(w * t), np.cos(w * t)])
+    ab = lsq(A, y)
+    amp = float(np.hypot(*ab) / max(float(np.sum(wd.phi)), 1e-300))
+    return {"frequency_hz": round(float(freqs[k]), 4), "power": round(float(p[k]), 4),
+            "false_alarm_p": fap, "amplitude_N": round(amp, 4),
+            "significant": bool(fap < LINE_FAP and amp >= max(0.05, 0.05 * eq.ctx.Fc))}
+
+
+def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[str, Any]]:
+    wd, eq = base.wd, sel.eq
+    stride = max(1, wd.width // max(1, int(wd.starts[1] - wd.starts[0])))
+    resid = eq.residual("cart")[::stride]
+    lb_q, lb_p = ljung_box(resid, lags=10, model_df=eq.cart_X.shape[1])
+    final_fit = _heldout_fit(wd, eq, base.Fs, base.t_sel, base.q)
+    floor_ratio = final_fit.get("floor_ratio")
+    at_floor = floor_ratio is not None and floor_ratio <= FLOOR_RATIO_OK
+    q_limit = None
+    rep_q: list[float] = []
+    if null.kind == "replicates":
+        # quantisation and chatter colour the weak residual even on a perfect model, so
+        # the whiteness test is judged against the replicates' own statistics: below
+        # their largest Q or their mean + 3 SD (the largest of B alone calls 1 in B + 1
+        # white records coloured)
+        rep_q = [ljung_box(e.residual("cart")[::stride], lags=10,
+                           model_df=e.cart_X.shape[1])[0] for e in sel.null_eqs]
+        if len(rep_q) >= 2:
+            q_limit = max(max(rep_q), float(np.mean(rep_q) + 3.0 * np.std(rep_q, ddof=1)))
+    if q_limit is not None:
+        white, how = bool(lb_q <= q_limit), "against the replicates' Ljung-Box Q"
+    else:
+        # the block bootstrap keeps the residual's colour by design, and no faithful
+        # replicate tells how coloured a perfect model's residual is (quantisation colours
+        # it): the textbook test is reported, the verdict rests on the gates, the floor,
+        # the sanity checks and the residual's line spectrum
+        white, how = bool(lb_p >= WHITE_P), (f"textbook Ljung-Box p {lb_p:.3g} (reported, "
+                                             "not decisive under the block bootstrap)")
+    line = residual_line(wd, eq)
+    sanity_ok = base.sanity["ok"]
+    if sel.findings:
+        verdict = "explained"
+    elif (at_floor and (white or q_limit is None) and sanity_ok
+          and not line.get("significant", False)):
+        verdict = "nothing_missing"
+    else:
+        verdict = "unexplained"
+    rejected = [f for f in (sel.last if sel.findings else sel.first).values() if f.physical]
+    top = max(rejected, key=lambda f: f.gain) if rejected else None
+    evidence: dict[str, Any] = {
+        "null": {"kind": null.kind, "reason": null.reason, "resemblance": null.resemblance},
+        "floor_ratio": floor_ratio, "floor_ratio_ok": FLOOR_RATIO_OK,
+        "ljung_box_q": round(lb_q, 2), "ljung_box_p": round(lb_p, 4),
+        "ljung_box_q_null_max": round(max(rep_q), 2) if rep_q else None,
+        "ljung_box_q_limit": None if q_limit is None else round(q_limit, 2), "white": white,
+        "whiteness_test": how, "at_floor": at_floor,
+        "n_boot": len(sel.null_eqs) if null.kind == "replicates" else null.n_boot,
+        "bootstrap_null_max": [round(v, 4) for v in sel.null_history],
+        "sanity": base.sanity, "residual_line": line,
+        "strongest_rejected": None if top is None else {
+            "effect": top.effect, "cv_gain": round(top.gain, 4), "gates": top.gates()},
+        "selection_until_s": round(base.t_sel, 3), "heldout_from_s": round(base.t_sel, 3),
+        "final_fit": final_fit,
+    }
+    if verdict == "unexplained":
+        full = np.zeros(wd.starts.size)
+        full[eq.cart_rows] = eq.residual("cart")
+        reasons = []
+        if not at_floor:
+            reasons.append("the k-step prediction error stays above the measurement floor "
+                           "on held-out sliding segments")
+        if not white and q_limit is not None:
+            reasons.append("structure is left in the cart residual (" + how + ")")
+        if not sanity_ok:
+            reasons.append("the baseline itself is implausible: "
+                           + "; ".join(base.sanity["flags"]))
+        if line.get("significant"):
+            reasons.append(f"the residual holds a line at {line['frequency_hz']:.3g} Hz in "
+                           "time (a force periodic in time, from outside the rig?)")
+        where = {**_locate(full, eq.cart_rows, wd, "cart"),
+                 "note": "; ".join(reasons) + "; no catalogue effect passes the gates; the "
+                 "bands hold 80 % of the squared weak-form cart residual"}
+        if line.get("significant"):
+            where["periodic_in_time"] = line
+        evidence["unexplained_where"] = where
+    return verdict, evidence
+
+
+# --- assembly ----------------------------------------------------------------------------
+
+def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
+              evidence: dict[str, Any]) -> DiagnosisResult:
+    candidates = {n: {"cv_gain": round(f.gain, 4), "folds_won": f.folds_won,
+                      "dbic": round(f.dbic, 1), "parameters": f.params,
+                      "effect_size": f.size, "floor": f.floor, "gates": f.gates()}
+                  for n, f in sel.first.items()}
+    c0 = base.eq.base_coef("cart")
+    baseline = {"model": base.model.to_dict(), "fit": base.fit,
+                "weak_form": {"Fc_pos": float(c0[0]), "Fc_neg": float(c0[1]),
+                              "Fv_pos": float(c0[2]), "Fv_neg": float(c0[3])}}
+    threshold = max(MIN_CV_GAIN, sel.null_history[0] if sel.null_history else MIN_CV_GAIN)
+    maps = {"wd": base.wd, "eq_before": base.eq, "eq_after": sel.eq, "Fs": base.Fs,
+            "t_sel": base.t_sel, "q": base.q}
+    return DiagnosisResult(source=base.source, verdict=verdict, baseline=baseline,
+                           findings=tuple(sel.findings),
+                           minimum_detectable=_min_detectable(base.wd, sel.eq, threshold),
+                           evidence=evidence, candidates=candidates, maps=maps,
+                           sensor_chain=base.chain.to_dict())
+
+
 def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
              n_boot: int = 19, seed: int = 0, closed_loop: bool = True,
-             progress: Callable[[float], None] | None = None) -> DiagnosisResult:
+             progress: Callable[[float], None] | None = None,
+             given: Collection[str] | None = None, null: str = "auto") -> DiagnosisResult:
     """Find what the friction model leaves out of a closed-loop recording.
 
     Parameters
@@ -458,7 +967,7 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
     model : FrictionParams, optional
         The baseline model (default: identified from `rec`).
     n_boot : int
-        Parametric-bootstrap replicates (19: family-wise level 5 %; 0 disables gate G4).
+        Null replicates of gate G4 (19: family-wise level 5 %; 0 disables the gate).
     seed : int
         Seed of the replicates.
     closed_loop : bool
@@ -466,6 +975,13 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
         period, stick fraction).
     progress : callable, optional
         Called with the completed fraction in [0, 1].
+    given : collection of str, optional
+        The ``"table.key"`` values the rig file states (the rest were defaults and are
+        inferred from the log, see :func:`fricq.diagnose.calibrate.infer_sensor_chain`);
+        None: every rig value counts as stated.
+    null : {"auto", "replicates", "block_bootstrap"}
+        Where gate G4's null comes from: ``auto`` uses parametric replicates only when the
+        replicate plant can hold the log's sensor chain and they resemble the recording.
 
     Returns
     -------
@@ -474,7 +990,8 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
     Raises
     ------
     InputError
-        If the log is unusable (no rod, too short, the cart hardly slides).
+        If the log is unusable (no rod, too short, the cart hardly slides) or an option
+        is out of range.
     MethodError
         If no baseline model can be identified.
     """
@@ -482,134 +999,15 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
     if n_boot < 0:
         msg = f"n_boot must be >= 0, got {n_boot}"
         raise InputError(msg, source=rec.source)
+    if null not in NULL_KINDS:
+        msg = f"null must be one of {', '.join(NULL_KINDS)}, got {null!r}"
+        raise InputError(msg, source=rec.source)
     report = progress or (lambda _f: None)
-    wd = weak_data(rec)
-    base_model = model or _baseline_model(rec, rig)
-    report(0.05)
-    mech, q = rig.mechanics, rig.sensors.x_resolution or 1e-6
-    Fs = (base_model.Fs_pos, base_model.Fs_neg)
-    t_sel = float(wd.t[0] + SELECT_SHARE * (wd.t[-1] - wd.t[0]))
-    eq = build_equations(wd, mech, [], select_until=t_sel)
-    reps = _replicates(rec, rig, _null_model(eq, base_model), n_boot, seed)
-    report(0.2)
-    rep_until = [float(r.t[0] + SELECT_SHARE * (r.t[-1] - r.t[0])) for r in reps]
-    eq_reps = [build_equations(r, mech, [], select_until=u) for r, u in zip(reps, rep_until,
-                                                                           strict=True)]
-    base_fit = _heldout_fit(wd, eq, Fs, t_sel, q)
-    findings: list[Finding] = []
-    first: dict[str, CandidateFit] = {}
-    null_history: list[float] = []
-    n_steps = MAX_TERMS
-    for step in range(n_steps):
-        fits = run_step(wd, eq, select_until=t_sel, q=q, Fs=Fs)
-        rep_fits = [run_step(r, e, select_until=u, q=q, Fs=Fs)
-                    for r, e, u in zip(reps, eq_reps, rep_until, strict=True)]
-        report(0.2 + 0.75 * (step + 1) / n_steps)
-        if step == 0:
-            first = fits
-        null_max, _per = _null_max(rep_fits)
-        null_history.append(null_max)
-        ok = [f for f in fits.values() if f.passes() and f.gain > null_max]
-        if not ok:
-            break
-        best = max(ok, key=lambda f: f.gain)
-        new_eq = build_equations(wd, mech, [*eq.accepted, best], select_until=t_sel,
-                                 Fc=eq.ctx.Fc)
-        after = _heldout_fit(wd, new_eq, Fs, t_sel, q)
-        before = _heldout_fit(wd, eq, Fs, t_sel, q)
-        if closed_loop:
-            done = [(f.effect, f.parameters) for f in findings]
-            before["closed_loop"] = _closed_loop(rec, rig, _null_model(eq, base_model),
-                                                 done, seed)
-            after["closed_loop"] = _closed_loop(rec, rig, _null_model(new_eq, base_model),
-                                                [*done, (best.effect, best.params)], seed)
-        eff = EFFECTS[best.effect]
-        alts = _alternatives(best, fits)
-        findings.append(Finding(
-            effect=best.effect, parameters={k: float(v) for k, v in best.params.items()},
-            alternatives=alts, where=_where(best, wd, eq),
-            alternative_parameters={a: {k: float(v) for k, v in fits[a].params.items()}
-                                    for a in alts if a in fits},
-            fit_before=before, fit_after=after,
-            evidence=_evidence_text(best, null_max, len(reps)),
-            gates={"cv_gain": round(best.gain, 4), "folds_won": best.folds_won,
-                   "dbic": round(best.dbic, 1), "bootstrap_null_max": round(null_max, 4),
-                   "n_boot": len(reps), "effect_size": best.size, "floor": best.floor},
-            experiment=eff.experiment))
-        eq = new_eq
-        if step + 1 < n_steps and reps:
-            # the next step's null: the accepted model (baseline plus the findings)
-            # re-simulated through the same controller and sensor chain, each replicate
-            # then put through the identical path (fit the accepted effects in order)
-            reps = _effect_replicates(rec, rig, _null_model(eq, base_model),
-                                      [(f.effect, f.parameters) for f in findings],
-                                      len(reps), seed + 1000 * (step + 1))
-            rep_until = [float(r.t[0] + SELECT_SHARE * (r.t[-1] - r.t[0])) for r in reps]
-            eq_reps = [_refit_path(r, mech, [f.effect for f in findings], u, q, Fs)
-                       for r, u in zip(reps, rep_until, strict=True)]
-    report(0.97)
-    # evidence for the verdict, on the accepted model
-    stride = max(1, wd.width // max(1, int(wd.starts[1] - wd.starts[0])))
-    resid = eq.residual("cart")[::stride]
-    lb_q, lb_p = ljung_box(resid, lags=10, model_df=eq.cart_X.shape[1])
-    # quantisation and chatter colour the weak residual even on a perfect model, so the
-    # whiteness test is judged against the replicates' own statistics
-    rep_q = [ljung_box(e.residual("cart")[::stride], lags=10,
-                       model_df=e.cart_X.shape[1])[0] for e in eq_reps]
-    final_fit = _heldout_fit(wd, eq, Fs, t_sel, q)
-    floor_ratio = final_fit.get("floor_ratio")
-    rejected = [f for f in (fits if findings else first).values() if f.physical]
-    top = max(rejected, key=lambda f: f.gain) if rejected else None
-    at_floor = floor_ratio is not None and floor_ratio <= FLOOR_RATIO_OK
-    # no worse than the replicates: below their largest Q or their mean + 3 SD (the largest
-    # of B alone calls 1 in B + 1 white records coloured: 20 % with the 4 of a quick run)
-    q_limit = (max(max(rep_q), float(np.mean(rep_q) + 3.0 * np.std(rep_q, ddof=1)))
-               if len(rep_q) >= 2 else None)
-    white = bool(lb_q <= q_limit) if q_limit is not None else bool(lb_p >= 0.01)
-    if findings:
-        verdict = "explained"
-    elif at_floor and white:
-        verdict = "nothing_missing"
-    else:  # above the floor, or at it with structure left in the residual
-        verdict = "unexplained"
-    threshold = max(MIN_CV_GAIN, null_history[0] if null_history else MIN_CV_GAIN)
-    evidence = {
-        "floor_ratio": floor_ratio, "floor_ratio_ok": FLOOR_RATIO_OK,
-        "ljung_box_q": round(lb_q, 2), "ljung_box_p": round(lb_p, 4),
-        "ljung_box_q_null_max": round(max(rep_q), 2) if rep_q else None,
-        "ljung_box_q_limit": None if q_limit is None else round(q_limit, 2), "white": white,
-        "at_floor": at_floor, "n_boot": len(reps),
-        "bootstrap_null_max": [round(v, 4) for v in null_history],
-        "strongest_rejected": None if top is None else {
-            "effect": top.effect, "cv_gain": round(top.gain, 4),
-            "gates": top.gates()},
-        "selection_until_s": round(t_sel, 3), "heldout_from_s": round(t_sel, 3),
-        "final_fit": final_fit,
-    }
-    if verdict == "unexplained":
-        full = np.zeros(wd.starts.size)
-        full[eq.cart_rows] = eq.residual("cart")
-        evidence["unexplained_where"] = {
-            **_locate(full, eq.cart_rows, wd, "cart"),
-            "note": (("the k-step prediction error stays above the measurement floor on "
-                      "held-out sliding segments" if not at_floor else
-                      "the prediction error is at the measurement floor but the cart "
-                      "residual is less white than in every bootstrap replicate")
-                     + " and no catalogue effect passes the gates; the bands hold 80 % of "
-                     "the squared weak-form cart residual")}
-    candidates = {n: {"cv_gain": round(f.gain, 4), "folds_won": f.folds_won,
-                      "dbic": round(f.dbic, 1), "parameters": f.params,
-                      "effect_size": f.size, "floor": f.floor, "gates": f.gates()}
-                  for n, f in first.items()}
-    baseline = {"model": base_model.to_dict(), "fit": base_fit,
-                "weak_form": {"Fc_pos": float(build_equations(wd, mech, [], select_until=t_sel)
-                                              .base_coef("cart")[0]),
-                              "Fc_neg": float(build_equations(wd, mech, [], select_until=t_sel)
-                                              .base_coef("cart")[1])}}
-    maps = {"wd": wd, "eq_before": build_equations(wd, mech, [], select_until=t_sel),
-            "eq_after": eq, "Fs": Fs, "t_sel": t_sel, "q": q}
+    base = _baseline(rec, rig, model, given)
+    report(0.1)
+    nul = _make_null(base, rec, n_boot, seed, null)
+    report(0.3)
+    sel = _select(base, nul, rec, closed_loop=closed_loop, seed=seed, report=report)
+    verdict, evidence = _evidence(base, sel, nul)
     report(1.0)
-    return DiagnosisResult(source=rec.source, verdict=verdict, baseline=baseline,
-                           findings=tuple(findings),
-                           minimum_detectable=_min_detectable(wd, eq, threshold),
-                           evidence=evidence, candidates=candidates, maps=maps)
+    return _assemble(base, sel, nul, verdict, evidence)

@@ -52,6 +52,10 @@ class WeakData:
         Clean-slide windows: ``|v| > v_min`` throughout, one direction.
     direction : ndarray, shape (n_win,)
         Sign of the velocity in each window.
+    hold : float
+        Weight of the previous sample in the current the weak form integrates: the
+        logged command holds for one controller period, so it is centred half a
+        controller period after its sample (0.5 when the log holds every command).
     """
 
     t: FloatArray
@@ -68,6 +72,7 @@ class WeakData:
     ddphi: FloatArray
     slide: np.ndarray
     direction: FloatArray
+    hold: float = 0.5
 
     def project(self, signal: FloatArray, kernel: str = "phi") -> FloatArray:
         """``int phi_k signal dt`` for every window (`kernel`: phi, dphi or ddphi)."""
@@ -79,9 +84,9 @@ class WeakData:
     def cart_target(self, mech: Mechanics, i: FloatArray | None = None) -> FloatArray:
         """``y_k = int phi beta i - int phi'' [(M+m) x - m L sin(theta)]`` [N s]."""
         cur = self.i if i is None else i
-        # the drive holds each command for a sample (zero-order hold): read as point values
-        # the samples would lag the applied force by half a sample
-        cur = 0.5 * (cur + np.concatenate([cur[:1], cur[:-1]]))
+        # the drive holds each command for a controller period (zero-order hold): read as
+        # point values the samples would lag the applied force by half a period
+        cur = (1.0 - self.hold) * cur + self.hold * np.concatenate([cur[:1], cur[:-1]])
         inertia = (mech.M + mech.m) * self.x - mech.m * mech.L * np.sin(self.theta)
         return self.project(mech.beta * cur) - self.project(inertia, "ddphi")
 
@@ -123,7 +128,7 @@ def _bump(width: int, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
-              v_min: float = 0.01, sg_s: float = 0.021) -> WeakData:
+              v_min: float = 0.01, sg_s: float = 0.021, hold: float = 0.5) -> WeakData:
     """Windows and smoothed derivatives of `rec` for the weak form.
 
     Parameters
@@ -136,6 +141,8 @@ def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
         Smallest speed of a clean-slide window [m/s].
     sg_s : float
         Savitzky-Golay smoother length [s] for the velocity regressors.
+    hold : float
+        See :attr:`WeakData.hold` (``0.5 control period / log period``).
 
     Raises
     ------
@@ -171,4 +178,4 @@ def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
     phi, dphi, ddphi = _bump(width, dt)
     return WeakData(t=t, i=i, x=x, theta=theta, v=v, omega=omega, dt=dt, starts=starts,
                     width=width, phi=phi, dphi=dphi, ddphi=ddphi, slide=slide,
-                    direction=sgn)
+                    direction=sgn, hold=float(hold))

@@ -22,15 +22,26 @@ from fricq.diagnose.residuals import WeakData, rod_windows
 from fricq.diagnose.shooting import CartModel, kstep_errors, no_force, segment_starts
 from fricq.rig import Mechanics
 
-__all__ = ["CandidateFit", "Equations", "N_FOLDS", "build_equations", "cart_model", "fit_one",
+__all__ = ["CandidateFit", "Equations", "N_FOLDS", "build_equations", "cart_model",
+           "fit_candidate_multi", "fit_one", "lsq",
            "run_step", "slide_segments", "stick_breakaway_segments"]
 
 #: Multiple-shooting horizon for the delay and lag profiles [samples at 1 kHz: 60 ms].
 SHOOT_S = 0.06
 #: Per-segment cost cap [counts^2]: one mispredicted stop must not decide a profile.
 COST_CAP = 25.0
+#: The delay and lag profiles' cap [counts^2] (12 x the quantisation floor): on an
+#: independent plant the capped *mean* at 25 was decided by the 1-2 % of segments the
+#: Karnopp predictor mispredicts near a stop, which any low-pass of the current "helps"
+#: (a 2-sample lag won 8/8 folds on a null whose median cost sat at the floor).
+SHOOT_CAP = 1.0
 
 N_FOLDS = 8
+#: Baseline columns of the cart equation: Coulomb +/-, viscous +/- (per direction) and
+#: the sub-sample timing of the current (a nuisance column, see build_equations).
+N_BASE = 5
+#: Consecutive shooting segments per block of the segment bootstrap.
+SEGMENT_BLOCK = 5
 #: Effects whose profiled value must lie inside its grid (G6).
 EDGE_CHECKED = ("stribeck", "cogging")
 MIN_CV_GAIN = 0.05
@@ -79,6 +90,9 @@ class CandidateFit:
     unit: str
 
     at_edge: bool = False
+    #: lower 5 % bound of the held-out gain over a block bootstrap of the segments
+    #: (shooting candidates only; None otherwise)
+    ci_low: float | None = None
 
     @property
     def physical(self) -> bool:
@@ -141,6 +155,8 @@ class Equations:
     rod_wd: WeakData | None = None
     rod_folds: np.ndarray | None = None
     accepted: tuple[CandidateFit, ...] = field(default=())
+    #: the recording's own cart target, when `cart_y` is a bootstrap replicate of it
+    target0: FloatArray | None = None
 
     def layout(self, equation: str) -> tuple[np.ndarray, np.ndarray, int]:
         """``(folds, starts, width)`` of the rows of `equation`."""
@@ -155,7 +171,7 @@ class Equations:
     def base_coef(self, equation: str) -> FloatArray:
         """Least-squares coefficients of the accepted model on the selection rows."""
         X, y, rows = self._rows(equation)
-        return np.linalg.lstsq(X[rows], y[rows], rcond=None)[0]
+        return lsq(X[rows], y[rows])
 
     def _rows(self, equation: str) -> tuple[FloatArray, FloatArray, np.ndarray]:
         if equation == "cart":
@@ -186,16 +202,24 @@ def build_equations(wd: WeakData, mech: Mechanics, accepted: Sequence[CandidateF
     Fc : float, optional
         Baseline Coulomb level [N] (default: fitted on the clean-slide rows).
     """
-    # asymmetric Coulomb and a viscous term, as resisting forces (the Karnopp baseline)
-    base = [wd.project((wd.v > 0).astype(float)), -wd.project((wd.v < 0).astype(float)),
-            wd.project(wd.v)]
+    # asymmetric Coulomb and viscous terms, as resisting forces (the Karnopp baseline, per
+    # direction: the seed's rig has Fv+ = 30, Fv- = 25 N s/m, and one viscous column
+    # left that difference in the residual as missing physics)
+    pos, neg = (wd.v > 0).astype(float), (wd.v < 0).astype(float)
+    # the current's sub-sample timing (the command's hold, an unstated current loop) is
+    # not known from the rig file: a column along beta di absorbs it. On the independent
+    # plant a 0.3 ms current loop otherwise left a residual that Stribeck (delta_F 1.4 N
+    # on a 0.5 N rig) fitted; with it the baseline recovered Fc and Fv to 1-2 %.
+    di = mech.beta * np.concatenate([[0.0], np.diff(wd.i)])
+    base = [wd.project(pos), -wd.project(neg), wd.project(wd.v * pos),
+            wd.project(wd.v * neg), -wd.project(di)]
     end_t = wd.t[np.minimum(wd.starts + wd.width, wd.t.size - 1)]
     in_sel = end_t <= select_until
     if Fc is None:
         X0 = np.column_stack(base)
         y0 = wd.cart_target(mech)
         rows = wd.slide & in_sel
-        c0 = np.linalg.lstsq(X0[rows], y0[rows], rcond=None)[0]
+        c0 = lsq(X0[rows], y0[rows])
         Fc = float(0.5 * (abs(c0[0]) + abs(c0[1])))
     ctx = Context(mech=mech, Fc=Fc, current=wd.i)
     rwd = rod_windows(wd)
@@ -216,6 +240,121 @@ def build_equations(wd: WeakData, mech: Mechanics, accepted: Sequence[CandidateF
                      accepted=tuple(accepted))
 
 
+def lsq(X: FloatArray, y: FloatArray) -> FloatArray:
+    """Least squares by the column-scaled normal equations (tall, skinny `X`: ~20x faster
+    than ``lstsq`` here, which the selection calls thousands of times), falling back to
+    ``lstsq`` when they are ill-conditioned."""
+    G = X.T @ X
+    d = np.sqrt(np.maximum(np.diag(G), 1e-300))
+    Gs = G / np.outer(d, d)
+    ev = np.linalg.eigvalsh(Gs)
+    if ev[0] <= 1e-10 * ev[-1]:
+        return np.linalg.lstsq(X, y, rcond=None)[0]
+    dd = d[:, None] if y.ndim == 2 else d
+    return np.linalg.solve(Gs, (X.T @ y) / dd) / dd
+
+
+def _fold_sse_multi(X: FloatArray, Y: FloatArray, rows: np.ndarray, eq: Equations,
+                    equation: str) -> FloatArray:
+    """:func:`_fold_sse` for many targets at once: shape (N_FOLDS, n_targets)."""
+    folds, starts, width = eq.layout(equation)
+    out = np.zeros((N_FOLDS, Y.shape[1]))
+    for f in range(N_FOLDS):
+        test = rows & (folds == f)
+        if not np.any(test):
+            continue
+        t0, t1 = starts[test].min(), starts[test].max()
+        train = rows & ((starts < t0 - width) | (starts > t1 + width))
+        beta = lsq(X[train], Y[train])
+        out[f] = np.sum((Y[test] - X[test] @ beta) ** 2, axis=0)
+    return out
+
+
+def fit_candidate_multi(name: str, wd: WeakData, eq: Equations, Y: FloatArray,
+                        cache: dict | None = None) -> list[CandidateFit]:
+    """:func:`_fit_candidate` on many replicate targets of one equation at once.
+
+    Parameters
+    ----------
+    Y : ndarray, shape (n_win, n_rep)
+        Replicate targets of the effect's equation (rows of ``eq``); the regressors are
+        the recording's, so every least-squares solve is shared.
+    """
+    eff = EFFECTS[name]
+    X0, y0, rows = eq._rows(eff.equation)  # noqa: SLF001 - same module family
+    n_rep = Y.shape[1]
+    if name == "rail_tilt":
+        return _score_multi(name, [None] * n_rep, {None: (X0, Y)}, _symmetric(X0), Y,
+                            rows, eq, wd, 1)
+    ewd = eq.wd_for(eff.equation, wd)
+    grid = eff.grid(wd, eq.ctx)
+    best_sse = np.full(n_rep, np.inf)
+    best_nl: list[Any] = [None] * n_rep
+    designs: dict[Any, tuple[FloatArray, FloatArray]] = {}
+    for nl in grid:
+        cols, cur = _design(name, ewd, eq.ctx, nl, cache)
+        Yc = Y + (_target(wd, eq, cur, cache) - eq.cart_y)[:, None] if cur is not None else Y
+        X = np.column_stack([X0, *cols]) if cols else X0
+        Xr, Yr = X[rows], Yc[rows]
+        coef = lsq(Xr, Yr)
+        sse = np.sum((Yr - Xr @ coef) ** 2, axis=0)
+        better = sse < best_sse
+        if np.any(better):
+            key = repr(nl)
+            designs[key] = (X, Yc)
+            best_sse = np.where(better, sse, best_sse)
+            for j in np.flatnonzero(better):
+                best_nl[j] = nl
+    k = len(eff.design(ewd, eq.ctx, grid[0])[0]) + (1 if len(grid) > 1 else 0)
+    keyed = {repr(nl): nl for nl in best_nl}
+    return _score_multi(name, best_nl, {keyed[key]: designs[key] for key in keyed}, X0, Y,
+                        rows, eq, wd, k)
+
+
+def _score_multi(name: str, nls: list[Any], designs: dict[Any, tuple[FloatArray, FloatArray]],
+                 X0: FloatArray, Y0: FloatArray, rows: np.ndarray, eq: Equations,
+                 wd: WeakData, k: int) -> list[CandidateFit]:
+    """:func:`_score` for many replicates; ``designs[nl] = (X, Y)`` of each picked value."""
+    eff = EFFECTS[name]
+    out: list[CandidateFit | None] = [None] * len(nls)
+    b0 = lsq(X0[rows], Y0[rows])
+    res0 = Y0[rows] - X0[rows] @ b0
+    sse0 = np.sum(res0**2, axis=0)
+    f0 = _fold_sse_multi(X0, Y0, rows, eq, eff.equation)
+    grid = eff.grid(wd, eq.ctx)
+    groups: dict[str, list[int]] = {}
+    for j, nl in enumerate(nls):
+        groups.setdefault(repr(nl), []).append(j)
+    lookup = {repr(nl): nl for nl in designs}
+    for key, js in groups.items():
+        nl = lookup[key]
+        X, Y = designs[nl]
+        Ys = Y[:, js]
+        coef = lsq(X[rows], Ys[rows])
+        sse = np.sum((Ys[rows] - X[rows] @ coef) ** 2, axis=0)
+        f1 = _fold_sse_multi(X, Ys, rows, eq, eff.equation)
+        for col, j in enumerate(js):
+            gain = 1.0 - float(f1[:, col].sum()) / max(float(f0[:, j].sum()), 1e-300)
+            won = int(np.count_nonzero(f1[:, col] < f0[:, j]))
+            n_eff = _n_eff(res0[:, j])
+            if eff.equation == "rod":
+                _f, starts, width = eq.layout("rod")
+                n_eff = max(n_eff, float(np.count_nonzero(rows)) * (starts[1] - starts[0])
+                            / width)
+            dbic = (-n_eff * np.log(max(float(sse[col]), 1e-300) / max(float(sse0[j]), 1e-300))
+                    - k * np.log(n_eff))
+            c = coef[:, col]
+            extra = c[X0.shape[1]:] if name != "rail_tilt" else c[:2]
+            params = eff.params(extra, nl, wd, eq.ctx)
+            size, floor, unit = eff.size(params, wd, eq.ctx)
+            edge = name in EDGE_CHECKED and len(grid) > 2 and (nl == grid[0]
+                                                                or nl == grid[-1])
+            out[j] = CandidateFit(effect=name, nl=nl, params=params, coef=extra, gain=gain,
+                                  folds_won=won, dbic=float(dbic), size=size, floor=floor,
+                                  unit=unit, at_edge=bool(edge))
+    return [f for f in out if f is not None]
+
+
 def _folds(sel: np.ndarray) -> np.ndarray:
     idx = np.flatnonzero(sel)
     folds = np.full(sel.size, -1)
@@ -234,7 +373,7 @@ def _fold_sse(X: FloatArray, y: FloatArray, rows: np.ndarray, eq: Equations,
             continue
         t0, t1 = starts[test].min(), starts[test].max()
         train = rows & ((starts < t0 - width) | (starts > t1 + width))
-        beta = np.linalg.lstsq(X[train], y[train], rcond=None)[0]
+        beta = lsq(X[train], y[train])
         out[f] = float(np.sum((y[test] - X[test] @ beta) ** 2))
     return out
 
@@ -246,11 +385,17 @@ def _n_eff(resid: FloatArray) -> float:
     return max(10.0, resid.size * (1.0 - rho) / (1.0 + rho))
 
 
-def _design(name: str, wd: WeakData, ctx: Context, nl: Any
+def _design(name: str, wd: WeakData, ctx: Context, nl: Any, cache: dict | None = None
             ) -> tuple[list[FloatArray], FloatArray | None]:
+    key = (id(wd), id(ctx), name, repr(nl))
+    if cache is not None and key in cache:
+        return cache[key]
     signals, cur = EFFECTS[name].design(wd, ctx, nl)
     kernel = "ddphi" if name in DDPHI else "phi"
-    return [wd.project(sig, kernel) for sig in signals], cur
+    out = [wd.project(sig, kernel) for sig in signals], cur
+    if cache is not None:
+        cache[key] = out
+    return out
 
 
 def _symmetric(X: FloatArray) -> FloatArray:
@@ -258,7 +403,23 @@ def _symmetric(X: FloatArray) -> FloatArray:
     return np.column_stack([X[:, 0] + X[:, 1], X[:, 2:]])
 
 
-def _fit_candidate(name: str, wd: WeakData, eq: Equations) -> CandidateFit:
+def _target(wd: WeakData, eq: Equations, cur: FloatArray, cache: dict | None
+            ) -> FloatArray:
+    # an input-path candidate changes the target; on a bootstrap replicate the change is
+    # added to the replicate's own target (the change is deterministic given the log)
+    key = (id(wd), id(eq.ctx), "target", id(cur))
+    if cache is not None and key in cache:
+        delta = cache[key]
+    else:
+        delta = wd.cart_target(eq.ctx.mech, cur) - (
+            eq.target0 if eq.target0 is not None else eq.cart_y)
+        if cache is not None:
+            cache[key] = delta
+    return eq.cart_y + delta
+
+
+def _fit_candidate(name: str, wd: WeakData, eq: Equations, cache: dict | None = None
+                   ) -> CandidateFit:
     eff = EFFECTS[name]
     X0, y0, rows = eq._rows(eff.equation)  # noqa: SLF001 - same module family
     if name == "rail_tilt":
@@ -268,10 +429,10 @@ def _fit_candidate(name: str, wd: WeakData, eq: Equations) -> CandidateFit:
     best: tuple[float, Any, FloatArray, FloatArray, list[FloatArray]] | None = None
     ewd = eq.wd_for(eff.equation, wd)
     for nl in eff.grid(wd, eq.ctx):
-        cols, cur = _design(name, ewd, eq.ctx, nl)
-        y = wd.cart_target(eq.ctx.mech, cur) if cur is not None else y0
+        cols, cur = _design(name, ewd, eq.ctx, nl, cache)
+        y = _target(wd, eq, cur, cache) if cur is not None else y0
         X = np.column_stack([X0, *cols]) if cols else X0
-        coef, *_ = np.linalg.lstsq(X[rows], y[rows], rcond=None)
+        coef = lsq(X[rows], y[rows])
         sse = float(np.sum((y[rows] - X[rows] @ coef) ** 2))
         if best is None or sse < best[0]:
             best = (sse, nl, X, y, cols)
@@ -284,9 +445,9 @@ def _fit_candidate(name: str, wd: WeakData, eq: Equations) -> CandidateFit:
 def _score(name: str, nl: Any, X0: FloatArray, y0: FloatArray, X: FloatArray, y: FloatArray,
            rows: np.ndarray, eq: Equations, wd: WeakData, k: int) -> CandidateFit:
     eff = EFFECTS[name]
-    coef = np.linalg.lstsq(X[rows], y[rows], rcond=None)[0]
+    coef = lsq(X[rows], y[rows])
     sse = float(np.sum((y[rows] - X[rows] @ coef) ** 2))
-    base_res = y0[rows] - X0[rows] @ np.linalg.lstsq(X0[rows], y0[rows], rcond=None)[0]
+    base_res = y0[rows] - X0[rows] @ lsq(X0[rows], y0[rows])
     sse0 = float(np.sum(base_res**2))
     f0 = _fold_sse(X0, y0, rows, eq, eff.equation)
     f1 = _fold_sse(X, y, rows, eq, eff.equation)
@@ -326,7 +487,7 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
     """
     c = eq.base_coef("cart")
     rod = eq.base_coef("rod")
-    j, jr = 3, 1
+    j, jr = N_BASE, 1
     signals: list[tuple[float, FloatArray]] = []
     kw: dict[str, float] = {}
     for fit in eq.accepted:
@@ -353,7 +514,7 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
         return out
 
     Fc_pos, Fc_neg = max(float(c[0]), 0.0), max(float(c[1]), 0.0)
-    return CartModel(Fc_pos=Fc_pos, Fc_neg=Fc_neg, Fv=float(c[2]),
+    return CartModel(Fc_pos=Fc_pos, Fc_neg=Fc_neg, Fv=float(c[2]), Fv_neg=float(c[3]),
                      Fs_pos=max(Fs[0], Fc_pos), Fs_neg=max(Fs[1], Fc_neg),
                      current=eq.ctx.current if current is None else current,
                      extra=extra if signals else no_force, **kw)
@@ -369,9 +530,9 @@ def slide_segments(wd: WeakData, horizon: int, *, t0: float, t1: float,
 
 
 def _segment_costs(wd: WeakData, eq: Equations, model: CartModel, starts: np.ndarray,
-                   horizon: int, q: float) -> FloatArray:
+                   horizon: int, q: float, cap: float = COST_CAP) -> FloatArray:
     y, y_hat = kstep_errors(wd, eq.ctx.mech, model, starts, horizon)
-    return np.minimum(np.mean((y - y_hat) ** 2, axis=1) / q**2, COST_CAP)
+    return np.minimum(np.mean((y - y_hat) ** 2, axis=1) / q**2, cap)
 
 
 def stick_breakaway_segments(wd: WeakData, *, t0: float, t1: float, v_min: float = 0.01
@@ -422,7 +583,8 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
                             gain=0.0, folds_won=0, dbic=0.0, size=size, floor=floor,
                             unit=unit)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // max(starts.size, 1))
-    base = _segment_costs(wd, eq, base_model, starts, horizon, q)
+    cap = COST_CAP if name == "presliding" else SHOOT_CAP
+    base = _segment_costs(wd, eq, base_model, starts, horizon, q, cap)
     if name == "presliding":
         # the whole sigma0 profile in one run: every segment once per grid value
         s0 = np.repeat(np.asarray(grid, dtype=float), starts.size)
@@ -430,12 +592,15 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
                                np.tile(starts, len(grid)), horizon, q
                                ).reshape(len(grid), starts.size)
     else:
-        costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q) for m in models])
+        costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q, cap)
+                          for m in models])
     test_new, test_old = np.zeros(N_FOLDS), np.zeros(N_FOLDS)
+    held = np.empty(starts.size)  # each segment's cost under its fold's held-out pick
     for f in range(N_FOLDS):
         train, test = folds != f, folds == f
         pick = int(np.argmin(costs[:, train].sum(axis=1)))
         test_new[f], test_old[f] = costs[pick, test].sum(), base[test].sum()
+        held[test] = costs[pick, test]
     best = int(np.argmin(costs.sum(axis=1)))
     n_seg = max(starts.size, 2)
     sse, sse0 = float(costs[best].sum()), float(base.sum())
@@ -445,12 +610,35 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
     return CandidateFit(effect=name, nl=grid[best], params=params, coef=np.zeros(0),
                         gain=1.0 - float(test_new.sum()) / max(float(test_old.sum()), 1e-300),
                         folds_won=int(np.count_nonzero(test_new < test_old)),
-                        dbic=float(dbic), size=size, floor=floor, unit=unit)
+                        dbic=float(dbic), size=size, floor=floor, unit=unit,
+                        ci_low=_segment_ci_low(held, base))
+
+
+def _segment_ci_low(new: FloatArray, old: FloatArray, n_boot: int = 200) -> float:
+    """Lower 5 % bound of ``1 - sum(new) / sum(old)`` over a moving-block bootstrap of
+    the segments (blocks of :data:`SEGMENT_BLOCK`): the shooting candidates' calibration
+    when no faithful replicate plant is at hand."""
+    n = new.size
+    block = min(SEGMENT_BLOCK, n)
+    rng = np.random.default_rng(0)
+    starts = rng.integers(0, n - block + 1, (n_boot, -(-n // block)))
+    idx = (starts[:, :, None] + np.arange(block)[None, None, :]).reshape(n_boot, -1)[:, :n]
+    gains = 1.0 - new[idx].sum(axis=1) / np.maximum(old[idx].sum(axis=1), 1e-300)
+    return float(np.percentile(gains, 5))
 
 
 def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
-             Fs: tuple[float, float] = (0.0, 0.0)) -> dict[str, CandidateFit]:
+             Fs: tuple[float, float] = (0.0, 0.0), weak_only: bool = False,
+             cache: dict | None = None) -> dict[str, CandidateFit]:
     """Fit every detectable, not yet accepted effect on top of `eq`.
+
+    Parameters
+    ----------
+    weak_only : bool
+        Only the weak-form candidates (a bootstrap replicate of the weak rows holds no
+        positions for multiple shooting).
+    cache : dict, optional
+        Design columns shared between calls on the same record and model.
 
     Returns
     -------
@@ -458,8 +646,16 @@ def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
         In catalogue order.
     """
     done = {f.effect for f in eq.accepted}
-    return {name: fit_one(name, wd, eq, select_until=select_until, q=q, Fs=Fs)
-            for name, eff in EFFECTS.items() if eff.detectable and name not in done}
+    out = {}
+    for name, eff in EFFECTS.items():
+        if not eff.detectable or name in done:
+            continue
+        shooting = name in SHOOTING or name == "presliding"
+        if weak_only and shooting:
+            continue
+        out[name] = (fit_one(name, wd, eq, select_until=select_until, q=q, Fs=Fs)
+                     if shooting else _fit_candidate(name, wd, eq, cache))
+    return out
 
 
 def fit_one(name: str, wd: WeakData, eq: Equations, *, select_until: float, q: float,

@@ -51,7 +51,7 @@ class CartModel:
     Fc_pos, Fc_neg : float
         Coulomb friction per direction [N].
     Fv : float
-        Viscous coefficient [N s/m].
+        Viscous coefficient [N s/m] (for motion in +x; for -x too unless `Fv_neg`).
     Fs_pos, Fs_neg : float
         Break-away force per direction [N].
     current : ndarray, shape (n,)
@@ -67,6 +67,8 @@ class CartModel:
     sigma0 : float or ndarray
         Bristle stiffness [N/m] of a LuGre friction; 0 (default): Karnopp with exact stick.
         An array gives one stiffness per simulated segment (a whole profile in one run).
+    Fv_neg : float, optional
+        Viscous coefficient for motion in -x [N s/m] (default: `Fv`).
     """
 
     Fc_pos: float
@@ -81,6 +83,12 @@ class CartModel:
     pivot_c: float = 0.0
     extra: ExtraForce = field(default=no_force)
     sigma0: float | FloatArray = 0.0
+    Fv_neg: float | None = None
+
+    def viscous(self, v: FloatArray) -> FloatArray:
+        """Viscous force [N] at velocity `v` [m/s], per direction."""
+        fv_neg = self.Fv if self.Fv_neg is None else self.Fv_neg
+        return np.where(v >= 0, self.Fv, fv_neg) * v
 
 
 def segment_starts(wd: WeakData, horizon: int, *, t0: float, t1: float,
@@ -118,7 +126,7 @@ def _simulate(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
         d = np.where(moving, np.sign(v), np.sign(f_app))
         fc = np.where(d > 0, model.Fc_pos, model.Fc_neg)
         fs = np.where(d > 0, model.Fs_pos, model.Fs_neg)
-        v_new = v + dt * (f_app - fc * d - model.Fv * v) / m
+        v_new = v + dt * (f_app - fc * d - model.viscous(v)) / m
         breaks = ~moving & (np.abs(f_app) > fs)
         v_new = np.where(moving, np.where(np.sign(v_new) != d, 0.0, v_new),
                          np.where(breaks, v_new, 0.0))
@@ -157,7 +165,7 @@ def _simulate_lugre(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatA
         f_app = push[k] - model.extra(x, v, k) if has_extra else push[k]
         for _ in range(LUGRE_SUBSTEPS):
             z_new = (z + h * v) / (1.0 + h * s0 * np.abs(v) / g(v))
-            f = s0 * z_new + s1_h * (z_new - z) + model.Fv * v
+            f = s0 * z_new + s1_h * (z_new - z) + model.viscous(v)
             v = v + h_m * (f_app - f)
             x = x + h * v
             z = z_new
