@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 import click
@@ -16,6 +17,7 @@ from fricq.cli._common import (
     write_json,
 )
 from fricq.diagnose import diagnose
+from fricq.diagnose.pipeline import NULL_KINDS
 from fricq.diagnose.text import format_diagnosis, markdown_diagnosis
 from fricq.errors import ExitCode, RigError
 from fricq.io import read_log
@@ -33,14 +35,19 @@ __all__ = ["register"]
               default=None, help="Baseline friction model (identify JSON or rig TOML).")
 @click.option("--boot", "n_boot", type=click.IntRange(0, 199), default=19, show_default=True,
               help="Parametric-bootstrap replicates (gate G4).")
+@click.option("--null", "null", type=click.Choice(NULL_KINDS), default="auto",
+              show_default=True,
+              help="Gate G4's null: parametric replicates where they resemble the log "
+                   "(auto), always replicates, or a block bootstrap of the log's residual.")
 @json_option()
 @plots_option()
 @report_option()
 def diagnose_cmd(log: Path, rig_path: Path | None, map_path: Path | None,
-                 model_path: Path | None, n_boot: int, json_path: str | None,
+                 model_path: Path | None, n_boot: int, null: str, json_path: str | None,
                  plots_dir: Path | None, report_path: Path | None) -> int:
     """Locate where the identified model and the log disagree and name the missing physics."""
     rig = load_rig(rig_path)
+    given = _stated_keys(rig_path)
     rec = read_log(log, map_path)
     model = None
     if model_path is not None:
@@ -50,7 +57,8 @@ def diagnose_cmd(log: Path, rig_path: Path | None, map_path: Path | None,
             raise RigError(msg, key=str(model_path))
         model = next(iter(models.values()))
     with progress_bar("diagnosing", enabled=json_path != "-") as bar:
-        result = diagnose(rec, rig, model=model, n_boot=n_boot, progress=bar)
+        result = diagnose(rec, rig, model=model, n_boot=n_boot, progress=bar, given=given,
+                          null=null)
     data = result.to_dict()
     figures: list[str] = []
     if plots_dir is not None:
@@ -67,6 +75,17 @@ def diagnose_cmd(log: Path, rig_path: Path | None, map_path: Path | None,
     if json_path is not None:
         write_json(data, json_path)
     return ExitCode.OK
+
+
+def _stated_keys(rig_path: Path | None) -> frozenset[str]:
+    """``table.key`` of every value the rig file states (the rest are defaults, which the
+    diagnosis infers from the log instead); the file was already validated by load_rig."""
+    if rig_path is None:
+        return frozenset()
+    with rig_path.open("rb") as fh:
+        raw = tomllib.load(fh)
+    return frozenset(f"{table}.{key}" for table, values in raw.items()
+                     if isinstance(values, dict) for key in values)
 
 
 def register(group: click.Group) -> None:

@@ -83,6 +83,8 @@ ROD_BLOCK_S = 3.0
 WHITE_P = 0.01
 #: A residual line in time is significant below this false-alarm probability.
 LINE_FAP = 1e-3
+#: Replicates simulated first to judge whether they resemble the recording.
+RESEMBLE_N = 6
 #: Where gate G4's null may come from.
 NULL_KINDS = ("auto", "replicates", "block_bootstrap")
 
@@ -348,9 +350,19 @@ def _replicate_rig(base: _Baseline) -> Rig:
                    controller=replace(rig.controller, sample_time=ch.control_period_s))
 
 
-def _decimated(t: FloatArray, cols: list[FloatArray], d: int, source: str) -> Recording:
-    return Recording(t=t[::d] - t[0], i=cols[0][::d], x=cols[1][::d], theta=cols[2][::d],
-                     source=source)
+def _replica_wd(base: _Baseline, t: FloatArray, cols: list[FloatArray], source: str
+                ) -> WeakData:
+    """A simulated record (``i, x, theta, xdot, thetadot`` at the control rate) read the way
+    the recording is: decimated to the log period, the command from the control law when
+    the recording's is, the same hold."""
+    d = max(1, int(round(base.chain.decimation)))
+    i, x, th, xd, thd = (c[::d] for c in cols)
+    r = Recording(t=t[::d] - t[0], i=i, x=x, theta=th, xdot=xd, thetadot=thd, source=source)
+    if base.chain.command_from_law:
+        law = control_law(r, base.rig)
+        if law is not None:
+            r = replace(r, i=law)
+    return weak_data(r, hold=base.chain.hold_weight)
 
 
 def _replicates(base: _Baseline, rec: Recording, sim_rig: Rig, n_boot: int, seed: int
@@ -362,17 +374,16 @@ def _replicates(base: _Baseline, rec: Recording, sim_rig: Rig, n_boot: int, seed
     x0 = [(float(rec.x[0]) + rng.uniform(-0.01, 0.01),
            float(np.deg2rad(rng.uniform(-0.2, 0.2))), 0.0, 0.0) for _ in range(n_boot)]
     T = sim_rig.controller.sample_time
-    d = max(1, int(round(base.chain.decimation)))
     lead = 1.0  # the limit cycle needs a moment to form from rest
     batch = simulate_batch(sim_rig.with_friction(model), [model] * n_boot,
                            duration=rec.duration + lead, x0=x0, seed=seed)
     k0 = int(round(lead / T))
     out = []
     for j in range(n_boot):
-        r = _decimated(batch.t[k0:], [batch.i[j, k0:], batch.x[j, k0:],
-                                      batch.theta[j, k0:]], d, f"<replicate {j}>")
+        cols = [batch.i[j, k0:], batch.x[j, k0:], batch.theta[j, k0:], batch.xdot[j, k0:],
+                batch.thetadot[j, k0:]]
         try:
-            out.append(weak_data(r, hold=base.chain.hold_weight))
+            out.append(_replica_wd(base, batch.t[k0:], cols, f"<replicate {j}>"))
         except InputError:
             continue
     return out
@@ -387,13 +398,12 @@ def _effect_replicates(base: _Baseline, null: _Null, rec: Recording, eq: Equatio
 
     assert null.sim_rig is not None
     rig = null.sim_rig.with_friction(_null_model(eq, base.model))
-    d = max(1, int(round(base.chain.decimation)))
 
     def one(j: int) -> WeakData | None:
         r = simulate_effects(rig, effects, duration=rec.duration, seed=seed + j)
+        assert r.xdot is not None and r.thetadot is not None and r.theta is not None
         try:
-            return weak_data(_decimated(r.t, [r.i, r.x, r.theta], d, r.source),
-                             hold=base.chain.hold_weight)
+            return _replica_wd(base, r.t, [r.i, r.x, r.theta, r.xdot, r.thetadot], r.source)
         except InputError:
             return None
 
@@ -425,11 +435,20 @@ def _make_null(base: _Baseline, rec: Recording, n_boot: int, seed: int, mode: st
         return _Null("block_bootstrap", "the log's velocity observer is of second order, "
                      "which the replicate plant cannot hold", n_boot, seed)
     sim_rig = _replicate_rig(base)
-    reps = _replicates(base, rec, sim_rig, n_boot, seed)
-    until = [float(r.t[0] + SELECT_SHARE * (r.t[-1] - r.t[0])) for r in reps]
-    eq_reps = [build_equations(r, base.mech, [], select_until=u)
-               for r, u in zip(reps, until, strict=True)]
+
+    def batch(n: int, s: int) -> tuple[list[WeakData], list[float], list[Equations]]:
+        reps = _replicates(base, rec, sim_rig, n, s)
+        until = [float(r.t[0] + SELECT_SHARE * (r.t[-1] - r.t[0])) for r in reps]
+        return reps, until, [build_equations(r, base.mech, [], select_until=u)
+                             for r, u in zip(reps, until, strict=True)]
+
+    # a few replicates decide whether they resemble the recording; the rest only then
+    n0 = min(n_boot, RESEMBLE_N) if mode == "auto" else n_boot
+    reps, until, eq_reps = batch(n0, seed)
     ok, detail = resemblance(_residual_stats(base.eq), [_residual_stats(e) for e in eq_reps])
+    if (mode == "replicates" or ok) and n0 < n_boot:
+        more = batch(n_boot - n0, seed + 7919)
+        reps, until, eq_reps = reps + more[0], until + more[1], eq_reps + more[2]
     if mode == "replicates" or ok:
         return _Null("replicates", "the replicates resemble the recording" if ok else
                      "requested", n_boot, seed, reps, eq_reps, until, detail, sim_rig)

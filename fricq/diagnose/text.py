@@ -58,11 +58,25 @@ def format_diagnosis(d: dict[str, Any]) -> str:
             lines.append(f"    Ambiguous: {', '.join(f['alternatives'])} explain the data "
                          f"equally well; to separate them: {f['experiment']}.")
     ev = d["evidence"]
+    sc = d.get("sensor_chain") or {}
+    if sc:
+        obs = sc.get("observer")
+        obs_txt = (f", velocity observer order {obs['order']} at {obs['bandwidth_hz']:.3g} Hz"
+                   if obs else "")
+        lines.append(f"  Sensor chain: log every {1e3 * sc['log_period_s']:.3g} ms, control "
+                     f"every {1e3 * sc['control_period_s']:.3g} ms "
+                     f"({sc['sources'].get('control_period', '?')}), encoder "
+                     f"{1e6 * sc['x_step_m']:.3g} um{obs_txt}, current noise "
+                     f"{sc['current_noise_a']:.3g} A.")
+    nul = ev.get("null", {})
+    if nul:
+        lines.append(f"  Null of gate G4: {nul.get('kind')} ({nul.get('reason')}).")
+    for flag in ev.get("sanity", {}).get("flags", []):
+        lines.append(f"  Sanity: {flag}.")
     if d["verdict"] == "nothing_missing":
         lines.append(f"  Nothing is missing: no catalogue effect passes the gates, the "
                      f"50 ms prediction error is {ev['floor_ratio']:.2f} x the quantisation "
-                     f"floor, residual whiteness {'as' if ev['white'] else 'worse than'} "
-                     f"on the bootstrap replicates.")
+                     f"floor; whiteness: {ev.get('whiteness_test', '')}.")
         sizes = []
         for name, v in d["minimum_detectable"].items():
             keys = [k for k in v if k not in ("unit", "at", "basis", "note", "detectable")]
@@ -70,8 +84,14 @@ def format_diagnosis(d: dict[str, Any]) -> str:
                 sizes.append(f"{name} {keys[0]} {v[keys[0]]:.3g} {v['unit']}".rstrip())
         lines.append("  Smallest detectable: " + "; ".join(sizes))
     elif d["verdict"] == "unexplained":
+        where = ev.get("unexplained_where", {})
         lines.append(f"  Unexplained: the prediction error is {ev['floor_ratio']:.2f} x the "
-                     "quantisation floor but no catalogue effect passes all gates.")
+                     "quantisation floor and no catalogue effect passes all gates: "
+                     f"{where.get('note', '')}.")
+        line = where.get("periodic_in_time")
+        if line:
+            lines.append(f"    A force periodic in time: {line['frequency_hz']:.3g} Hz, about "
+                         f"{line['amplitude_N']:.2g} N; {_where(where)}.")
     return "\n".join(lines)
 
 

@@ -1,0 +1,123 @@
+"""``fricq diagnose`` on the independent plant (benchmarks/plant2): the CI subset.
+
+The records come from a plant that shares no code with fricq (semi-implicit Euler,
+time-stepping friction, its own sensor chains); they are written to CSV with a rig TOML
+holding only what a user knows and read back as a user's log would be. Truth is the plant's
+own parameters. 40 s records and 9 null replicates keep it fast; the full table is
+``benchmarks/diagnose/run_plant2.py``.
+"""
+
+import ast
+import json
+from pathlib import Path
+
+import pytest
+
+from benchmarks.plant2 import CASES, COMBOS, write
+from fricq.cli import main
+from fricq.cli.diagnose_cmds import _stated_keys
+from fricq.diagnose import diagnose
+from fricq.diagnose.calibrate import infer_sensor_chain
+from fricq.io import read_log
+from fricq.rig import load_rig
+
+PLANT = Path(__file__).parents[2] / "benchmarks" / "plant2"
+DURATION = 40.0
+N_BOOT = 9
+_CACHE: dict = {}
+
+
+def _files(tmp_path_factory, combo, case, seed):
+    key = ("files", combo, case, seed)
+    if key not in _CACHE:
+        d = tmp_path_factory.mktemp(f"{combo}_{case}")
+        _CACHE[key] = write(d, combo, case, seed=seed, duration=DURATION)
+    return _CACHE[key]
+
+
+def _diagnosis(tmp_path_factory, combo, case, seed=7):
+    key = ("diag", combo, case, seed)
+    if key not in _CACHE:
+        csv, truth, rig_path = _files(tmp_path_factory, combo, case, seed)
+        res = diagnose(read_log(csv), load_rig(rig_path), n_boot=N_BOOT, seed=seed,
+                       given=_stated_keys(rig_path), closed_loop=False)
+        _CACHE[key] = (res, json.loads(truth.read_text()))
+    return _CACHE[key]
+
+
+def test_the_plant_shares_no_code_with_fricq():
+    for path in PLANT.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            assert not any(n.split(".")[0] == "fricq" for n in names), (path, names)
+
+
+def test_rig_file_holds_only_what_a_user_knows(tmp_path_factory):
+    _csv, _truth, rig_path = _files(tmp_path_factory, "light-2k-dec4-obs2-novel", "N0", 7)
+    keys = _stated_keys(rig_path)
+    assert not any(k.startswith("friction.") for k in keys)
+    assert "sensors.velocity_filter_hz" not in keys
+    assert "sensors.current_noise" not in keys
+    assert "controller.sample_time" not in keys
+
+
+@pytest.mark.parametrize("combo", ["heavy-2k-dec2-obs2", "light-1k-obs1"])
+def test_sensor_chain_is_read_off_the_log(tmp_path_factory, combo):
+    csv, truth_path, rig_path = _files(tmp_path_factory, combo, "N0", 7)
+    chain = json.loads(truth_path.read_text())["chain"]
+    sc = infer_sensor_chain(read_log(csv), load_rig(rig_path), _stated_keys(rig_path))
+    assert sc.observer is not None
+    assert sc.observer["order"] == chain["observer_order"]
+    # bandwidth and noise: the plant's own values (10 % and 20 %)
+    assert sc.observer["bandwidth_hz"] == pytest.approx(chain["observer_hz"], rel=0.1)
+    assert sc.current_noise_a == pytest.approx(chain["current_noise"], rel=0.2)
+    assert sc.decimation == pytest.approx(chain["decimation"])
+    assert sc.observer["runs_at_log_rate"] == (chain["decimation"] == 1)
+
+
+@pytest.mark.parametrize("combo", ["heavy-2k-dec2-obs2", "light-1k-obs1"])
+def test_null_says_nothing_missing_and_recovers_the_friction(tmp_path_factory, combo):
+    res, truth = _diagnosis(tmp_path_factory, combo, "N0")
+    assert res.verdict == "nothing_missing", res.evidence
+    assert res.evidence["null"]["kind"] in ("block_bootstrap", "replicates")
+    weak, rig = res.baseline["weak_form"], truth["rig"]
+    # the weak-form baseline against the plant's own friction: 8 % (DIAGNOSE.md B0)
+    for k in ("Fc_pos", "Fc_neg"):
+        assert weak[k] == pytest.approx(rig[k], rel=0.08)
+    for k in ("Fv_pos", "Fv_neg"):
+        assert weak[k] == pytest.approx(rig[k], rel=0.15)
+
+
+def test_concealed_spring_is_named_with_k_within_30_percent(tmp_path_factory):
+    res, truth = _diagnosis(tmp_path_factory, "light-1k-obs1", "S4")
+    assert res.findings, res.evidence
+    first = res.findings[0]
+    assert first.effect == "cable_spring", [f.effect for f in res.findings]
+    assert first.parameters["k"] == pytest.approx(truth["parameters"]["k"], rel=0.3)
+
+
+def test_periodic_outside_force_is_unexplained_with_its_frequency(tmp_path_factory):
+    res, truth = _diagnosis(tmp_path_factory, "heavy-2k-dec2-obs2", "X1")
+    assert res.verdict == "unexplained", [f.effect for f in res.findings]
+    line = res.evidence["unexplained_where"]["periodic_in_time"]
+    assert line["frequency_hz"] == pytest.approx(truth["parameters"]["frequency"], rel=0.05)
+
+
+def test_cli_reports_the_sensor_chain(tmp_path_factory, tmp_path):
+    csv, _truth, rig_path = _files(tmp_path_factory, "light-1k-obs1", "N0", 7)
+    out = tmp_path / "d.json"
+    code = main(["diagnose", str(csv), "--rig", str(rig_path), "--boot", "0",
+                 "--json", str(out)], standalone_mode=False)
+    assert code == 0
+    data = json.loads(out.read_text())
+    assert data["sensor_chain"]["sources"]["control_period"] == "rig"
+    assert data["sensor_chain"]["observer"]["order"] == 1
+    assert data["evidence"]["null"]["kind"] == "none"
+
+
+def test_cases_cover_the_catalogue_and_an_outside_effect():
+    effects = {c.effect for c in CASES.values()}
+    assert {"cable_spring", "stribeck", "backlash", "periodic_force"} <= effects
+    assert len({c.rig.name for c in COMBOS.values()}) >= 2
