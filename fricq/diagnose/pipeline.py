@@ -723,13 +723,16 @@ def _g4(f: CandidateFit, null_max: float, per: dict[str, float], kind: str) -> b
     """Gate G4 against the step's null.
 
     ``rail_tilt`` is the asymmetric-versus-symmetric Coulomb test: on a rig whose Coulomb
-    levels differ (the seed's 5 / 9 N) its gain is ~1 on every replicate too, so it is
-    judged against its own null as well and kept out of everyone else's maximum. Under
-    the block bootstrap the shooting candidates (no weak rows to resample) need the lower
-    5 % bound of their segment-bootstrapped gain above the CV floor as well.
+    levels differ (the seed's 5 / 9 N) its gain is ~1 on every replicate too, so it is kept
+    out of everyone else's maximum. With parametric replicates it is judged against the
+    other candidates' maximum (DIAGNOSE.md B5: a constant offset, ambiguous with an
+    asymmetric Coulomb level). Under the block bootstrap its null is the recording's own
+    asymmetry, so it cannot pass: the offset is reported in ``evidence.coulomb_offset``.
+    Under the block bootstrap the shooting candidates (no weak rows to resample) need the
+    lower 5 % bound of their segment-bootstrapped gain above the CV floor as well.
     """
     if f.effect == "rail_tilt":
-        return f.gain > max(null_max, per.get("rail_tilt", 0.0))
+        return kind == "replicates" and f.gain > null_max
     if kind == "block_bootstrap" and f.ci_low is not None:
         return f.gain > null_max and f.ci_low >= MIN_CV_GAIN
     return f.gain > null_max
@@ -871,6 +874,19 @@ def residual_line(wd: WeakData, eq: Equations, *, f_lo: float = 0.2, f_hi: float
             "significant": bool(fap < LINE_FAP and amp >= max(0.05, 0.05 * eq.ctx.Fc))}
 
 
+def _coulomb_offset(base: _Baseline) -> dict[str, Any]:
+    """The constant force the asymmetric baseline holds, ``(Fc- - Fc+) / 2`` [N]: on cart
+    data a rail tilt (or any constant force) and an asymmetric Coulomb level are the same."""
+    c, se = base.eq.base_coef("cart"), _weak_se(base.eq)
+    off = 0.5 * float(c[1] - c[0])
+    g = base.mech.g * (base.mech.M + base.mech.m)
+    return {"force_N": round(off, 5), "se_N": round(0.5 * float(np.hypot(se[0], se[1])), 5),
+            "equivalent_tilt_deg": round(float(np.degrees(np.arcsin(np.clip(off / g, -1, 1)))),
+                                         4),
+            "note": "ambiguous on cart data: a rail tilt or direction-dependent Coulomb "
+                    "friction (re-level the rail, or a rail-referenced angle zero)"}
+
+
 def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[str, Any]]:
     wd, eq = base.wd, sel.eq
     stride = max(1, wd.width // max(1, int(wd.starts[1] - wd.starts[0])))
@@ -920,6 +936,7 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
         "n_boot": len(sel.null_eqs) if null.kind == "replicates" else null.n_boot,
         "bootstrap_null_max": [round(v, 4) for v in sel.null_history],
         "sanity": base.sanity, "residual_line": line,
+        "coulomb_offset": _coulomb_offset(base),
         "strongest_rejected": None if top is None else {
             "effect": top.effect, "cv_gain": round(top.gain, 4), "gates": top.gates()},
         "selection_until_s": round(base.t_sel, 3), "heldout_from_s": round(base.t_sel, 3),

@@ -3,7 +3,7 @@
 The records come from a plant that shares no code with fricq (semi-implicit Euler,
 time-stepping friction, its own sensor chains); they are written to CSV with a rig TOML
 holding only what a user knows and read back as a user's log would be. Truth is the plant's
-own parameters. 40 s records and 9 null replicates keep it fast; the full table is
+own parameters. 30 s records and 9 null replicates keep it fast; the full table is
 ``benchmarks/diagnose/run_plant2.py``.
 """
 
@@ -22,7 +22,7 @@ from fricq.io import read_log
 from fricq.rig import load_rig
 
 PLANT = Path(__file__).parents[2] / "benchmarks" / "plant2"
-DURATION = 40.0
+DURATION = 30.0
 N_BOOT = 9
 _CACHE: dict = {}
 
@@ -91,11 +91,14 @@ def test_null_says_nothing_missing_and_recovers_the_friction(tmp_path_factory, c
 
 
 def test_concealed_spring_is_named_with_k_within_30_percent(tmp_path_factory):
-    res, truth = _diagnosis(tmp_path_factory, "light-1k-obs1", "S4")
+    # the issue's case: 60 N/m on the heavy cart, 2 kHz loop logged at 1 kHz
+    res, truth = _diagnosis(tmp_path_factory, "heavy-2k-dec2-obs2", "S4")
     assert res.findings, res.evidence
     first = res.findings[0]
     assert first.effect == "cable_spring", [f.effect for f in res.findings]
     assert first.parameters["k"] == pytest.approx(truth["parameters"]["k"], rel=0.3)
+    # the baseline's negative viscous terms are reported as a symptom (issue 13, 3)
+    assert any("negative" in flag for flag in res.evidence["sanity"]["flags"])
 
 
 def test_periodic_outside_force_is_unexplained_with_its_frequency(tmp_path_factory):
@@ -109,7 +112,7 @@ def test_cli_reports_the_sensor_chain(tmp_path_factory, tmp_path):
     csv, _truth, rig_path = _files(tmp_path_factory, "light-1k-obs1", "N0", 7)
     out = tmp_path / "d.json"
     code = main(["diagnose", str(csv), "--rig", str(rig_path), "--boot", "0",
-                 "--json", str(out)], standalone_mode=False)
+                 "--json", str(out)])
     assert code == 0
     data = json.loads(out.read_text())
     assert data["sensor_chain"]["sources"]["control_period"] == "rig"
