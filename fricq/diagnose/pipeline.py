@@ -562,7 +562,9 @@ def _spans(t: FloatArray, mask: np.ndarray, n: int = 3) -> list[list[float]]:
 def _where(fit: CandidateFit, wd: WeakData, eq: Equations) -> dict[str, Any]:
     eff = EFFECTS[fit.effect]
     if fit.effect in SHOOTING or fit.effect == "current_saturation":
-        contrib = np.abs(wd.project(wd.i - eff.design(wd, eq.ctx, fit.nl)[1]))
+        cur = eff.design(wd, eq.ctx, fit.nl)[1]
+        assert cur is not None  # an input-path effect always gives its current
+        contrib = np.abs(wd.project(wd.i - cur))
         rows = eq.cart_rows
     elif fit.effect == "rail_tilt":
         contrib = np.abs(wd.project(np.ones_like(wd.x))) * fit.params["force"]

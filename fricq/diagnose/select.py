@@ -249,9 +249,9 @@ def lsq(X: FloatArray, y: FloatArray) -> FloatArray:
     Gs = G / np.outer(d, d)
     ev = np.linalg.eigvalsh(Gs)
     if ev[0] <= 1e-10 * ev[-1]:
-        return np.linalg.lstsq(X, y, rcond=None)[0]
+        return np.asarray(np.linalg.lstsq(X, y, rcond=None)[0], dtype=np.float64)
     dd = d[:, None] if y.ndim == 2 else d
-    return np.linalg.solve(Gs, (X.T @ y) / dd) / dd
+    return np.asarray(np.linalg.solve(Gs, (X.T @ y) / dd) / dd, dtype=np.float64)
 
 
 def _fold_sse_multi(X: FloatArray, Y: FloatArray, rows: np.ndarray, eq: Equations,
