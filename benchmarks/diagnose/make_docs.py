@@ -28,7 +28,7 @@ def main() -> None:
         out = Path(tmp) / "diagnosis.json"
         t0 = time.perf_counter()
         cli(["diagnose", str(csv), "--rig", str(rig), "--json", str(out),
-             "--plots", str(ROOT / "docs" / "figures")], standalone_mode=False)
+             "--plots", str(ROOT / "docs" / "figures")])
         print(f"diagnosed in {time.perf_counter() - t0:.1f} s")
         print("truth", json.loads(truth.read_text())["parameters"])
         print(rig.read_text())

@@ -639,7 +639,9 @@ def _null_max(steps: list[dict[str, CandidateFit]]) -> tuple[float, dict[str, fl
 
 
 def _alternatives(best: CandidateFit, fits: dict[str, CandidateFit]) -> tuple[str, ...]:
-    out = [n for n, f in fits.items() if n != best.effect and f.physical
+    # rail_tilt's gain is the asymmetric-versus-symmetric Coulomb test, not a competing
+    # explanation of the same residual: it is an alternative only as an exact confound
+    out = [n for n, f in fits.items() if n not in (best.effect, "rail_tilt") and f.physical
            and f.size >= f.floor and best.gain - f.gain <= TIE_GAIN]
     for alt in EFFECTS[best.effect].alternatives:
         if alt not in EFFECTS and alt not in out:  # exact confounds outside the catalogue
