@@ -726,17 +726,17 @@ class _Selection:
 def _g4(f: CandidateFit, null_max: float, per: dict[str, float], kind: str) -> bool:
     """Gate G4 against the step's null.
 
-    ``rail_tilt`` is the asymmetric-versus-symmetric Coulomb test: on a rig whose Coulomb
-    levels differ (the seed's 5 / 9 N) its gain is ~1 on every replicate too, so it is kept
-    out of everyone else's maximum. With parametric replicates it is judged against the
-    other candidates' maximum (DIAGNOSE.md B5: a constant offset, ambiguous with an
-    asymmetric Coulomb level). Under the block bootstrap its null is the recording's own
-    asymmetry, so it cannot pass: the offset is reported in ``evidence.coulomb_offset``.
+    ``rail_tilt`` is the asymmetric-versus-symmetric Coulomb test, and the baseline is
+    already asymmetric: on cart data a constant force *is* an asymmetric Coulomb level
+    (DIAGNOSE.md B5), so it is never selected as missing physics (selected, it called the
+    light rig's own 0.05 N asymmetry a tilt on a null record) and stays out of everyone
+    else's maximum; the offset and its equivalent tilt are reported in
+    ``evidence.coulomb_offset``, ambiguous by nature.
     Under the block bootstrap the shooting candidates (no weak rows to resample) need the
     lower 5 % bound of their segment-bootstrapped gain above the CV floor as well.
     """
     if f.effect == "rail_tilt":
-        return kind == "replicates" and f.gain > null_max
+        return False
     if kind == "block_bootstrap" and f.ci_low is not None:
         return f.gain > null_max and f.ci_low >= MIN_CV_GAIN
     return f.gain > null_max

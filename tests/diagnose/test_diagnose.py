@@ -85,11 +85,14 @@ def test_presliding_is_named_with_sigma0_within_a_factor_of_2():
 
 
 def test_rail_tilt_is_reported_as_ambiguous_with_asymmetric_coulomb():
+    # on cart data a constant force is an asymmetric Coulomb level, which the baseline
+    # already holds: the offset is reported as evidence, ambiguous, never as a finding
     result, truth = _diagnosis("B5")
-    found = _named(result, "rail_tilt")
-    assert found is not None and "asymmetric_coulomb" in found.alternatives
+    assert _named(result, "rail_tilt") is None
+    offset = result.evidence["coulomb_offset"]
+    assert "ambiguous" in offset["note"] and "tilt" in offset["note"]
     # the baseline's own asymmetry (0.025 N) is part of the offset: 30 % tolerance
-    assert found.parameters["force"] == pytest.approx(truth["parameters"]["force"], rel=0.3)
+    assert offset["force_N"] == pytest.approx(truth["parameters"]["force"], rel=0.3)
 
 
 def test_json_contract_has_the_documented_keys():
