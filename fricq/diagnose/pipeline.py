@@ -184,17 +184,12 @@ class DiagnosisResult:
 # --- worker pool ------------------------------------------------------------------------
 
 def _pool_map(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
-    """``[fn(x) for x in items]`` on two threads (the simulators' kernels are nogil).
+    """``[fn(x) for x in items]`` on threads of the one worker pool (:mod:`fricq.parallel`):
+    the simulators' kernels release the GIL, and a closure needs no pickling."""
+    from fricq.parallel import default_jobs, in_worker, map_jobs
 
-    The one place this module runs work in parallel (issue 16: a shared pool helper
-    replaces it at merge).
-    """
-    from concurrent.futures import ThreadPoolExecutor
-
-    if len(items) <= 1:
-        return [fn(x) for x in items]
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        return list(pool.map(fn, items))
+    jobs = 1 if in_worker() or len(items) <= 1 else min(default_jobs(), len(items))
+    return map_jobs(fn, items, jobs=jobs, threads=True)
 
 
 # --- baseline ---------------------------------------------------------------------------
