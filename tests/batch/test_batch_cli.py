@@ -91,11 +91,19 @@ def test_trend_command_reads_batch_results(capsys, logs, tmp_path):
     assert code == 2 and "results.json" in err and err.count("\n") == 1
 
 
-def test_diagnose_adds_its_verdict_to_each_row(capsys, logs, tmp_path):
+def test_diagnose_adds_its_verdict_to_each_row(capsys, logs, tmp_path, monkeypatch):
+    import functools
+
+    import fricq.diagnose
+
+    # the wiring is under test, not the diagnosis (tests/diagnose): 3 null replicates, in
+    # this process (--jobs 1) so that the patched function is the one called
+    monkeypatch.setattr(fricq.diagnose, "diagnose",
+                        functools.partial(fricq.diagnose.diagnose, n_boot=3))
     (logs / "broken.csv").unlink()
     out = tmp_path / "out"
     code, _, _ = run(capsys, "batch", f"{logs}/*", "--rig", FIX / "rig.toml", "-o", out,
-                     "--quiet", "--diagnose", "--method", "karnopp_ls",
+                     "--quiet", "--jobs", "1", "--diagnose", "--method", "karnopp_ls",
                      "--fail-if", 'diagnose.verdict == "no such verdict"')
     row = json.loads((out / "results.json").read_text())["rows"][0]
     assert row["diagnose.verdict"] in ("nothing_missing", "explained", "unexplained", "failed")
