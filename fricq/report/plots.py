@@ -17,11 +17,27 @@ __all__ = ["plot_friction_curves", "plot_limit_cycle", "save"]
 
 
 def save(fig: Any, path: str | Path) -> Path:
-    """Save `fig` to `path` (PNG by suffix), close it and return the path."""
+    """Save `fig` to `path` (format by suffix, PNG by default), close it, return the path.
+
+    Written next to `path` and renamed into place, never over an input of the command
+    (:func:`fricq.outputs.atomic_path`): an interrupted save leaves no half figure.
+    """
+    from fricq.errors import UsageError
+    from fricq.outputs import atomic_path, prepare_dir
+
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    prepare_dir(p.parent)
+    fmt = p.suffix.lstrip(".").lower() or "png"
+    known = fig.canvas.get_supported_filetypes()
+    if fmt not in known:
+        plt.close(fig)
+        msg = f"a figure cannot be written as .{fmt} (known: {', '.join(sorted(known))})"
+        raise UsageError(msg, source=str(p))
+    try:
+        with atomic_path(p) as tmp:
+            fig.savefig(tmp, dpi=110, bbox_inches="tight", format=fmt)
+    finally:
+        plt.close(fig)
     return p
 
 
