@@ -17,6 +17,8 @@ Usage: ``python benchmarks/fuzz_readers.py [--per-kind N] [--identify N] [--time
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import sys
 import tempfile
 import time
@@ -59,7 +61,17 @@ def main() -> int:
     out = work / "_out" / "out.csv"
     out.parent.mkdir(exist_ok=True)
 
-    from fricq.cli import main as _warm  # imports (pandas, pyarrow, scipy) before the base
+    # the command line imports lazily: run each command once on a good log first, so the
+    # libraries (pandas, pyarrow, scipy, numba and its cached kernels) are in the baseline
+    # and the growth measures what the mutants cost
+    from fricq.cli import main as _warm
+
+    good = FIXTURES / "limit_cycle" / "seed_rig_40s.csv.gz"
+    for argv in (["inspect", str(good)], ["convert", str(good), "-o", str(out)],
+                 ["identify", str(good), "--rig", str(rig)]):
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            _warm(argv)
+    out.unlink(missing_ok=True)
 
     tally = Tally()
     baseline = peak_rss_mb()
@@ -67,7 +79,6 @@ def main() -> int:
     mutants = 0
     readable = []
     t0 = time.perf_counter()
-    _ = _warm
     for seed in seeds:
         for m in make_mutants(seed, work, args.per_kind):
             mutants += 1
