@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
-from fricq.errors import RigError
+from fricq.errors import DataWarning, RigError
 from fricq.rig import FrictionParams, rig_from_dict
 
 __all__ = ["SEED_MODEL", "VS_PER_DV", "load_model", "model_from_dict"]
@@ -35,22 +36,33 @@ def model_from_dict(block: dict[str, Any], *, source: str = "<dict>") -> Frictio
     no Stribeck velocity; the LuGre observer needs one).
 
     An identify ``model`` block also carries its answer (``parameters``, ``complete``,
-    ``warnings``); those are read, not passed on: a block with ``complete = false`` (a
-    parameter the log could not determine) is refused rather than filled with defaults.
+    ``warnings``); those are read, not passed on. In an incomplete block (``complete =
+    false``) an undetermined static friction takes the lower end of the range the log
+    bounds it to (``Fs = Fc``: no static excess, which never makes a compensator push
+    harder than measured), with a :class:`~fricq.errors.DataWarning` naming it; any
+    other undetermined parameter is refused rather than filled with a default.
 
     Raises
     ------
     RigError
-        On an unknown key or an impossible value, naming the key, or an incomplete model.
+        On an unknown key or an impossible value, naming the key, or an undetermined
+        parameter other than ``Fs``.
     """
     table = {k: v for k, v in block.items() if k not in _ANSWER_KEYS}
     if block.get("complete") is False:
-        missing = [name for name, p in (block.get("parameters") or {}).items()
-                   if isinstance(p, dict) and p.get("value") is None]
-        msg = ("the identified model is incomplete (undetermined: "
-               f"{', '.join(missing) or 'see its parameters'}); give the missing values in a "
-               "rig file's [friction] or identify a log that determines them")
-        raise RigError(msg, source=source)
+        for name, p in (block.get("parameters") or {}).items():
+            if not isinstance(p, dict) or p.get("value") is not None:
+                continue
+            if name.startswith("Fs_") and isinstance(p.get("lo"), int | float):
+                table[name] = float(p["lo"])
+                warnings.warn(f"{source}: {name} was not determined ({p.get('reason', '')}); "
+                              f"using its lower bound {p['lo']:.4g} N (no static excess)",
+                              DataWarning, stacklevel=2)
+                continue
+            msg = (f"the identified model leaves {name} undetermined "
+                   f"({p.get('reason', 'see its parameters')}); give it in a rig file's "
+                   "[friction] or identify a log that determines it")
+            raise RigError(msg, source=source)
     if "vs" not in table and "DV" in table and isinstance(table["DV"], int | float):
         table["vs"] = table["DV"] * VS_PER_DV
     return rig_from_dict({"friction": table}, source=source).friction

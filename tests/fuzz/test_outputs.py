@@ -39,12 +39,13 @@ OUTPUTS: dict[str, set[str]] = {
     "simulate": {"output"},
     "convert": {"out"},
     "identify": {"json_path", "plots_dir", "report_path"},
-    "batch": {"out_dir", "json_path", "junit_path", "html_path"},
-    "trend": {"plot_path", "json_path"},
+    "batch": {"output", "json_path", "junit_path", "report_path", "html_path"},
+    "trend": {"plots_dir", "plot_path", "json_path"},
     "validate": {"plots_dir", "json_path"},
     "compensate": {"json_path", "plots_dir", "log_path"},
     "diagnose": {"json_path", "plots_dir", "report_path"},
     "run": {"json_path", "log_path"},
+    "inspect": {"json_path"},
 }
 _OUTPUT_NAMES = {"output", "out", "json_path", "plots_dir", "report_path", "out_dir",
                  "junit_path", "html_path", "plot_path", "log_path"}
@@ -52,7 +53,9 @@ _OUTPUT_NAMES = {"output", "out", "json_path", "plots_dir", "report_path", "out_
 
 def _commands() -> dict[str, click.Command]:
     out: dict[str, click.Command] = {}
-    for name, c in cli.commands.items():
+    ctx = click.Context(cli)
+    for name in cli.list_commands(ctx):  # the group loads its commands lazily
+        c = cli.get_command(ctx, name)
         if isinstance(c, click.Group):
             out.update({f"{name} {k}": v for k, v in c.commands.items()})
         else:
@@ -106,8 +109,8 @@ def _case(command: str, option: str, target: Path, i: dict[str, Path], tmp: Path
     """A command line running `command` with output `option` pointed at `target`."""
     log, rig, model = i["log"], i["rig"], i["model"]
     flag = {"output": "-o", "out": "-o", "json_path": "--json", "plots_dir": "--plots",
-            "report_path": "--report", "out_dir": "--out", "junit_path": "--junit",
-            "html_path": "--html", "plot_path": "--plot", "log_path": "--log"}[option]
+            "report_path": "--report", "junit_path": "--junit",
+            "html_path": "--html", "plot_path": "--plot", "log_path": "-o"}[option]
     base = {
         "simulate": ["simulate", "--rig", rig, "--duration", "0.5"],
         "convert": ["convert", log],
@@ -120,12 +123,13 @@ def _case(command: str, option: str, target: Path, i: dict[str, Path], tmp: Path
                        "--window", "0.1", "--compensator", "coulomb", "--driver", "sim"]
         if option == "log_path" else
         ["compensate", "--rig", rig, "--model", model, "--duration", "0.3", "--window",
-         "0.1", "--workers", "1"],
+         "0.1", "--jobs", "1"],
         "diagnose": ["diagnose", log, "--rig", rig, "--model", model],
         "run": ["run", "--rig", rig, "--duration", "0.3"],
+        "inspect": ["inspect", log],
     }[command]
-    if command == "batch" and option != "out_dir":
-        base += ["--out", tmp / "batch"]
+    if command == "batch" and option != "output":
+        base += ["-o", tmp / "batch"]
     return [*base, flag, target]
 
 
@@ -138,16 +142,18 @@ def test_no_output_option_writes_over_an_input(command, option, inputs, tmp_path
     if command == "trend":
         res = tmp_path / "b"
         code, err = cli_run("batch", str(i["log"]), "--rig", i["rig"], "--method",
-                            "karnopp_ls", "--jobs", "1", "--no-cache", "--quiet", "--out", res)
+                            "karnopp_ls", "--jobs", "1", "--no-cache", "--quiet", "-o", res)
         assert code in (0, 1), err
         i["results"] = res / "results.json"
     before = {k: sha(v) for k, v in i.items() if isinstance(v, Path) and v.is_file()}
-    if option in ("plots_dir", "out_dir"):
+    if option == "plots_dir" or (command == "batch" and option == "output"):
         targets = [i["log"]]  # a file where the folder should be (an input)
     elif command in ("simulate", "run", "compensate"):
         targets = [i["rig"]] + ([i["model"]] if command == "compensate" else [])
     elif command == "trend":
         targets = [i["results"]]
+    elif command == "inspect":  # reads the log alone: the rig is no input of it
+        targets = [i["log"], i["hard"], i["sym"]]
     else:
         targets = [i["log"], i["hard"], i["sym"], i["rig"]]
     for target in targets:
