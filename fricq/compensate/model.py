@@ -11,7 +11,7 @@ from typing import Any
 from fricq.errors import DataWarning, RigError
 from fricq.rig import FrictionParams, rig_from_dict
 
-__all__ = ["SEED_MODEL", "VS_PER_DV", "load_model", "model_from_dict"]
+__all__ = ["SEED_MODEL", "VS_PER_DV", "friction_table", "load_model", "model_from_dict"]
 
 #: ``vs = DV / 0.6`` (the seed's LuGre choice, after Olsson et al.: ``DV = 0.6 vs``).
 VS_PER_DV = 1.0 / 0.6
@@ -26,6 +26,31 @@ SEED_MODEL = FrictionParams(
 
 #: Keys of an identify ``model`` block that describe the answer, not the friction law.
 _ANSWER_KEYS = frozenset({"parameters", "complete", "warnings"})
+
+
+def friction_table(block: dict[str, Any], *, source: str = "<dict>") -> dict[str, Any]:
+    """The ``[friction]`` keys of an identify ``model`` block (see :func:`model_from_dict`).
+
+    The answer's keys are dropped; in an incomplete block an undetermined ``Fs`` takes its
+    lower bound with a warning, and any other undetermined parameter raises
+    :class:`~fricq.errors.RigError`.
+    """
+    table = {k: v for k, v in block.items() if k not in _ANSWER_KEYS}
+    if block.get("complete") is False:
+        for name, p in (block.get("parameters") or {}).items():
+            if not isinstance(p, dict) or p.get("value") is not None:
+                continue
+            if name.startswith("Fs_") and isinstance(p.get("lo"), int | float):
+                table[name] = float(p["lo"])
+                warnings.warn(f"{source}: {name} was not determined ({p.get('reason', '')}); "
+                              f"using its lower bound {p['lo']:.4g} N (no static excess)",
+                              DataWarning, stacklevel=2)
+                continue
+            msg = (f"the identified model leaves {name} undetermined "
+                   f"({p.get('reason', 'see its parameters')}); give it in a rig file's "
+                   "[friction] or identify a log that determines it")
+            raise RigError(msg, source=source)
+    return table
 
 
 def model_from_dict(block: dict[str, Any], *, source: str = "<dict>") -> FrictionParams:
@@ -48,21 +73,7 @@ def model_from_dict(block: dict[str, Any], *, source: str = "<dict>") -> Frictio
         On an unknown key or an impossible value, naming the key, or an undetermined
         parameter other than ``Fs``.
     """
-    table = {k: v for k, v in block.items() if k not in _ANSWER_KEYS}
-    if block.get("complete") is False:
-        for name, p in (block.get("parameters") or {}).items():
-            if not isinstance(p, dict) or p.get("value") is not None:
-                continue
-            if name.startswith("Fs_") and isinstance(p.get("lo"), int | float):
-                table[name] = float(p["lo"])
-                warnings.warn(f"{source}: {name} was not determined ({p.get('reason', '')}); "
-                              f"using its lower bound {p['lo']:.4g} N (no static excess)",
-                              DataWarning, stacklevel=2)
-                continue
-            msg = (f"the identified model leaves {name} undetermined "
-                   f"({p.get('reason', 'see its parameters')}); give it in a rig file's "
-                   "[friction] or identify a log that determines it")
-            raise RigError(msg, source=source)
+    table = friction_table(block, source=source)
     if "vs" not in table and "DV" in table and isinstance(table["DV"], int | float):
         table["vs"] = table["DV"] * VS_PER_DV
     return rig_from_dict({"friction": table}, source=source).friction

@@ -82,7 +82,9 @@ def _from_report(rep: dict[str, Any], source: str, prefix: str) -> dict[str, Fri
         except RigError:
             continue  # e.g. a negative regression estimate: not a friction magnitude
     if block is not None:
-        model = _friction(block, source)
+        from fricq.compensate.model import friction_table
+
+        model = _friction(friction_table(block, source=source), source)
         if model not in out.values():
             out[prefix + "model"] = model
     return out
