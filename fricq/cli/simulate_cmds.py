@@ -9,7 +9,8 @@ import click
 from fricq import __version__
 from fricq.cli._common import map_option, progress_bar, rig_option, write_json
 from fricq.errors import ExitCode
-from fricq.io import read_log, write_recording
+from fricq.io import read_log
+from fricq.io._bulk_write import write_output
 from fricq.physics.plant import simulate_recording
 from fricq.physics.simulate import RampProfile, simulate
 from fricq.rig import Rig, load_rig
@@ -24,7 +25,9 @@ def _simulate_plant(rig: Rig, drive: Path, map_path: Path | None, substeps: int,
     rec = read_log(drive, map_path)
     sim = simulate_recording(rig, rec, n_sub=substeps)
     out = sim.to_recording(source=str(output))
-    write_recording(out, output)
+    # the recording's source is the output itself: name the real inputs (re-running a
+    # simulation over its previous output is allowed, writing over the drive log is not)
+    write_output(out, output, inputs=(drive,))
     truth = {"fricq_version": __version__, "kind": rig.kind, "rig": rig.to_dict(),
              "drive": str(drive), "n_sub": substeps, "columns": list(out.signals())}
     write_json(truth, output.with_suffix(".json"))
@@ -43,7 +46,7 @@ def _simulate_open(rig: Rig, drive: Path | None, map_path: Path | None, substeps
     result = simulate(rig, duration=rec.duration, mode="open", seed=seed, n_sub=substeps,
                       i_open=(rec.t, rec.i))
     out = result.to_recording(source=str(output))
-    write_recording(out, output)
+    write_output(out, output, inputs=(drive,))
     write_json(result.truth() | {"drive": str(drive), "columns": list(out.signals())},
                output.with_suffix(".json"))
     click.echo(f"wrote {output} ({out.n_samples} rows, {out.duration:.1f} s) and "
@@ -106,7 +109,7 @@ def simulate_cmd(rig_path: Path | None, duration: float | None, drive: Path | No
             raise click.BadParameter(msg, param_hint="--log-rate")
         step = max(1, round(1.0 / (log_rate * rig.controller.sample_time)))
         rec = rec.select(slice(None, None, step))  # type: ignore[arg-type]
-    write_recording(rec, output)
+    write_output(rec, output, inputs=() if rig_path is None else (rig_path,))
     truth = result.truth() | {"log_decimation": step, "columns": list(rec.signals())}
     write_json(truth, output.with_suffix(".json"))
     click.echo(f"wrote {output} ({rec.n_samples} rows, {rec.duration:.1f} s) and "

@@ -11,15 +11,15 @@ Recording`` and ``inventory(path) -> LogInventory``, registered in :data:`FORMAT
 
 from __future__ import annotations
 
+import importlib
 import os
 import stat
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from fricq.errors import FricqError, InputError
-from fricq.io import csv, frqlog, jsonlog, mat, mcap, parquet, rosbag
 from fricq.io._bulk_write import write_csv_columns, write_output
 from fricq.io.inventory import Channel, LogInventory
 from fricq.io.mapping import Mapping, load_mapping, parse_mapping
@@ -44,16 +44,42 @@ __all__ = [
     "write_recording",
 ]
 
-#: Format name to reader module, in detection order (bags before plain MCAP, CSV last).
-FORMATS: dict[str, ModuleType] = {
-    "rosbag": rosbag,
-    "mcap": mcap,
-    "mat": mat,
-    "parquet": parquet,
-    "frqlog": frqlog,
-    "json": jsonlog,
-    "csv": csv,
+if TYPE_CHECKING:
+    from fricq.io import csv, frqlog, jsonlog, mat, mcap, parquet, rosbag  # noqa: F401
+
+#: Format name to reader module name, in detection order (bags before plain MCAP, CSV last).
+_FORMAT_MODULES: dict[str, str] = {
+    "rosbag": "rosbag",
+    "mcap": "mcap",
+    "mat": "mat",
+    "parquet": "parquet",
+    "frqlog": "frqlog",
+    "json": "jsonlog",
+    "csv": "csv",
 }
+_FORMATS: dict[str, ModuleType] = {}
+
+
+def _formats() -> dict[str, ModuleType]:
+    """Format name to reader module (:data:`FORMATS`), imported on first use.
+
+    The readers pull in pandas, pyarrow, rosbags, mcap, scipy: a command that only writes
+    (``fricq simulate``) starts without them.
+    """
+    if not _FORMATS:
+        _FORMATS.update({k: importlib.import_module(f"fricq.io.{m}")
+                         for k, m in _FORMAT_MODULES.items()})
+    return _FORMATS
+
+
+def __getattr__(name: str) -> Any:
+    # PEP 562: ``FORMATS`` and the reader modules (``fricq.io.csv`` ...) load on first use.
+    if name == "FORMATS":
+        return _formats()
+    if name in _FORMAT_MODULES.values():
+        return importlib.import_module(f"fricq.io.{name}")
+    msg = f"module 'fricq.io' has no attribute {name!r}"
+    raise AttributeError(msg)
 
 
 _T = TypeVar("_T")
@@ -124,7 +150,7 @@ def detect_format(path: str | Path) -> str:
         If the file is missing or empty, or no format recognises it.
     """
     p = _existing(path)
-    for name, module in FORMATS.items():
+    for name, module in _formats().items():
         if module.sniff(p):
             return name
     msg = (
@@ -179,7 +205,7 @@ def read_log(
     if max_nonfinite_fraction is not None:
         m = (m or Mapping()).with_options(max_nonfinite_fraction=max_nonfinite_fraction)
     fmt = detect_format(p)
-    rec: Recording = _guarded(fmt, str(p), lambda: FORMATS[fmt].read(p, m))
+    rec: Recording = _guarded(fmt, str(p), lambda: _formats()[fmt].read(p, m))
     return check_recording(rec, min_samples=min_samples)
 
 
@@ -198,7 +224,7 @@ def inspect_log(path: str | Path) -> LogInventory:
     """
     p = _existing(path)
     fmt = detect_format(p)
-    inv: LogInventory = _guarded(fmt, str(p), lambda: FORMATS[fmt].inventory(p))
+    inv: LogInventory = _guarded(fmt, str(p), lambda: _formats()[fmt].inventory(p))
     return inv
 
 
@@ -215,6 +241,8 @@ def write_csv(recording: Recording, path: str | Path) -> None:
 def write_parquet(recording: Recording, path: str | Path) -> None:
     """Write `recording` as Parquet (the ``parquet`` extra); metadata as JSON. Atomic and
     never over the recording's source, as :func:`write_csv`."""
+    from fricq.io import parquet
+
     with atomic_path(path, inputs=_sources(recording)) as tmp:
         parquet.write(recording, tmp)
 

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 
 from fricq._typing import FloatArray
 from fricq.errors import InputError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["SIGNALS", "Recording", "check_recording"]
 
@@ -91,6 +93,8 @@ class Recording:
 
     def to_frame(self) -> pd.DataFrame:
         """Return the recording as a DataFrame with the canonical column names."""
+        import pandas as pd  # lazily: writing a recording does not need pandas
+
         return pd.DataFrame(self.signals())
 
     def select(self, mask: np.ndarray) -> Recording:
