@@ -15,6 +15,7 @@ Usage: ``python benchmarks/bench_write.py [--duration S] [--repeat N] [--no-cli]
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -24,6 +25,36 @@ from pathlib import Path
 
 import numpy as np
 from _timing import best_of
+
+#: Run in a fresh interpreter: where the end-to-end time of ``fricq simulate`` goes.
+_PHASES = """
+import json, sys, time
+t0 = time.perf_counter()
+import fricq.cli.simulate_cmds
+t1 = time.perf_counter()
+from fricq.io._bulk_write import write_output
+from fricq.physics.simulate import simulate
+from fricq.rig import Rig
+rig = Rig()
+simulate(rig, duration=0.01)
+t2 = time.perf_counter()
+rec = simulate(rig, duration=float(sys.argv[1])).to_recording(source="bench")
+t3 = time.perf_counter()
+write_output(rec, sys.argv[2])
+t4 = time.perf_counter()
+print(json.dumps({"import the command": t1 - t0, "numba start-up + kernel cache load": t2 - t1,
+                  "kernel": t3 - t2, "write": t4 - t3}))
+"""
+
+
+def _phases(duration: float, out: Path) -> dict[str, float]:
+    """Seconds per phase of one fresh-process simulate-and-write, plus interpreter start."""
+    t0 = time.perf_counter()
+    run = subprocess.run([sys.executable, "-c", _PHASES, f"{duration:g}", str(out)],
+                         check=True, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    phases: dict[str, float] = json.loads(run.stdout.strip().splitlines()[-1])
+    return {"interpreter start + exit": wall - sum(phases.values()), **phases, "total": wall}
 
 
 def _same(a: object, b: object) -> bool:
@@ -85,6 +116,9 @@ def main(argv: list[str] | None = None) -> int:
                     best = min(best, time.perf_counter() - t0)
                 cli.append((ext, best))
                 print(f"  fricq simulate -o sim.{ext}: {best:.2f} s", flush=True)
+                phases = _phases(args.duration, d / f"phases.{ext}")
+                print("    where it goes: " + ", ".join(f"{k} {v:.2f} s"
+                                                       for k, v in phases.items()), flush=True)
     n = rec.n_samples
     print(f"\n{n} rows ({args.duration:g} s at {n / args.duration:.0f} Hz), best of"
           f" {args.repeat}:\n")
