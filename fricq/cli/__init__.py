@@ -13,6 +13,7 @@ lists the commands from :data:`COMMANDS` without importing any of them.
 
 from __future__ import annotations
 
+import gc
 import importlib
 import signal
 import sys
@@ -167,6 +168,10 @@ def main(argv: list[str] | None = None) -> int:
     with _process_setup(), protect_inputs(args):
         code = _run(args)
     if argv is None:
+        # The process ends here: keep the interpreter's last cyclic collection off the
+        # objects numba, pyarrow and the results left (0.4 s at exit after a 600 s
+        # simulate); refcounting still closes files and atexit handlers still run.
+        gc.freeze()
         sys.exit(int(code))
     return int(code)
 
