@@ -44,6 +44,8 @@ write_output(rec, sys.argv[2])
 t4 = time.perf_counter()
 print(json.dumps({"import the command": t1 - t0, "numba start-up + kernel cache load": t2 - t1,
                   "kernel": t3 - t2, "write": t4 - t3}))
+import gc
+gc.freeze()  # as fricq.cli.main does before the process exits
 """
 
 
