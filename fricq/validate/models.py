@@ -72,6 +72,10 @@ def _from_report(rep: dict[str, Any], source: str, prefix: str) -> dict[str, Fri
         msg = "'methods' must be an object of method results"
         raise RigError(msg, source=source)
     block = rep.get("model") if isinstance(rep.get("model"), dict) else None
+    if block is not None:  # the answer's keys dropped, an undetermined Fs at its lower bound
+        from fricq.compensate.model import friction_table
+
+        block = friction_table(block, source=source)
     out: dict[str, FrictionParams] = {}
     for name, res in methods.items():
         table = _method_model(res, block) if isinstance(res, dict) else None
@@ -82,9 +86,7 @@ def _from_report(rep: dict[str, Any], source: str, prefix: str) -> dict[str, Fri
         except RigError:
             continue  # e.g. a negative regression estimate: not a friction magnitude
     if block is not None:
-        from fricq.compensate.model import friction_table
-
-        model = _friction(friction_table(block, source=source), source)
+        model = _friction(block, source)
         if model not in out.values():
             out[prefix + "model"] = model
     return out
