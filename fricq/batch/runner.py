@@ -112,9 +112,11 @@ def process(job: Job) -> dict[str, Any]:
         if job.diagnose:
             row |= _diagnose_row(rec, rig, report.model)
         if job.figures_dir is not None:
+            from fricq.outputs import prepare_dir
             from fricq.report.identify_plots import plot_identify
 
-            folder = Path(job.figures_dir) / hashlib.sha1(job.log.encode()).hexdigest()[:8]
+            # OUTPUT/figures is the library's own folder: made here, one level at a time
+            folder = prepare_dir(job.figures_dir) / hashlib.sha1(job.log.encode()).hexdigest()[:8]
             row["figures"] = [str(p) for p in plot_identify(report, rig.mechanics.beta, folder)]
     except FricqError as err:
         row |= {"status": "failed", "error": str(err)}
