@@ -8,13 +8,48 @@ that unit into SI. ``counts`` needs an encoder resolution and is handled by
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from fricq._typing import FloatArray
 from fricq.errors import RigError
 
-__all__ = ["UNITS", "to_si"]
+__all__ = ["ANGULAR", "LINEAR", "UNITS", "AxisUnits", "axis_units", "to_si"]
+
+@dataclass(frozen=True, slots=True)
+class AxisUnits:
+    """Names of the SI units a result is stated in, by the rig's coordinate.
+
+    The numbers are the same SI quantities either way; a rotary joint's coordinate is an
+    angle, so its "force" is a torque and its "mass" an inertia.
+    """
+
+    force: str = "N"
+    damping: str = "N s/m"
+    speed: str = "m/s"
+    position: str = "m"
+    mass: str = "kg"
+
+    def of(self, name: str) -> str:
+        """Unit of friction parameter `name` (``Fc_pos`` -> ``N``; ``""`` if unknown)."""
+        family = name.split("_")[0]
+        return {"Fc": self.force, "Fs": self.force, "offset": self.force,
+                "Fv": self.damping, "DV": self.speed, "vs": self.speed, "M": self.mass,
+                "mgl": "N m"}.get(family, "")
+
+
+#: A linear axis or a cart (``[rig] kind = "cart"`` or ``"axis"``).
+LINEAR = AxisUnits()
+#: A rotary joint (``[rig] kind = "rotary"``).
+ANGULAR = AxisUnits(force="N m", damping="N m s/rad", speed="rad/s", position="rad",
+                    mass="kg m^2")
+
+
+def axis_units(kind: str) -> AxisUnits:
+    """:data:`ANGULAR` for a ``rotary`` rig kind, else :data:`LINEAR`."""
+    return ANGULAR if kind == "rotary" else LINEAR
+
 
 #: Accepted units per canonical signal, with the factor to SI (None: needs a resolution).
 UNITS: dict[str, dict[str, float | None]] = {

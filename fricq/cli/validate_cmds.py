@@ -12,6 +12,7 @@ from fricq.errors import ExitCode
 from fricq.io import read_log
 from fricq.report.validate_report import format_validation, plot_validation
 from fricq.rig import FrictionParams, load_rig
+from fricq.units import axis_units
 from fricq.validate import load_models, validate_models
 
 __all__ = ["register"]
@@ -48,13 +49,7 @@ def validate_cmd(log: Path, model_paths: tuple[Path, ...], rig_path: Path | None
     rec = read_log(log, map_path)
     results = validate_models(rec, rig, models, mode=mode)  # type: ignore[arg-type]
     if json_path != "-":
-        click.echo(format_validation(results))
-        unit = "rad" if rig.mechanics.kind == "rotary" else "m"
-        for r in results:  # the measures shared with docs/realdata.md
-            kstep = ("-" if r.kstep_rmse_x is None else
-                     f"{r.kstep_rmse_x:.4g} {unit} over {r.kstep_s:.3g} s")
-            click.echo(f"  {r.model}: position RMSE {r.rmse_x:.4g} {unit}, "
-                       f"k-step prediction RMSE {kstep}")
+        click.echo(format_validation(results, axis_units(rig.mechanics.kind)))
     if plots_dir is not None:
         path = plot_validation(results, log, plots_dir)
         click.echo(f"wrote {path}", err=True)

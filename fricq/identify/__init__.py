@@ -24,6 +24,7 @@ from fricq.io.recording import Recording
 from fricq.parallel import map_jobs
 from fricq.physics.plant import force_view
 from fricq.rig import FrictionParams, Rig
+from fricq.units import LINEAR, AxisUnits, axis_units
 
 __all__ = [
     "METHODS",
@@ -53,11 +54,18 @@ METHODS: dict[str, Callable[..., Any]] = {
 #: Methods run when none are named.
 DEFAULT_METHODS = ("ellipse", "karnopp_ls", "breakaway")
 
-#: Units of the per-method diagnostics the JSON reports (beside the old keys).
+#: Units of the per-method diagnostics the JSON reports (beside the old keys), on a
+#: linear axis; :func:`diagnostic_units` for a rig's kind.
 DIAGNOSTIC_UNITS = {"regularity": "1 (> 1: a regular oscillation; <= 1: inconclusive)",
                     "period_s": "s", "expansion": "%", "speed_centre": "m/s",
                     "segment_s": "s", "threshold_pos": "m/s", "threshold_neg": "m/s",
                     "plateau_start": "m/s", "rate_hz": "Hz", "fs_hz": "Hz", "count_m": "m"}
+
+
+def diagnostic_units(units: AxisUnits = LINEAR) -> dict[str, str]:
+    """:data:`DIAGNOSTIC_UNITS` in `units` (a rotary joint's speeds are rad/s)."""
+    swap = {"m/s": units.speed, "m": units.position}
+    return {k: swap.get(u, u) for k, u in DIAGNOSTIC_UNITS.items()}
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,6 +94,9 @@ class IdentifyReport:
     fits : dict
         Per method, the fit object behind the result (points, ellipses, sweep) for the
         figures; not part of the JSON.
+    units : AxisUnits
+        The units the values are stated in (a rotary joint's: N m, rad/s, ...); every
+        number is SI either way.
     """
 
     source: str
@@ -95,13 +106,17 @@ class IdentifyReport:
     model_notes: tuple[str, ...] = ()
     rig: str = "seed default"
     fits: dict[str, Any] = field(default_factory=dict, compare=False)
+    units: AxisUnits = LINEAR
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON contract of ``fricq identify``: the model and its checks first."""
+        """The JSON contract of ``fricq identify``: the model and its checks first; every
+        method's ``units`` names the unit of each of its numbers."""
         methods = {}
+        known = diagnostic_units(self.units)
         for k, r in self.methods.items():
             d = r.to_dict()
-            units = {key: u for key, u in DIAGNOSTIC_UNITS.items() if key in d}
+            units = {key: self.units.of(key) for key in r.params if self.units.of(key)}
+            units.update({key: u for key, u in known.items() if key in d})
             if units:
                 d["units"] = units
             methods[k] = d
@@ -207,6 +222,7 @@ def identify(
         On a method name not in :data:`METHODS`.
     """
     options = options or {}
+    units = axis_units(rig.mechanics.kind)
     # a voltage drive or a rotary joint: the methods see the applied force on an axis
     rec, rig = force_view(rec, rig)
     for m in methods:
@@ -230,10 +246,10 @@ def identify(
             results["ellipse_corrected"] = res
             if fit is not None:
                 fits["ellipse_corrected"] = fit
-    answer = assemble_model(results)
+    answer = assemble_model(results, units=units)
     model, notes = _simulatable(results, answer)
     return IdentifyReport(source=rec.source, methods=results, answer=answer, model=model,
-                          model_notes=notes, rig=rig_source, fits=fits)
+                          model_notes=notes, rig=rig_source, fits=fits, units=units)
 
 
 @dataclass(frozen=True, slots=True)

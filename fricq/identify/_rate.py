@@ -24,6 +24,7 @@ import numpy as np
 from fricq.identify._turns import encoder_step
 from fricq.io.recording import Recording
 from fricq.signal import SEED_FS
+from fricq.units import axis_units
 
 __all__ = ["COUNTS_PER_SAMPLE", "RateChoice", "choose_rate"]
 
@@ -70,6 +71,7 @@ def _typical_speed(t: np.ndarray, x: np.ndarray, count: float, native: float) ->
 
 def choose_rate(rec: Recording) -> RateChoice:
     """The analysis rate [Hz] for the regression on `rec` (see the module notes)."""
+    units = axis_units(str(rec.meta.get("rig_kind", "")))
     native = 1.0 / float(np.median(np.diff(rec.t)))
     count = encoder_step(rec.x)
     speed = _typical_speed(rec.t, rec.x, count, native)
@@ -81,6 +83,6 @@ def choose_rate(rec: Recording) -> RateChoice:
     wanted = max(wanted, min(SEED_FS, native))
     k = max(1, int(np.ceil(native / wanted - 1e-9)))
     rate = native / k
-    rule = (f"{COUNTS_PER_SAMPLE:g} counts of {count:.3g} m per sample at the typical "
-            f"speed {speed:.3g} m/s: 1/{k} of the log's {native:.4g} Hz")
+    rule = (f"{COUNTS_PER_SAMPLE:g} counts of {count:.3g} {units.position} per sample at "
+            f"the typical speed {speed:.3g} {units.speed}: 1/{k} of the log's {native:.4g} Hz")
     return RateChoice(rate=rate, native=native, count=count, speed=speed, rule=rule)

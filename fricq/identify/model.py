@@ -25,21 +25,22 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from fricq.identify.base import IdentificationResult
+from fricq.units import LINEAR, AxisUnits
 
 __all__ = ["Check", "FrictionModel", "Parameter", "assemble_model", "UNITS"]
 
-#: Unit of each parameter family (the name before ``_pos``/``_neg``).
-UNITS = {"Fc": "N", "Fs": "N", "Fv": "N s/m", "DV": "m/s", "M": "kg", "offset": "N",
-         "mgl": "N m"}
+#: Unit of each parameter family (the name before ``_pos``/``_neg``) on a linear axis
+#: (a rotary joint's: :data:`fricq.units.ANGULAR`).
+UNITS = {k: LINEAR.of(k) for k in ("Fc", "Fs", "Fv", "DV", "M", "offset", "mgl")}
 
 SIDES = ("pos", "neg")
 #: Relative agreement assumed for an estimate without an interval.
 REL_TOL = 0.02
 
 
-def unit_of(name: str) -> str:
-    """Unit of parameter `name` (``Fc_pos`` -> ``N``)."""
-    return UNITS.get(name.split("_")[0], "")
+def unit_of(name: str, units: AxisUnits = LINEAR) -> str:
+    """Unit of parameter `name` (``Fc_pos`` -> ``N``; ``N m`` on a rotary joint)."""
+    return units.of(name)
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,7 +57,8 @@ class Parameter:
         95 % interval; for an undetermined parameter the range the log bounds it to (either
         may be None).
     unit : str
-        ``N``, ``N s/m``, ``m/s``, ``kg``, ``N m``.
+        ``N``, ``N s/m``, ``m/s``, ``kg``, ``N m`` (a rotary joint's: ``N m``,
+        ``N m s/rad``, ``rad/s``, ``kg m^2``).
     source : str
         The method it came from, or ``undetermined``.
     reason : str
@@ -108,6 +110,8 @@ class Check:
         One or two sentences: the gap, the violated assumption and its evidence.
     trust : str
         The method whose estimate to use (both when they agree: the first).
+    unit : str
+        Unit of `values`.
     """
 
     parameter: str
@@ -116,11 +120,12 @@ class Check:
     agree: bool
     finding: str
     trust: str
+    unit: str = "N"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
         return {"parameter": self.parameter, "methods": list(self.methods),
-                "values": list(self.values), "unit": unit_of(self.parameter),
+                "values": list(self.values), "unit": self.unit,
                 "agree": self.agree, "trust": self.trust, "finding": self.finding}
 
 
@@ -182,10 +187,10 @@ def _ok(results: dict[str, IdentificationResult], name: str) -> IdentificationRe
     return r if r is not None and r.status == "ok" else None
 
 
-def _from(res: IdentificationResult, name: str, note: str = "") -> Parameter:
+def _from(res: IdentificationResult, name: str, u: AxisUnits, note: str = "") -> Parameter:
     lo, hi = res.intervals.get(name, (None, None))
     bias = str(res.diagnostics.get("biased", {}).get(name, ""))
-    return Parameter(name=name, value=res.params[name], lo=lo, hi=hi, unit=unit_of(name),
+    return Parameter(name=name, value=res.params[name], lo=lo, hi=hi, unit=u.of(name),
                      source=res.method, reason=note, bias=bias)
 
 
@@ -201,7 +206,8 @@ def _agree(a: IdentificationResult, b: IdentificationResult, name: str) -> bool:
     return gap <= math.hypot(_half_width(a, name), _half_width(b, name))
 
 
-def _check_fc(el: IdentificationResult, ls: IdentificationResult, side: str) -> Check:
+def _check_fc(el: IdentificationResult, ls: IdentificationResult, side: str, u: AxisUnits
+              ) -> Check:
     """The seed's ellipse against the regression on ``Fc``."""
     name = f"Fc_{side}"
     ve, vl = el.params[name], ls.params[name]
@@ -209,55 +215,64 @@ def _check_fc(el: IdentificationResult, ls: IdentificationResult, side: str) -> 
     speed = float(el.diagnostics.get("speed_centre", 0.0))
     if _agree(el, ls, name):
         return Check(name, (el.method, ls.method), (ve, vl), True,
-                     f"{el.method} {ve:.4g} N and {ls.method} {vl:.4g} N agree", ls.method)
+                     f"{el.method} {ve:.4g} {u.force} and {ls.method} {vl:.4g} {u.force} "
+                     "agree", ls.method, u.force)
     if el.method == "ellipse" and fv > 0 and ve > vl:
-        finding = (f"{el.method} {ve:.4g} N vs {ls.method} {vl:.4g} N: the seed's ellipse "
-                   f"assumes no viscous friction, but {ls.method} finds Fv_{side} "
-                   f"{fv:.3g} N s/m, which widens the loop by about Fv v = {fv * speed:.3g} N "
-                   f"at its centre-line speed {speed:.3g} m/s; trust {ls.method}")
+        finding = (f"{el.method} {ve:.4g} {u.force} vs {ls.method} {vl:.4g} {u.force}: the "
+                   f"seed's ellipse assumes no viscous friction, but {ls.method} finds "
+                   f"Fv_{side} {fv:.3g} {u.damping}, which widens the loop by about Fv v = "
+                   f"{fv * speed:.3g} {u.force} at its centre-line speed {speed:.3g} "
+                   f"{u.speed}; trust {ls.method}")
     else:
-        finding = (f"{el.method} {ve:.4g} N vs {ls.method} {vl:.4g} N differ by more than "
+        finding = (f"{el.method} {ve:.4g} {u.force} vs {ls.method} {vl:.4g} {u.force} differ "
+                   "by more than "
                    f"their intervals: the ellipse's loop is not the Coulomb + static shape "
                    f"it assumes (filtering, SIPO threshold, a model term it lacks); trust "
                    f"{ls.method}")
-    return Check(name, (el.method, ls.method), (ve, vl), False, finding, ls.method)
+    return Check(name, (el.method, ls.method), (ve, vl), False, finding, ls.method, u.force)
 
 
-def _check_seed_fs(el: IdentificationResult, ec: IdentificationResult, side: str) -> Check:
+def _check_seed_fs(el: IdentificationResult, ec: IdentificationResult, side: str,
+                   u: AxisUnits) -> Check:
     """The seed's ellipse against its viscous-corrected variant on ``Fs``."""
     name = f"Fs_{side}"
     ve, vc = el.params[name], ec.params[name]
     if _agree(el, ec, name):
         return Check(name, (el.method, ec.method), (ve, vc), True,
-                     f"{el.method} {ve:.4g} N and {ec.method} {vc:.4g} N agree", ec.method)
+                     f"{el.method} {ve:.4g} {u.force} and {ec.method} {vc:.4g} {u.force} "
+                     "agree", ec.method, u.force)
     fv = ec.diagnostics.get("Fv_removed", {}).get(f"Fv_{side}", 0.0)
-    finding = (f"{el.method} {ve:.4g} N vs {ec.method} {vc:.4g} N: the seed's expansion grows "
-               f"a loop widened by the viscous force (Fv_{side} {fv:.3g} N s/m removed in "
-               f"{ec.method}) until it holds the single most extreme point; trust {ec.method}")
-    return Check(name, (el.method, ec.method), (ve, vc), False, finding, ec.method)
+    finding = (f"{el.method} {ve:.4g} {u.force} vs {ec.method} {vc:.4g} {u.force}: the seed's "
+               f"expansion grows a loop widened by the viscous force (Fv_{side} {fv:.3g} "
+               f"{u.damping} removed in {ec.method}) until it holds the single most extreme "
+               f"point; trust {ec.method}")
+    return Check(name, (el.method, ec.method), (ve, vc), False, finding, ec.method, u.force)
 
 
-def _check_fs(br: IdentificationResult, ec: IdentificationResult, side: str) -> Check:
+def _check_fs(br: IdentificationResult, ec: IdentificationResult, side: str, u: AxisUnits
+              ) -> Check:
     name = f"Fs_{side}"
     vb, ve = br.params[name], ec.params[name]
     if _agree(br, ec, name):
         return Check(name, (br.method, ec.method), (vb, ve), True,
-                     f"{br.method} {vb:.4g} N and {ec.method} {ve:.4g} N agree", br.method)
-    finding = (f"{br.method} {vb:.4g} N vs {ec.method} {ve:.4g} N: the ellipse's expansion "
+                     f"{br.method} {vb:.4g} {u.force} and {ec.method} {ve:.4g} {u.force} "
+                     "agree", br.method, u.force)
+    finding = (f"{br.method} {vb:.4g} {u.force} vs {ec.method} {ve:.4g} {u.force}: the "
+               "ellipse's expansion "
                "is set by the single most extreme point of the filtered loop, the "
                "break-aways by the pushes that started each slide; trust "
                f"{br.method}")
-    return Check(name, (br.method, ec.method), (vb, ve), False, finding, br.method)
+    return Check(name, (br.method, ec.method), (vb, ve), False, finding, br.method, u.force)
 
 
 def _static(side: str, results: dict[str, IdentificationResult], fc: Parameter | None,
-            checks: list[Check]) -> Parameter:
+            checks: list[Check], u: AxisUnits) -> Parameter:
     name = f"Fs_{side}"
     br = _ok(results, "breakaway")
     ec = _ok(results, "ellipse_corrected")
     ls = _ok(results, "karnopp_ls")
     if br is not None:
-        return _from(br, name)
+        return _from(br, name, u)
     why = []
     if ec is not None and ls is not None:
         fc_check = next((c for c in checks if c.parameter == f"Fc_{side}"
@@ -268,7 +283,7 @@ def _static(side: str, results: dict[str, IdentificationResult], fc: Parameter |
             if "breakaway" in results:
                 notes.append(f"breakaway {results['breakaway'].status}: "
                              f"{results['breakaway'].reason}")
-            return _from(ec, name, "; ".join(notes))
+            return _from(ec, name, u, "; ".join(notes))
         why.append("the viscous-corrected ellipse's Fc disagrees with the regression's")
     bad = results.get("breakaway")
     if bad is not None:
@@ -280,7 +295,7 @@ def _static(side: str, results: dict[str, IdentificationResult], fc: Parameter |
     hi = el.params[name] if el is not None else None
     if hi is not None and lo is not None and hi < lo:
         hi = None
-    return Parameter(name=name, value=None, lo=lo, hi=hi, unit="N", source="undetermined",
+    return Parameter(name=name, value=None, lo=lo, hi=hi, unit=u.force, source="undetermined",
                      reason="; ".join(why))
 
 
@@ -296,8 +311,14 @@ def _negative_warnings(params: dict[str, Parameter]) -> list[str]:
     return out
 
 
-def assemble_model(results: dict[str, IdentificationResult]) -> FrictionModel:
-    """The friction model and the checks from every method's result (module notes)."""
+def assemble_model(results: dict[str, IdentificationResult], *, units: AxisUnits = LINEAR
+                   ) -> FrictionModel:
+    """The friction model and the checks from every method's result (module notes).
+
+    `units` names the units the values are in (:func:`fricq.units.axis_units` of the rig
+    kind: a rotary joint's friction is a torque); the numbers are SI either way.
+    """
+    u = units
     ls, el = _ok(results, "karnopp_ls"), _ok(results, "ellipse")
     ec, br = _ok(results, "ellipse_corrected"), _ok(results, "breakaway")
     checks: list[Check] = []
@@ -305,42 +326,42 @@ def assemble_model(results: dict[str, IdentificationResult]) -> FrictionModel:
         if ls is not None:
             for other in (el, ec):
                 if other is not None:
-                    checks.append(_check_fc(other, ls, side))
+                    checks.append(_check_fc(other, ls, side, u))
         if el is not None and ec is not None:
-            checks.append(_check_seed_fs(el, ec, side))
+            checks.append(_check_seed_fs(el, ec, side, u))
         if br is not None and ec is not None:
-            checks.append(_check_fs(br, ec, side))
+            checks.append(_check_fs(br, ec, side, u))
     params: dict[str, Parameter] = {}
     fcs: dict[str, Parameter | None] = {}
     for side in SIDES:
         if ls is not None:
-            fcs[side] = _from(ls, f"Fc_{side}")
+            fcs[side] = _from(ls, f"Fc_{side}", u)
         elif el is not None:
-            fcs[side] = _from(el, f"Fc_{side}", "the seed's ellipse: assumes no viscous "
+            fcs[side] = _from(el, f"Fc_{side}", u, "the seed's ellipse: assumes no viscous "
                               "friction (karnopp_ls did not run or failed)")
         else:
             fcs[side] = None
     for side in SIDES:
-        params[f"Fs_{side}"] = _static(side, results, fcs[side], checks)
+        params[f"Fs_{side}"] = _static(side, results, fcs[side], checks, u)
     for side in SIDES:
         fc = fcs[side]
-        params[f"Fc_{side}"] = fc or Parameter(f"Fc_{side}", None, None, None, "N",
+        params[f"Fc_{side}"] = fc or Parameter(f"Fc_{side}", None, None, None, u.force,
                                                "undetermined", "no Coulomb-level method "
                                                "succeeded")
     for side in SIDES:
         name = f"Fv_{side}"
-        params[name] = (_from(ls, name) if ls is not None else Parameter(
-            name, None, None, None, "N s/m", "undetermined",
+        params[name] = (_from(ls, name, u) if ls is not None else Parameter(
+            name, None, None, None, u.damping, "undetermined",
             "needs karnopp_ls (the ellipse assumes no viscous friction)"))
     if ls is not None:
-        params["DV"] = Parameter("DV", ls.params["DV"], None, None, "m/s", "karnopp_ls",
+        params["DV"] = Parameter("DV", ls.params["DV"], None, None, u.speed, "karnopp_ls",
                                  "the band where the whole Karnopp model fits best; "
                                  "filtered, quantised data smear it")
         for extra in ("M", "offset", "mgl"):
             if extra in ls.params:
-                params[extra] = _from(ls, extra)
+                params[extra] = _from(ls, extra, u)
     else:
-        params["DV"] = Parameter("DV", None, None, None, "m/s", "undetermined",
+        params["DV"] = Parameter("DV", None, None, None, u.speed, "undetermined",
                                  "needs karnopp_ls")
     search = ls.diagnostics.get("Fs_search") if ls is not None else None
     warnings = _negative_warnings(params)

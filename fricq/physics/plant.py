@@ -341,7 +341,9 @@ def force_view(rec: Recording, rig: Rig) -> tuple[Recording, Rig]:
     if not rig.needs_force_view():
         return rec, rig
     f = rig.applied_force(rec.i, rec.x, measured_velocity(rec))
-    meta = {**rec.meta, "force_view": f"i = applied force of a {rig.kind} rig"}
+    # rig_kind: the units of what the methods report (an angle's "force" is a torque)
+    meta = {**rec.meta, "force_view": f"i = applied force of a {rig.kind} rig",
+            "rig_kind": rig.mechanics.kind}
     out = Recording(t=rec.t, i=np.ascontiguousarray(f, dtype=np.float64), x=rec.x,
                     theta=None, xdot=rec.xdot, thetadot=None, source=rec.source, meta=meta)
     return out, rig.force_rig()

@@ -10,19 +10,21 @@ from __future__ import annotations
 import textwrap
 from typing import Any
 
+from fricq.units import LINEAR
+
 __all__ = ["WIDTH", "format_identify", "markdown_view"]
 
 WIDTH = 99
 """Longest line [columns]."""
 
-_UNITS = {"Fc": "N", "Fs": "N", "Fv": "N s/m", "DV": "m/s", "M": "kg", "offset": "N",
-          "mgl": "N m"}
 _PARAM_KEYS = ("Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV", "M",
                "offset", "mgl")
 
 
-def _unit(name: str) -> str:
-    return _UNITS.get(name.split("_")[0], "")
+def _unit(name: str, res: dict[str, Any]) -> str:
+    # the report states each number's unit (a rotary joint's friction is in N m); an
+    # older report without them is in a linear axis's
+    return res.get("units", {}).get(name) or LINEAR.of(name)
 
 
 def _wrap(text: str, indent: str, *, first: str | None = None) -> list[str]:
@@ -48,7 +50,7 @@ def _param_line(name: str, p: dict[str, Any]) -> list[str]:
         return _wrap(f"undetermined: {rng}{p.get('reason', '')}", "      ",
                      first=f"    {name:8s} ")
     ci = f"[{_num(p['lo'])}, {_num(p['hi'])}]" if p["lo"] is not None else ""
-    line = [f"    {name:8s} {p['value']:10.4g} {p['unit']:6s} {ci:22s} {p['source']}"]
+    line = [f"    {name:8s} {p['value']:10.4g} {p['unit']:9s} {ci:19s} {p['source']}"]
     if p.get("bias"):
         line += _wrap(f"reads {p['bias']}", "      ", first="      ")
     return line
@@ -72,7 +74,7 @@ def _method_block(name: str, res: dict[str, Any]) -> list[str]:
         val = res.get(key)
         if isinstance(val, float):
             extra = f"  [{ci[key][0]:.4g}, {ci[key][1]:.4g}]" if key in ci else ""
-            lines.append(f"      {key:8s} {val:10.4g} {_unit(key):6s}{extra}")
+            lines.append(f"      {key:8s} {val:10.4g} {_unit(key, res):9s}{extra}")
     if isinstance(res.get("regularity"), float):
         lines.append(f"      regularity {res['regularity']:.4g} (> 1: a regular oscillation; "
                      "<= 1: inconclusive)")

@@ -30,7 +30,10 @@ def identify_markdown(report: dict[str, Any], figures: Sequence[Path] = (),
         cells = [_cell(res, k) for k in _PARAMS]
         lines.append(f"| {name} | {res['status']} | " + " | ".join(cells) + " |")
     lines.append("")
-    lines.append("Units: N, N s/m, m/s, kg; intervals are 95 %.")
+    units = next((res["units"] for res in methods.values() if "units" in res), {})
+    named = [units.get(k) for k in ("Fc_pos", "Fv_pos", "DV", "M")]
+    shown = [u for u in named if u] or ["N", "N s/m", "m/s", "kg"]
+    lines.append(f"Units: {', '.join(dict.fromkeys(shown))}; intervals are 95 %.")
     for name, res in methods.items():
         if res["reason"]:
             lines.append(f"* **{name}**: {res['reason']}")
