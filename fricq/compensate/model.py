@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import tomllib
 import warnings
 from pathlib import Path
 from typing import Any
@@ -11,7 +12,8 @@ from typing import Any
 from fricq.errors import DataWarning, RigError
 from fricq.rig import FrictionParams, rig_from_dict
 
-__all__ = ["SEED_MODEL", "VS_PER_DV", "friction_table", "load_model", "model_from_dict"]
+__all__ = ["SEED_MODEL", "VS_PER_DV", "friction_table", "load_model", "model_from_dict",
+           "read_model_file"]
 
 #: ``vs = DV / 0.6`` (the seed's LuGre choice, after Olsson et al.: ``DV = 0.6 vs``).
 VS_PER_DV = 1.0 / 0.6
@@ -79,6 +81,44 @@ def model_from_dict(block: dict[str, Any], *, source: str = "<dict>") -> Frictio
     return rig_from_dict({"friction": table}, source=source).friction
 
 
+def read_model_file(path: str | Path) -> Any:
+    """The content of a friction-model file: a rig TOML's tables (suffix ``.toml``, which
+    must hold ``[friction]``) or the JSON value of anything else. The one reader of model
+    files (``compensate --model``, ``validate --model``).
+
+    Raises
+    ------
+    RigError
+        If the file is missing or unreadable, is not valid JSON / TOML, or is a rig file
+        without ``[friction]``.
+    """
+    p = Path(path)
+    source = str(p)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as err:
+        msg = f"cannot read model file ({err.strerror})"
+        raise RigError(msg, source=source) from err
+    except UnicodeDecodeError as err:
+        msg = f"not UTF-8 text (byte {err.start})"
+        raise RigError(msg, source=source) from err
+    if p.suffix.lower() == ".toml":
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            msg = f"not valid TOML ({err})"
+            raise RigError(msg, source=source) from err
+        if "friction" not in data:
+            msg = "rig file has no [friction] table"
+            raise RigError(msg, source=source)
+        return data
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as err:
+        msg = f"not valid JSON ({err.msg}, line {err.lineno})"
+        raise RigError(msg, source=source) from err
+
+
 def load_model(path: str | Path) -> FrictionParams:
     """Read the friction model of a ``fricq identify --json`` file.
 
@@ -95,18 +135,9 @@ def load_model(path: str | Path) -> FrictionParams:
     if str(path) == "seed":
         return SEED_MODEL
     p = Path(path)
-    if p.suffix == ".toml":
-        from fricq.rig import load_rig
-
-        return load_rig(p).friction
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except OSError as err:
-        msg = f"cannot read model file ({err.strerror})"
-        raise RigError(msg, source=str(p)) from err
-    except json.JSONDecodeError as err:
-        msg = f"not valid JSON ({err.msg}, line {err.lineno})"
-        raise RigError(msg, source=str(p)) from err
+    data = read_model_file(p)
+    if p.suffix.lower() == ".toml":
+        return rig_from_dict(data, source=str(p)).friction
     if isinstance(data, dict) and isinstance(data.get("model"), dict):
         data = data["model"]
     elif isinstance(data, dict) and "logs" in data:

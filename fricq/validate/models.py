@@ -17,11 +17,10 @@ Accepted files:
 
 from __future__ import annotations
 
-import json
-import tomllib
 from pathlib import Path
 from typing import Any
 
+from fricq.compensate.model import friction_table, read_model_file
 from fricq.errors import RigError
 from fricq.rig import FrictionParams, rig_from_dict
 
@@ -73,8 +72,6 @@ def _from_report(rep: dict[str, Any], source: str, prefix: str) -> dict[str, Fri
         raise RigError(msg, source=source)
     block = rep.get("model") if isinstance(rep.get("model"), dict) else None
     if block is not None:  # the answer's keys dropped, an undetermined Fs at its lower bound
-        from fricq.compensate.model import friction_table
-
         block = friction_table(block, source=source)
     out: dict[str, FrictionParams] = {}
     for name, res in methods.items():
@@ -133,28 +130,11 @@ def load_models(path: str | Path) -> dict[str, FrictionParams]:
     """
     p = Path(path)
     source = str(p)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as err:
-        msg = f"cannot read model file ({err.strerror})"
-        raise RigError(msg, source=source) from err
+    data = read_model_file(p)
     if p.suffix.lower() == ".toml":
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as err:
-            msg = f"not valid TOML ({err})"
-            raise RigError(msg, source=source) from err
-        if "friction" not in data:
-            msg = "rig file has no [friction] table"
-            raise RigError(msg, source=source)
         models = {p.name.split(".")[0]: rig_from_dict(data, source=source).friction}
     else:
-        try:
-            obj = json.loads(text)
-        except json.JSONDecodeError as err:
-            msg = f"not valid JSON ({err.msg} at line {err.lineno})"
-            raise RigError(msg, source=source) from err
-        models = _from_json(obj, source)
+        models = _from_json(data, source)
     if not models:
         msg = ("holds no usable friction model (no method with status ok makes a complete "
                "model, and there is no 'model' block)")
