@@ -103,3 +103,20 @@ def test_the_word_seed_names_the_seed_chapter_4_parameters():
     m = load_model("seed")
     assert (m.Fs_neg, m.Fs_pos, m.Fc_neg, m.Fc_pos, m.Fv_neg, m.Fv_pos, m.DV) == (
         13.79, 10.23, 9.24, 5.83, 9.25, 11.00, 0.004)
+
+
+@pytest.mark.parametrize(("content", "needle"), [
+    ("[rig]\nM = 2.0\n", r"m.toml: rig file has no \[friction\] table"),
+    ("[friction\n", "m.toml: not valid TOML"),
+    ('[friction]\nmodel = "karnopp"\nFc_pos = -1.0\n', "friction.Fc_pos"),
+])
+def test_a_rig_file_as_model_must_hold_a_valid_friction_table(tmp_path, content, needle):
+    # the same reader as validate --model: no silent default table for a rig without one
+    path = tmp_path / "m.toml"
+    path.write_text(content)
+    with pytest.raises(RigError, match=needle):
+        load_model(path)
+    from fricq.validate import load_models
+
+    with pytest.raises(RigError, match=needle):
+        load_models(path)
