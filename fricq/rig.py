@@ -34,8 +34,6 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from fricq.errors import RigError
 
 __all__ = [
@@ -351,6 +349,8 @@ class Rig:
         joint's gravity ``-mgl sin(x)`` [N or N m] (x [m or rad], velocity [m/s, rad/s])."""
         f = self.drive_force(u, velocity)
         if self.mechanics.kind == "rotary" and self.mechanics.mgl != 0.0:
+            import numpy as np  # here: reading a rig file (`fricq rig show`) needs no numpy
+
             f = f - self.mechanics.mgl * np.sin(x)
         return f
 
