@@ -74,7 +74,7 @@ def _method_block(name: str, res: dict[str, Any]) -> list[str]:
         val = res.get(key)
         if isinstance(val, float):
             extra = f"  [{ci[key][0]:.4g}, {ci[key][1]:.4g}]" if key in ci else ""
-            lines.append(f"      {key:8s} {val:10.4g} {_unit(key, res):9s}{extra}")
+            lines.append(f"      {key:8s} {val:10.4g} {_unit(key, res):{max(6, len(_unit(key, res)))}s}{extra}")
     if isinstance(res.get("regularity"), float):
         lines.append(f"      regularity {res['regularity']:.4g} (> 1: a regular oscillation; "
                      "<= 1: inconclusive)")
