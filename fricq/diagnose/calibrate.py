@@ -144,7 +144,16 @@ def _fit_observer(x: FloatArray, xdot: FloatArray, dt: float) -> dict[str, Any] 
 
 
 def control_law(rec: Recording, rig: Rig) -> FloatArray | None:
-    """The command ``-K X / beta`` of the logged state, limited (None without velocities)."""
+    """The command ``-K X / beta`` of the logged state, limited (None without velocities).
+
+    Only a cart under state feedback: the diagnosis of a one-coordinate rig keeps the
+    logged command (None here). Its law would need what the log lacks (EMPS's dSPACE
+    velocity filter), and where it is known (BAM's firmware P loop) the log holds the
+    applied PWM itself; a record with a concealed effect (``u' = u - F_e / beta``,
+    ``benchmarks/diagnose/planted.py``) would lose the effect to the law.
+    """
+    if rig.controller.kind != "state_feedback":
+        return None
     if rec.xdot is None or rec.thetadot is None or rec.theta is None:
         return None
     K = np.asarray(rig.controller.K, dtype=float)

@@ -41,6 +41,14 @@ from fricq.diagnose.calibrate import (
 )
 from fricq.diagnose.catalogue import EFFECTS, SHOOTING, count_of
 from fricq.diagnose.residuals import WeakData, weak_data
+from fricq.diagnose.rigs import (
+    check_diagnosable,
+    is_plant,
+    plant_closed_loop,
+    plant_mechanics,
+    plant_weak_data,
+    units,
+)
 from fricq.diagnose.select import (
     MIN_CV_GAIN,
     CandidateFit,
@@ -284,15 +292,24 @@ def _sanity(eq: Equations, reg: dict[str, Any] | None) -> dict[str, Any]:
 
 def _baseline(rec: Recording, rig: Rig, model: FrictionParams | None,
               given: Collection[str] | None) -> _Baseline:
+    check_diagnosable(rig)
     chain = infer_sensor_chain(rec, rig, given)
-    law = control_law(rec, rig) if chain.command_from_law else None
-    # the noise-free command where the log's own state explains it (see SensorChain)
-    wd = weak_data(rec if law is None else replace(rec, i=law), hold=chain.hold_weight)
+    if is_plant(rig):
+        # a plain axis or a rotary joint: the drive command as the current, the known
+        # back-EMF and gravity beside it, the inertia as the mass (fricq.diagnose.rigs)
+        wd: WeakData = plant_weak_data(rec, rig, hold=chain.hold_weight)
+        mech = plant_mechanics(rig)
+    else:
+        law = control_law(rec, rig) if chain.command_from_law else None
+        # the noise-free command where the log's own state explains it (see SensorChain)
+        wd = weak_data(rec if law is None else replace(rec, i=law), hold=chain.hold_weight)
+        mech = rig.mechanics
     if model is None:
         base_model, reg = _identify(rec, rig)
     else:
         base_model, reg = model, None
-    mech, q = rig.mechanics, chain.x_step_m or 1e-6
+    # an ideal encoder in the rig file (0) still has the log's own steps
+    q = chain.x_step_m or chain.x_step_log_m or 1e-6
     Fs = (base_model.Fs_pos, base_model.Fs_neg)
     t_sel = float(wd.t[0] + SELECT_SHARE * (wd.t[-1] - wd.t[0]))
     eq = build_equations(wd, mech, [], select_until=t_sel)
@@ -343,6 +360,22 @@ def _replicate_rig(base: _Baseline) -> Rig:
                       velocity_filter_hz=vf, current_noise=ch.current_noise_a)
     return replace(rig, sensors=sensors,
                    controller=replace(rig.controller, sample_time=ch.control_period_s))
+
+
+def _plant_null(base: _Baseline, mode: str, n_boot: int, seed: int) -> _Null:
+    """Gate G4's null of a one-coordinate rig: the block bootstrap.
+
+    fricq's plant (:mod:`fricq.physics.plant`) re-creates such a run under its controller,
+    but it holds no catalogue effect, so it cannot give the later steps' replicates (the
+    accepted model through the chain); the block bootstrap of the recording's own
+    residual needs no faithful plant.
+    """
+    if mode == "replicates":
+        msg = (f"--null replicates is for a cart rig; a {base.rig.kind} rig is diagnosed "
+               "against the block bootstrap (--null auto or block_bootstrap)")
+        raise InputError(msg, source=base.source)
+    return _Null("block_bootstrap", f"a {base.rig.kind} rig: the replicate plant holds no "
+                 "catalogue effect", n_boot, seed)
 
 
 def _replica_wd(base: _Baseline, t: FloatArray, cols: list[FloatArray], source: str
@@ -425,6 +458,8 @@ def _make_null(base: _Baseline, rec: Recording, n_boot: int, seed: int, mode: st
         return _Null("none", "n_boot = 0", 0, seed)
     if mode == "block_bootstrap":
         return _Null("block_bootstrap", "requested", n_boot, seed)
+    if is_plant(base.rig):
+        return _plant_null(base, mode, n_boot, seed)
     obs = base.chain.observer
     if mode == "auto" and obs is not None and obs["order"] > 1:
         return _Null("block_bootstrap", "the log's velocity observer is of second order, "
@@ -528,6 +563,9 @@ def _closed_loop(rec: Recording, base: _Baseline, friction: FrictionParams,
     every catalogue effect, through the sensor chain calibrated on the log; the measures
     are :mod:`fricq.validate.measures`.
     """
+    if is_plant(base.rig):
+        return plant_closed_loop(rec, base.rig, friction, effects, Fc=base.eq.ctx.Fc,
+                                 x_step=base.q)
     from fricq.diagnose.generator import simulate_effects
 
     sim = simulate_effects(_replicate_rig(base).with_friction(friction), effects,
@@ -974,7 +1012,8 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
                       "effect_size": f.size, "floor": f.floor, "gates": f.gates()}
                   for n, f in sel.first.items()}
     c0 = base.eq.base_coef("cart")
-    baseline = {"model": base.model.to_dict(), "fit": base.fit,
+    baseline = {"model": base.model.to_dict(), "fit": base.fit, "rig_kind": base.rig.kind,
+                "units": units(base.rig),
                 "weak_form": {"Fc_pos": float(c0[0]), "Fc_neg": float(c0[1]),
                               "Fv_pos": float(c0[2]), "Fv_neg": float(c0[3])}}
     threshold = max(MIN_CV_GAIN, sel.null_history[0] if sel.null_history else MIN_CV_GAIN)

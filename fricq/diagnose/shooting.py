@@ -107,6 +107,9 @@ def _push(wd: WeakData, mech: Mechanics, model: CartModel) -> tuple[FloatArray, 
         tau = model.pivot_b * wd.omega + model.pivot_c * np.sign(wd.omega)
         f_rod = f_rod - mech.m * mech.L * np.cos(wd.theta) * tau / a
     push = mech.beta * model.beta_scale * model.current + f_rod
+    known = getattr(wd, "known", None)  # back-EMF and gravity of a one-coordinate rig
+    if known is not None:
+        push = push + known
     return push, mech.M + model.delta_M + m_rod
 
 

@@ -7,20 +7,56 @@ from typing import Any
 __all__ = ["format_diagnosis", "markdown_diagnosis"]
 
 
-def _params(p: dict[str, float]) -> str:
-    return ", ".join(f"{k} = {v:.4g}" for k, v in p.items())
+#: The cart's units (a result without ``baseline.units``: older JSON, a cart rig).
+_CART_UNITS = {"force": "N", "position": "m", "velocity": "m/s", "inertia": "kg",
+               "viscous": "N s/m", "stiffness": "N/m"}
+#: Parameter name -> unit key of :data:`_CART_UNITS` (None: dimensionless or seconds).
+_PARAM_UNIT = {"delta_F": "force", "force": "force", "amplitude": "force", "i_max": "force",
+               "k": "stiffness", "x0": "position", "x_lo": "position", "x_hi": "position",
+               "pitch": "position", "vs": "velocity", "delta_M": "inertia",
+               "sigma0": "stiffness"}
 
 
-def _where(w: dict[str, Any]) -> str:
-    parts = [f"the {w.get('equation', 'cart')} equation"]
+def _units(d: dict[str, Any]) -> dict[str, str]:
+    return (d.get("baseline") or {}).get("units") or _CART_UNITS
+
+
+def _is_plant(d: dict[str, Any]) -> bool:
+    """A one-coordinate rig (axis, rotary joint): no rod, the drive command as current."""
+    return not ((d.get("baseline") or {}).get("rig_kind") or "cart").startswith("cart")
+
+
+def _params(p: dict[str, float], u: dict[str, str] | None = None) -> str:
+    u = u or _CART_UNITS
+
+    def unit(k: str) -> str:
+        if k in ("delay", "tau"):
+            return " s"
+        key = _PARAM_UNIT.get(k)
+        return f" {u[key]}" if key else ""
+
+    return ", ".join(f"{k} = {v:.4g}{unit(k)}" for k, v in p.items())
+
+
+def _milli(unit: str) -> str:
+    """The milli-unit a position or speed is printed in (mm, mrad, mm/s, mrad/s)."""
+    return "m" + unit
+
+
+def _where(w: dict[str, Any], u: dict[str, str] | None = None, plant: bool = False) -> str:
+    u = u or _CART_UNITS
+    eq = w.get("equation", "cart")
+    if eq == "cart" and plant:
+        eq = "joint" if u["position"] == "rad" else "axis"
+    parts = [f"the {eq} equation"]
     if w.get("segment_type") == "stick":
         parts.append("stick segments ending in a break-away")
     if w.get("speed_band_m_s"):
         lo, hi = w["speed_band_m_s"]
-        parts.append(f"|v| {1e3 * lo:.0f}-{1e3 * hi:.0f} mm/s")
+        parts.append(f"|v| {1e3 * lo:.0f}-{1e3 * hi:.0f} {_milli(u['velocity'])}")
     if w.get("position_band_m"):
         lo, hi = w["position_band_m"]
-        parts.append(f"x {1e3 * lo:.0f} to {1e3 * hi:.0f} mm")
+        parts.append(f"x {1e3 * lo:.0f} to {1e3 * hi:.0f} {_milli(u['position'])}")
     if w.get("time_windows_s"):
         parts.append("e.g. t = " + ", ".join(f"{a:.1f}-{b:.1f} s"
                                              for a, b in w["time_windows_s"][:2]))
@@ -33,16 +69,30 @@ def _num(v: float | None) -> str:
 
 def format_diagnosis(d: dict[str, Any]) -> str:
     """A short account for the terminal, from :meth:`DiagnosisResult.to_dict`."""
-    lines = [f"{d['source']}: verdict {d['verdict']}"]
+    u, plant = _units(d), _is_plant(d)
+    kind = (d.get("baseline") or {}).get("rig_kind")
+    lines = [f"{d['source']}: verdict {d['verdict']}"
+             + (f" ({kind} rig; forces in {u['force']}, positions in {u['position']})"
+                if plant else "")]
     for f in d["findings"]:
         b = f["fit_before"].get("kstep_100ms_pct")
         a = f["fit_after"].get("kstep_100ms_pct")
         fit = (f"adding it changes the held-out 100 ms prediction fit from {b:.2f} % to "
                f"{a:.2f} %" if a is not None and b is not None else "")
-        lines.append(f"  The model leaves out {f['effect']} ({_params(f['parameters'])}); "
-                     f"it shows up in {_where(f['where'])}; {fit}.")
+        lines.append(f"  The model leaves out {f['effect']} "
+                     f"({_params(f['parameters'], u)}); "
+                     f"it shows up in {_where(f['where'], u, plant)}; {fit}.")
         cl_b, cl_a = f["fit_before"].get("closed_loop"), f["fit_after"].get("closed_loop")
-        if cl_b and cl_a:
+        if cl_b and cl_a and "position_rmse" in cl_b and "position_rmse" in cl_a:
+            # a one-coordinate rig: the run re-created under its controller
+            lines.append(
+                f"    Closed loop ({cl_b.get('controller', '')}, the run re-created; before "
+                f"/ after): position RMSE {1e3 * cl_b['position_rmse']['sim']:.3g} / "
+                f"{1e3 * cl_a['position_rmse']['sim']:.3g} {_milli(u['position'])}, fit "
+                f"{cl_b['fit_pct']['sim']:.2f} / {cl_a['fit_pct']['sim']:.2f} %"
+                + (f" (not simulated: {', '.join(cl_a['not_simulated'])})"
+                   if cl_a.get("not_simulated") else "") + ".")
+        elif cl_b and cl_a and "amplitude_x_m" in cl_b:
             amp = cl_b["amplitude_x_m"]
             per = cl_b["period_s"]
             lines.append(
@@ -66,8 +116,9 @@ def format_diagnosis(d: dict[str, Any]) -> str:
         lines.append(f"  Sensor chain: log every {1e3 * sc['log_period_s']:.3g} ms, control "
                      f"every {1e3 * sc['control_period_s']:.3g} ms "
                      f"({sc['sources'].get('control_period', '?')}), encoder "
-                     f"{1e6 * sc['x_step_m']:.3g} um{obs_txt}, current noise "
-                     f"{sc['current_noise_a']:.3g} A.")
+                     f"{1e6 * sc['x_step_m']:.3g} u{u['position']}{obs_txt}"
+                     + (f", current noise {sc['current_noise_a']:.3g} A."
+                        if not plant else "."))
     nul = ev.get("null", {})
     if nul:
         lines.append(f"  Null of gate G4: {nul.get('kind')} ({nul.get('reason')}).")
@@ -81,7 +132,8 @@ def format_diagnosis(d: dict[str, Any]) -> str:
         for name, v in d["minimum_detectable"].items():
             keys = [k for k in v if k not in ("unit", "at", "basis", "note", "detectable")]
             if keys and "unit" in v:
-                sizes.append(f"{name} {keys[0]} {v[keys[0]]:.3g} {v['unit']}".rstrip())
+                unit = _plant_unit(v["unit"], u)
+                sizes.append(f"{name} {keys[0]} {v[keys[0]]:.3g} {unit}".rstrip())
         lines.append("  Smallest detectable: " + "; ".join(sizes))
     elif d["verdict"] == "unexplained":
         where = ev.get("unexplained_where", {})
@@ -91,8 +143,14 @@ def format_diagnosis(d: dict[str, Any]) -> str:
         line = where.get("periodic_in_time")
         if line:
             lines.append(f"    A force periodic in time: {line['frequency_hz']:.3g} Hz, about "
-                         f"{line['amplitude_N']:.2g} N; {_where(where)}.")
+                         f"{line['amplitude_N']:.2g} {u['force']}; {_where(where, u, plant)}.")
     return "\n".join(lines)
+
+
+def _plant_unit(unit: str, u: dict[str, str]) -> str:
+    """A cart unit of the JSON (N, N/m, kg) in the rig's own units."""
+    return {"N": u["force"], "N/m": u["stiffness"], "kg": u["inertia"],
+            "N s/m": u["viscous"], "m": u["position"]}.get(unit, unit)
 
 
 def markdown_diagnosis(d: dict[str, Any], figures: list[str]) -> str:
@@ -105,8 +163,9 @@ def markdown_diagnosis(d: dict[str, Any], figures: list[str]) -> str:
     if not d["findings"]:
         out.append("None.")
     for f in d["findings"]:
-        out += [f"### {f['effect']}", "", f"- parameters: {_params(f['parameters'])}",
-                f"- where: {_where(f['where'])}",
+        out += [f"### {f['effect']}", "",
+                f"- parameters: {_params(f['parameters'], _units(d))}",
+                f"- where: {_where(f['where'], _units(d), _is_plant(d))}",
                 f"- alternatives: {', '.join(f['alternatives']) or 'none'}",
                 f"- held-out fit before: {f['fit_before']}",
                 f"- held-out fit after: {f['fit_after']}",
