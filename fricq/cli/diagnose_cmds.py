@@ -19,6 +19,7 @@ from fricq.cli._common import (
 )
 from fricq.diagnose import diagnose
 from fricq.diagnose.pipeline import NULL_KINDS
+from fricq.diagnose.rigs import check_diagnosable
 from fricq.diagnose.text import format_diagnosis, markdown_diagnosis
 from fricq.errors import ExitCode, RigError
 from fricq.io import read_log
@@ -48,6 +49,7 @@ def diagnose_cmd(log: Path, rig_path: Path | None, map_path: Path | None,
                  plots_dir: Path | None, report_path: Path | None) -> int:
     """Locate where the identified model and the log disagree and name the missing physics."""
     rig = load_rig(rig_path)
+    check_diagnosable(rig)  # before the log is read and the progress bar drawn
     given = _stated_keys(rig_path)
     rec = read_log(log, map_path)
     model = None

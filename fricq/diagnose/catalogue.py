@@ -126,8 +126,10 @@ def _first_order(i: FloatArray, tau: float, dt: float) -> FloatArray:
 
 
 def _floor_force(ctx: Context) -> float:
-    # G1: 5 % of Fc in rms force, at least 0.05 N (DIAGNOSE.md 3.4)
-    return max(0.05, 0.05 * ctx.Fc)
+    # G1: 5 % of Fc in rms force, at least 0.05 N on the cart (DIAGNOSE.md 3.4); a rig
+    # without rod (fricq.diagnose.rigs) may be a joint in N m whose whole friction is
+    # below 0.05 N m (BAM: 0.03): 5 % of its own Fc there
+    return max(0.05 if ctx.mech.has_rod else 0.0, 0.05 * ctx.Fc)
 
 
 # --- friction effects -----------------------------------------------------------------

@@ -48,6 +48,7 @@ from fricq.diagnose.rigs import (
     plant_mechanics,
     plant_weak_data,
     units,
+    without_rod,
 )
 from fricq.diagnose.select import (
     MIN_CV_GAIN,
@@ -64,7 +65,7 @@ from fricq.diagnose.select import (
     stick_breakaway_segments,
 )
 from fricq.diagnose.shooting import fit_percent_kstep, kstep_errors
-from fricq.errors import FricqError, InputError, MethodError
+from fricq.errors import FricqError, InputError, MethodError, UsageError
 from fricq.identify import identify
 from fricq.io.recording import Recording, check_recording
 from fricq.physics.simulate import simulate_batch
@@ -371,9 +372,9 @@ def _plant_null(base: _Baseline, mode: str, n_boot: int, seed: int) -> _Null:
     residual needs no faithful plant.
     """
     if mode == "replicates":
-        msg = (f"--null replicates is for a cart rig; a {base.rig.kind} rig is diagnosed "
-               "against the block bootstrap (--null auto or block_bootstrap)")
-        raise InputError(msg, source=base.source)
+        msg = (f"replicates are for a cart rig; a {base.rig.kind} rig is diagnosed against "
+               "the block bootstrap (auto or block_bootstrap)")
+        raise UsageError(msg, key="--null")
     return _Null("block_bootstrap", f"a {base.rig.kind} rig: the replicate plant holds no "
                  "catalogue effect", n_boot, seed)
 
@@ -1019,9 +1020,12 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
     threshold = max(MIN_CV_GAIN, sel.null_history[0] if sel.null_history else MIN_CV_GAIN)
     maps = {"wd": base.wd, "eq_before": base.eq, "eq_after": sel.eq, "Fs": base.Fs,
             "t_sel": base.t_sel, "q": base.q}
+    minimum = _min_detectable(base.wd, sel.eq, threshold)
+    if is_plant(base.rig):
+        candidates, minimum, evidence = without_rod(
+            candidates, minimum, evidence, sel.last if sel.findings else sel.first)
     return DiagnosisResult(source=base.source, verdict=verdict, baseline=baseline,
-                           findings=tuple(sel.findings),
-                           minimum_detectable=_min_detectable(base.wd, sel.eq, threshold),
+                           findings=tuple(sel.findings), minimum_detectable=minimum,
                            evidence=evidence, candidates=candidates, maps=maps,
                            sensor_chain=base.chain.to_dict())
 

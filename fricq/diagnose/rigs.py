@@ -47,7 +47,7 @@ from fricq.rig import FrictionParams, Mechanics, Rig
 
 __all__ = ["DIAGNOSABLE_KINDS", "PlantWeakData", "check_diagnosable", "drive_command",
            "is_plant", "known_force", "plant_closed_loop", "plant_mechanics",
-           "plant_weak_data", "simulate_plant_effects", "units"]
+           "plant_weak_data", "simulate_plant_effects", "units", "without_rod"]
 
 #: Rig kinds (``mechanics/actuator/controller``) the diagnosis handles.
 DIAGNOSABLE_KINDS = ("cart/current/state_feedback",
@@ -318,3 +318,30 @@ def plant_closed_loop(rec: Recording, rig: Rig, friction: FrictionParams,
     if skipped:
         out["not_simulated"] = skipped
     return out
+
+
+def without_rod(candidates: dict[str, dict[str, Any]], minimum: dict[str, dict[str, Any]],
+                evidence: dict[str, Any], fits: dict[str, Any]
+                ) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Any]],
+                           dict[str, Any]]:
+    """The report of a one-coordinate rig without the rod equation's effects.
+
+    Its rod equation is empty (zero angle), so a rod effect's fit is 0 = 0: a "gain" of 1
+    that never passes the effect-size gate, and no minimum detectable value. They are
+    dropped from the candidates, marked not applicable, and the strongest rejected
+    candidate is taken among the others (`fits`: the last step's
+    :class:`~fricq.diagnose.select.CandidateFit` by name).
+    """
+    from fricq.diagnose.catalogue import EFFECTS
+
+    rod = {n for n, e in EFFECTS.items() if e.equation == "rod"}
+    cands = {n: c for n, c in candidates.items() if n not in rod}
+    mins = {n: ({"detectable": False, "note": "no rod on this rig"} if n in rod else v)
+            for n, v in minimum.items()}
+    rejected = [f for n, f in fits.items() if n not in rod and f.physical]
+    ev = dict(evidence)
+    if evidence.get("strongest_rejected") and evidence["strongest_rejected"]["effect"] in rod:
+        top = max(rejected, key=lambda f: f.gain) if rejected else None
+        ev["strongest_rejected"] = None if top is None else {
+            "effect": top.effect, "cv_gain": round(top.gain, 4), "gates": top.gates()}
+    return cands, mins, ev

@@ -1,0 +1,339 @@
+"""Diagnose real recordings with planted (concealed) effects (issue 14, item 4).
+
+A real record keeps its real noise, sensor chain and unmodelled dynamics; an effect can be
+concealed in it exactly through the logged command. If the applied force is ``g u`` for the
+logged command ``u`` (``g`` the drive gain), logging::
+
+    u' = u - F_e(x, v, a, t) / g
+
+makes the record look like a plant with the extra force ``F_e``: the real motion came from
+``g u``, and a model that believes ``u'`` needs ``F_e`` on top to explain it. Planted here:
+
+* ``cable_spring``: ``F_e = -k (x - x0)``, ``x0`` the median position;
+* ``position_dependent_friction``: ``F_e = -dF sgn(v)`` on the band between the 40th and
+  70th percentile of the position;
+* ``cogging``: ``F_e = -A sin(2 pi x / pitch + 0.3)``;
+* ``payload_mass``: ``F_e = -dM a``;
+* ``actuator_delay``: ``u'(t) = u(t + d)`` (the applied command is the logged one, ``d``
+  later);
+* ``force_constant_error``: ``u' = u / s`` (the drive applies ``s g u'``).
+
+``x`` is the logged position; ``v`` and ``a`` are smoothed from it (a Savitzky-Golay
+filter of order 3 over about 30 ms, at least 7 samples), the "smoothed motion" of the issue.
+
+**Drive gains.** EMPS (current amplifier behind a voltage command): ``g = gtau`` [N/V].
+BAM (voltage-driven XL330, the command a PWM duty of ``vin``): the torque is
+``kt (vin u - kt w) / R``; with the same motion ``w`` on both sides the back-EMF term is the
+same, so ``kt (vin u' - kt w) / R + F_e = kt (vin u - kt w) / R`` gives
+``u' = u - F_e R / (kt vin)``: the inversion goes through the duty-to-torque gain
+``kt vin / R`` only. The delay shifts the duty, not the back-EMF (which is physics of the
+motor, not of the command path). The force-constant error ``u' = u / s`` is an error of
+that gain (of the supply or of the duty-to-voltage stage); an error of ``kt`` itself would
+also change the back-EMF and cannot be concealed through the duty alone. The planted duty is
+not re-quantised to the register's 1/885 steps (the untouched one is).
+
+**Magnitudes** are relative to the record's own friction: ``Fc``, the mean Coulomb level
+of the untouched record's weak-form baseline (EMPS 21.6 N; BAM 0.032 N m). The spring,
+cogging and payload are sized so their rms force over the record is ``0.5 Fc`` and
+``1 Fc``; the friction patch adds ``dF = 0.5 Fc`` and ``1 Fc``; the force-constant errors
+are ``s = 0.9`` and ``0.8``; the delays are 3 and 6 ms on EMPS (1 kHz) and 2 and 3 log
+samples on BAM (10.6 and 15.9 ms at its 189 Hz; a delay must exceed 1.5 log samples to be
+told from the command's own timing, and the catalogue's delay grid ends at 12 ms).
+
+**Rigs.** EMPS: ``fixtures/realdata/emps/rig.toml`` (published mass). BAM: the fixture
+rig with its inertia and gravity load identified on the untouched record
+(``karnopp_ls --estimate-mass --gravity``: J = 0.00455 kg m^2, mgl = 0.283 N m, against the
+file's 0.00654 and 0.481 from BAM's m1 and the nominal mass), so that the diagnosis
+starts from a baseline that fits the real joint; ``bam_published`` is the untouched record
+with the file's own values, reported only.
+
+Scores per planted record: ``named`` when the first finding is the planted effect or lists
+it among its equal alternatives; ``error %`` of the planted parameter (spring ``k``; patch
+``dF = gain Fc_diag``; cogging amplitude; payload ``dM``; delay; ``1 - s`` of the force
+constant); ``kept`` when every finding of the untouched record is still found.
+
+Run: ``PYTHONPATH=. python benchmarks/diagnose/planted.py [--boot 19] [--only emps]
+[--force]``; results go to ``benchmarks/diagnose/results_planted.json`` (resumable: a case
+already there is not run again), the table is printed (``--table`` prints it without
+running). The diagnoses call :func:`fricq.diagnose.diagnose`, the one library function of
+``fricq diagnose``, with the rig file's stated keys as the CLI passes them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+import tomllib
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from fricq.diagnose import diagnose
+from fricq.diagnose.rigs import drive_gain
+from fricq.identify import identify
+from fricq.io import read_log
+from fricq.io.recording import Recording
+from fricq.rig import Rig, load_rig
+
+ROOT = Path(__file__).resolve().parents[2]
+FIX = ROOT / "fixtures" / "realdata"
+OUT = Path(__file__).with_name("results_planted.json")
+
+#: Records: name -> (log, mapping, rig file, calibrate J and mgl on the untouched record)
+RECORDS = {
+    "emps": (ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat", FIX / "emps" / "map.toml",
+             FIX / "emps" / "rig.toml", False),
+    "bam": (FIX / "bam" / "2026-01-15_10h29m37.json", FIX / "bam" / "map.toml",
+            FIX / "bam" / "rig.toml", True),
+}
+#: Relative magnitudes (see the module docstring) and the cogging pitch per record.
+FORCE_LEVELS = (0.5, 1.0)
+SCALES = (0.9, 0.8)
+DELAYS = {"emps": (0.003, 0.006), "bam": (2, 3)}  # EMPS in s; BAM in log samples
+PITCH = {"emps": 0.02, "bam": 0.04}
+#: The parameter scored per effect.
+SCORED = {"cable_spring": "k", "position_dependent_friction": "delta_F",
+          "cogging": "amplitude", "payload_mass": "delta_M", "actuator_delay": "delay",
+          "force_constant_error": "one_minus_scale"}
+
+
+def stated_keys(path: Path) -> frozenset[str]:
+    """``table.key`` of every value the rig file states (what the CLI passes as `given`)."""
+    raw = tomllib.loads(path.read_text())
+    return frozenset(f"{t}.{k}" for t, vals in raw.items() if isinstance(vals, dict)
+                     for k in vals)
+
+
+def calibrated(rec: Recording, rig: Rig) -> tuple[Rig, dict[str, float]]:
+    """`rig` with the joint's inertia and gravity load identified on `rec`."""
+    zero = replace(rig, mechanics=replace(rig.mechanics, mgl=0.0))
+    rep = identify(rec, zero, methods=("karnopp_ls",),
+                   options={"karnopp_ls": {"estimate_mass": True, "gravity": True}})
+    p = rep.methods["karnopp_ls"].params
+    J, mgl = float(p["M"]), float(p["mgl"])
+    return replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl)), {"J": J, "mgl": mgl}
+
+
+def smoothed(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity and acceleration of the logged position (Savitzky-Golay, order 3, ~30 ms)."""
+    dt = float(np.median(np.diff(rec.t)))
+    n = max(7, int(round(0.03 / dt)) | 1)
+    v = savgol_filter(rec.x, n, 3, deriv=1, delta=dt)
+    a = savgol_filter(rec.x, n, 3, deriv=2, delta=dt)
+    return v, a
+
+
+def plant(rec: Recording, rig: Rig, effect: str, level: float, fc: float, name: str
+          ) -> tuple[Recording, dict[str, float]]:
+    """`rec` with `effect` concealed in its logged command; returns it and the truth."""
+    g = drive_gain(rig)
+    x, u, t = np.asarray(rec.x), np.asarray(rec.i), np.asarray(rec.t)
+    v, a = smoothed(rec)
+    truth: dict[str, float]
+    if effect == "cable_spring":
+        x0 = float(np.median(x))
+        k = level * fc / float(np.sqrt(np.mean((x - x0) ** 2)))
+        fe, truth = -k * (x - x0), {"k": k, "x0": x0}
+    elif effect == "position_dependent_friction":
+        lo, hi = (float(q) for q in np.percentile(x, [40, 70]))
+        dF = level * fc
+        fe = -dF * np.sign(v) * ((x >= lo) & (x <= hi))
+        truth = {"delta_F": dF, "x_lo": lo, "x_hi": hi}
+    elif effect == "cogging":
+        pitch = PITCH[name]
+        amp = level * fc * np.sqrt(2.0)
+        fe, truth = -amp * np.sin(2 * np.pi * x / pitch + 0.3), {"amplitude": amp,
+                                                                 "pitch": pitch}
+    elif effect == "payload_mass":
+        dM = level * fc / float(np.sqrt(np.mean(a**2)))
+        fe, truth = -dM * a, {"delta_M": dM}
+    elif effect == "actuator_delay":
+        d = level if name != "bam" else level * float(np.median(np.diff(t)))
+        return (replace(rec, i=np.interp(t + d, t, u), source=f"{rec.source}+delay{d:.4g}"),
+                {"delay": d})
+    elif effect == "force_constant_error":
+        return (replace(rec, i=u / level, source=f"{rec.source}+scale{level:g}"),
+                {"scale": level, "one_minus_scale": 1.0 - level})
+    else:
+        raise ValueError(effect)
+    return replace(rec, i=u - fe / g, source=f"{rec.source}+{effect}{level:g}"), truth
+
+
+def cases(name: str) -> list[tuple[str, str, float]]:
+    """``(case id, effect, level)`` of one record, the untouched one first."""
+    out = [(f"{name}/untouched", "", 0.0)]
+    for eff in ("cable_spring", "position_dependent_friction", "cogging", "payload_mass"):
+        out += [(f"{name}/{eff}/{lv:g}", eff, lv) for lv in FORCE_LEVELS]
+    out += [(f"{name}/actuator_delay/{d:g}", "actuator_delay", d) for d in DELAYS[name]]
+    out += [(f"{name}/force_constant_error/{s:g}", "force_constant_error", s)
+            for s in SCALES]
+    return out
+
+
+def summary(d: dict[str, Any]) -> dict[str, Any]:
+    """What the table needs from a diagnosis JSON."""
+    wf = d["baseline"]["weak_form"]
+    return {"verdict": d["verdict"],
+            "findings": [{"effect": f["effect"], "parameters": f["parameters"],
+                          "alternatives": f["alternatives"],
+                          "alternative_parameters": f.get("alternative_parameters", {}),
+                          "cv_gain": f["gates"].get("cv_gain")} for f in d["findings"]],
+            "fc_weak": 0.5 * (abs(wf["Fc_pos"]) + abs(wf["Fc_neg"])),
+            "weak_form": wf, "floor_ratio": d["evidence"].get("floor_ratio"),
+            "sanity_flags": d["evidence"].get("sanity", {}).get("flags", []),
+            "null": d["evidence"].get("null", {}).get("kind"),
+            "strongest_rejected": d["evidence"].get("strongest_rejected"),
+            "units": d["baseline"].get("units")}
+
+
+def score(effect: str, truth: dict[str, float], s: dict[str, Any],
+          untouched: dict[str, Any] | None) -> dict[str, Any]:
+    """Named first (or among equal alternatives), parameter error, untouched findings kept."""
+    first = s["findings"][0] if s["findings"] else None
+    named = bool(first and (first["effect"] == effect or effect in first["alternatives"]))
+    params = None
+    if first is not None and first["effect"] == effect:
+        params = first["parameters"]
+    elif first is not None and effect in first["alternative_parameters"]:
+        params = first["alternative_parameters"][effect]
+    value = None
+    if params is not None:
+        if effect == "position_dependent_friction":
+            value = params["gain"] * s["fc_weak"]
+        elif effect == "force_constant_error":
+            value = 1.0 - params["scale"]
+        else:
+            value = params[SCORED[effect]]
+    key = SCORED[effect]
+    err = None if value is None else 100.0 * (value - truth[key]) / truth[key]
+    kept = True
+    if untouched is not None:
+        have = {f["effect"] for f in s["findings"]}
+        kept = all(f["effect"] in have for f in untouched["findings"])
+    return {"named_first": named, "first": first["effect"] if first else None,
+            "value": value, "truth": truth[key], "error_pct": err, "kept": kept}
+
+
+def run(names: list[str], n_boot: int, force: bool) -> dict[str, Any]:
+    results: dict[str, Any] = json.loads(OUT.read_text()) if OUT.exists() else {}
+    for name in names:
+        log, mapping, rig_path, calib = RECORDS[name]
+        if not log.exists():
+            print(f"skip {name}: {log} absent", file=sys.stderr)
+            continue
+        rec = read_log(log, mapping)
+        rig = load_rig(rig_path)
+        given = stated_keys(rig_path)
+        meta: dict[str, Any] = {}
+        if calib:
+            if force or f"{name}_published/untouched" not in results:
+                t0 = time.time()
+                d = diagnose(rec, rig, n_boot=n_boot, given=given).to_dict()
+                results[f"{name}_published/untouched"] = {
+                    "effect": "", "level": 0.0, "truth": {}, "summary": summary(d),
+                    "seconds": round(time.time() - t0, 1)}
+                OUT.write_text(json.dumps(results, indent=1, default=float))
+            rig, meta = calibrated(rec, rig)
+            given = given | {"rig.J", "rig.mgl"}
+        untouched = results.get(f"{name}/untouched", {}).get("summary")
+        for cid, effect, level in cases(name):
+            if cid in results and not force:
+                continue
+            if effect and untouched is None:
+                msg = f"{name}: the untouched record must run first"
+                raise RuntimeError(msg)
+            r, truth = (rec, {}) if not effect else plant(rec, rig, effect, level,
+                                                         untouched["fc_weak"], name)
+            t0 = time.time()
+            d = diagnose(r, rig, n_boot=n_boot, given=given).to_dict()
+            s = summary(d)
+            entry = {"effect": effect, "level": level, "truth": truth, "summary": s,
+                     "seconds": round(time.time() - t0, 1), "n_boot": n_boot,
+                     "rig": {"kind": rig.kind, **meta}}
+            if effect:
+                entry["score"] = score(effect, truth, s, untouched)
+            else:
+                untouched = s
+            results[cid] = entry
+            OUT.write_text(json.dumps(results, indent=1, default=float))
+            print(f"{cid}: {s['verdict']}, first "
+                  f"{s['findings'][0]['effect'] if s['findings'] else '-'} "
+                  f"({entry['seconds']} s)", file=sys.stderr)
+    return results
+
+
+def table(results: dict[str, Any]) -> str:
+    """The Markdown table of ``docs/realdata.md``."""
+    rows = ["| record | planted effect | magnitude | verdict | first finding | its parameter "
+            "| planted | error % | untouched findings kept |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    named = ok = total = kept = 0
+    for cid, e in results.items():
+        rec = cid.split("/")[0]
+        s = e["summary"]
+        first = s["findings"][0] if s["findings"] else None
+        if not e["effect"]:
+            rows.append(f"| {rec} | (untouched) | - | {s['verdict']} | "
+                        f"{first['effect'] if first else '-'} | "
+                        f"{_fmt_params(first['parameters']) if first else '-'} | - | - | - |")
+            continue
+        sc = e["score"]
+        total += 1
+        named += sc["named_first"]
+        within = sc["error_pct"] is not None and abs(sc["error_pct"]) <= 30.0
+        ok += bool(sc["named_first"] and within)
+        kept += sc["kept"]
+        mag = _magnitude(rec, e)
+        first_txt = "-" if first is None else first["effect"] + (
+            f" (alt. {', '.join(first['alternatives'])})" if first["alternatives"] else "")
+        err = "-" if sc["error_pct"] is None else f"{sc['error_pct']:+.0f}"
+        rows.append(f"| {rec} | {e['effect']} | {mag} | {s['verdict']} | {first_txt} | "
+                    f"{_g(sc['value'])} | {_g(sc['truth'])} | {err} | "
+                    f"{'yes' if sc['kept'] else 'no'} |")
+    if total:
+        rows.append("")
+        rows.append(f"Planted records: {total}; named first (or among equal alternatives): "
+                    f"{named} ({100 * named / total:.0f} %); named with the parameter within "
+                    f"30 %: {ok} ({100 * ok / total:.0f} %); untouched findings kept: "
+                    f"{kept} of {total}.")
+    return "\n".join(rows)
+
+
+def _magnitude(rec: str, e: dict[str, Any]) -> str:
+    if e["effect"] == "actuator_delay":
+        return f"{1e3 * e['truth']['delay']:.3g} ms"
+    if e["effect"] == "force_constant_error":
+        return f"s = {e['level']:g}"
+    return f"{e['level']:g} Fc"
+
+
+def _g(v: float | None) -> str:
+    return "-" if v is None else f"{v:.4g}"
+
+
+def _fmt_params(p: dict[str, float]) -> str:
+    return ", ".join(f"{k} = {v:.3g}" for k, v in p.items())
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--boot", type=int, default=19)
+    ap.add_argument("--only", choices=sorted(RECORDS), action="append")
+    ap.add_argument("--force", action="store_true", help="re-run cases already stored")
+    ap.add_argument("--table", action="store_true", help="print the stored table only")
+    args = ap.parse_args()
+    if args.table:
+        results = json.loads(OUT.read_text()) if OUT.exists() else {}
+    else:
+        results = run(args.only or list(RECORDS), args.boot, args.force)
+    print(table(results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,164 @@
+"""``fricq diagnose`` on real rigs beyond the cart (issue 14): a plain axis (EMPS), rotary
+joints (BAM: voltage-driven servo under its P loop; DFKI: logged torque, open loop).
+
+Short pieces of the in-repo fixtures (``fixtures/realdata``, see its ATTRIBUTION.md) and a
+small ``n_boot`` keep each test to seconds; the full planted-effect benchmark is
+``benchmarks/diagnose/planted.py``.
+"""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fricq.cli import main
+from fricq.diagnose import diagnose
+from fricq.diagnose.rigs import DIAGNOSABLE_KINDS, check_diagnosable, known_force
+from fricq.errors import RigError, UsageError
+from fricq.io import read_log
+from fricq.rig import load_rig, rig_from_dict
+
+ROOT = Path(__file__).resolve().parents[2]
+FIX = ROOT / "fixtures" / "realdata"
+EMPS_MAT = ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat"
+BAM_LOG = FIX / "bam" / "2026-01-15_10h29m37.json"
+DFKI_LOG = FIX / "dfki" / "sysid_data_measured.csv"
+N_BOOT = 4
+#: Published IDIM-LS estimates of EMPS (Janot et al. 2019; fixtures/realdata/emps/rig.toml)
+EMPS_FC = (20.1440, 20.6277)
+EMPS_FV = (166.7061, 240.4236)
+
+_CACHE: dict = {}
+
+
+def _piece(rec, seconds):
+    k = rec.t <= rec.t[0] + seconds
+
+    def cut(a):
+        return None if a is None else a[k]
+
+    return replace(rec, t=rec.t[k], i=rec.i[k], x=rec.x[k], xdot=cut(rec.xdot),
+                   x_ref=cut(rec.x_ref))
+
+
+def _load(name):
+    paths = {"emps": (EMPS_MAT, FIX / "emps"), "bam": (BAM_LOG, FIX / "bam"),
+             "dfki": (DFKI_LOG, FIX / "dfki")}
+    log, folder = paths[name]
+    if not log.exists():
+        pytest.skip(f"fixture {log} absent")
+    return read_log(log, folder / "map.toml"), load_rig(folder / "rig.toml")
+
+
+def _emps_piece():
+    rec, rig = _load("emps")
+    return _piece(rec, 8.0), rig
+
+
+def _diagnosed(name):
+    if name not in _CACHE:
+        rec, rig = _load(name)
+        if name == "emps":
+            rec = _piece(rec, 8.0)
+        _CACHE[name] = diagnose(rec, rig, n_boot=N_BOOT, closed_loop=True)
+    return _CACHE[name]
+
+
+def test_emps_untouched_shape_and_baseline_against_the_published_model():
+    res = _diagnosed("emps")
+    d = res.to_dict()
+    assert d["verdict"] in ("nothing_missing", "explained", "unexplained")
+    assert d["baseline"]["rig_kind"] == "axis/current/pid"
+    assert d["baseline"]["units"]["force"] == "N"
+    assert d["evidence"]["null"]["kind"] == "block_bootstrap"
+    # the weak-form baseline of 8 s against the published IDIM-LS fit of the whole record
+    # (another estimator, filter and data span: 10 % on Coulomb, 15 % on viscous)
+    wf = d["baseline"]["weak_form"]
+    assert wf["Fc_pos"] == pytest.approx(EMPS_FC[0], rel=0.10)
+    assert wf["Fc_neg"] == pytest.approx(EMPS_FC[1], rel=0.10)
+    assert wf["Fv_pos"] == pytest.approx(EMPS_FV[0], rel=0.15)
+    assert wf["Fv_neg"] == pytest.approx(EMPS_FV[1], rel=0.15)
+    # no rod on an axis: no rod effect among the candidates or the strongest rejected
+    assert "pivot_friction" not in d["candidates"]
+    top = d["evidence"]["strongest_rejected"]
+    assert top is None or top["effect"] != "pivot_friction"
+
+
+@pytest.mark.parametrize(("name", "kind"), [("bam", "rotary/voltage/pid"),
+                                             ("dfki", "rotary/current/none")])
+def test_rotary_records_run_with_joint_units(name, kind):
+    d = _diagnosed(name).to_dict()
+    assert d["baseline"]["rig_kind"] == kind
+    assert d["baseline"]["units"] == {"force": "N m", "position": "rad",
+                                      "velocity": "rad/s", "inertia": "kg m^2",
+                                      "viscous": "N m s/rad", "stiffness": "N m/rad"}
+    assert d["verdict"] in ("nothing_missing", "explained", "unexplained")
+    for f in d["findings"]:
+        cl = f["fit_after"].get("closed_loop")
+        assert cl is not None and "position_rmse" in cl
+
+
+def test_voltage_drive_known_force_is_back_emf_and_gravity():
+    rig = load_rig(FIX / "bam" / "rig.toml")
+    act, mech = rig.actuator, rig.mechanics
+    x, v = np.array([0.0, 0.3, -1.0]), np.array([2.0, -1.0, 0.5])
+    # applied torque = drive command + known force (the rig's own applied_force)
+    u = np.array([0.2, -0.1, 0.4])
+    cmd = act.kt * act.supply * u / act.R
+    assert np.allclose(cmd + known_force(rig, x, v), rig.applied_force(u, x, v))
+    assert np.allclose(known_force(rig, x, v),
+                       -act.kt**2 / act.R * v - mech.mgl * np.sin(x))
+
+
+def test_planted_spring_on_emps_is_found_with_its_stiffness():
+    rec, rig = _emps_piece()
+    x0 = float(np.median(rec.x))
+    # a cable spring with an rms force of one Coulomb level (~21 N), concealed exactly:
+    # the applied force is beta u, so logging u' = u + k (x - x0) / beta makes the
+    # record a plant with the extra force -k (x - x0)
+    k = 21.0 / float(np.sqrt(np.mean((rec.x - x0) ** 2)))
+    planted = replace(rec, i=rec.i + k * (rec.x - x0) / rig.mechanics.beta)
+    res = diagnose(planted, rig, n_boot=N_BOOT, closed_loop=False)
+    assert res.findings, res.verdict
+    first = res.findings[0]
+    assert first.effect == "cable_spring" or "cable_spring" in first.alternatives
+    p = first.parameters if first.effect == "cable_spring" else \
+        first.alternative_parameters["cable_spring"]
+    # the issue's target is 30 %; on 8 s the weak form recovers it far closer
+    assert p["k"] == pytest.approx(k, rel=0.10)
+    # x0 is not asserted: the spring's constant part k x0 is a constant force, which on
+    # one-coordinate data is exactly an asymmetry of the Coulomb levels (rail_tilt's
+    # confound), so the baseline's Fc+/- take part of it
+
+
+@pytest.mark.parametrize("tables", [
+    {"rig": {"kind": "axis", "M": 95.0, "beta": 35.0},
+     "controller": {"kind": "state_feedback"}},
+    {"rig": {"kind": "cart"}, "controller": {"kind": "none"}},
+])
+def test_unknown_combination_is_refused_with_one_line_and_exit_code_2(tmp_path, capsys,
+                                                                      tables):
+    rig = rig_from_dict(tables)
+    assert rig.kind not in DIAGNOSABLE_KINDS
+    with pytest.raises(RigError, match="does not handle rig kind"):
+        check_diagnosable(rig)
+    if not EMPS_MAT.exists():
+        pytest.skip("EMPS fixture absent")
+    path = tmp_path / "rig.toml"
+    path.write_text("\n".join(f"[{t}]\n" + "\n".join(
+        f"{k} = {v!r}".replace("'", '"') for k, v in vals.items())
+        for t, vals in tables.items()) + "\n")
+    code = main(["diagnose", str(EMPS_MAT), "--map", str(FIX / "emps" / "map.toml"),
+                 "--rig", str(path), "--boot", "0"])
+    _, err = capsys.readouterr()
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "does not handle rig kind" in lines[0]
+    assert "Traceback" not in err
+
+
+def test_replicate_null_on_a_plant_rig_is_a_usage_error():
+    rec, rig = _emps_piece()
+    with pytest.raises(UsageError, match="block bootstrap"):
+        diagnose(rec, rig, n_boot=2, null="replicates")
