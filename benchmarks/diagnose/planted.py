@@ -74,7 +74,9 @@ import numpy as np
 from scipy.signal import savgol_filter
 
 from fricq.diagnose import diagnose
-from fricq.diagnose.rigs import drive_gain
+from fricq.diagnose.calibrate import infer_sensor_chain
+from fricq.diagnose.rigs import drive_gain, plant_mechanics, plant_weak_data
+from fricq.diagnose.select import build_equations, lsq
 from fricq.identify import identify
 from fricq.io import read_log
 from fricq.io.recording import Recording
@@ -90,12 +92,14 @@ RECORDS = {
              FIX / "emps" / "rig.toml", False),
     "bam": (FIX / "bam" / "2026-01-15_10h29m37.json", FIX / "bam" / "map.toml",
             FIX / "bam" / "rig.toml", True),
+    "dfki": (FIX / "dfki" / "sysid_data_measured.csv", FIX / "dfki" / "map.toml",
+             FIX / "dfki" / "rig.toml", False),
 }
 #: Relative magnitudes (see the module docstring) and the cogging pitch per record.
-FORCE_LEVELS = (0.5, 1.0)
-SCALES = (0.9, 0.8)
-DELAYS = {"emps": (0.003, 0.006), "bam": (2, 3)}  # EMPS in s; BAM in log samples
-PITCH = {"emps": 0.02, "bam": 0.04}
+FORCE_LEVELS = {"emps": (0.5, 1.0), "bam": (0.5, 1.0, 2.0), "dfki": (0.5, 1.0, 2.0)}
+SCALES = {"emps": (0.9, 0.8), "bam": (0.9, 0.8, 0.7), "dfki": (0.9, 0.8, 0.7)}
+DELAYS = {"emps": (0.003, 0.006), "bam": (2, 3), "dfki": (2, 3)}  # EMPS in s; else samples
+PITCH = {"emps": 0.02, "bam": 0.04, "dfki": 0.04}
 #: The parameter scored per effect.
 SCORED = {"cable_spring": "k", "position_dependent_friction": "delta_F",
           "cogging": "amplitude", "payload_mass": "delta_M", "actuator_delay": "delay",
@@ -109,14 +113,32 @@ def stated_keys(path: Path) -> frozenset[str]:
                      for k in vals)
 
 
-def calibrated(rec: Recording, rig: Rig) -> tuple[Rig, dict[str, float]]:
-    """`rig` with the joint's inertia and gravity load identified on `rec`."""
+def calibrated(rec: Recording, rig: Rig, given: frozenset[str]
+               ) -> tuple[Rig, dict[str, float]]:
+    """`rig` with the joint's inertia and gravity load fitted on `rec` in the diagnosis'
+    own weak form (the drive gain and back-EMF as the rig file states them).
+
+    The weak-form rows of :mod:`fricq.diagnose` with a zero inertia and gravity load:
+    ``int phi (D + K) = J int phi'' x + mgl int phi sin(x) + int phi F`` on the clean-slide
+    windows of the whole record, with the Karnopp baseline's columns for ``F``. (The
+    filtered-derivative regression of ``identify --estimate-mass --gravity`` gives
+    J = 0.00455 kg m^2, mgl = 0.283 N m on this record, the weak form 0.00501 and 0.361;
+    with identify's values the diagnosis of the untouched record finds a 34 %
+    force-constant error. Both are stored in the results.)
+    """
     zero = replace(rig, mechanics=replace(rig.mechanics, mgl=0.0))
+    chain = infer_sensor_chain(rec, zero, given)
+    wd = plant_weak_data(rec, zero, hold=chain.hold_weight)
+    mech = replace(plant_mechanics(zero), M=0.0)
+    eq = build_equations(wd, mech, [], select_until=float(wd.t[-1]))
+    X = np.column_stack([eq.cart_X, wd.project(wd.x, "ddphi"), wd.project(np.sin(wd.x))])
+    c = lsq(X[eq.cart_rows], eq.cart_y[eq.cart_rows])
+    J, mgl = float(c[-2]), float(c[-1])
     rep = identify(rec, zero, methods=("karnopp_ls",),
                    options={"karnopp_ls": {"estimate_mass": True, "gravity": True}})
     p = rep.methods["karnopp_ls"].params
-    J, mgl = float(p["M"]), float(p["mgl"])
-    return replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl)), {"J": J, "mgl": mgl}
+    return (replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl)),
+            {"J": J, "mgl": mgl, "identify_J": float(p["M"]), "identify_mgl": float(p["mgl"])})
 
 
 def smoothed(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
@@ -153,7 +175,7 @@ def plant(rec: Recording, rig: Rig, effect: str, level: float, fc: float, name: 
         dM = level * fc / float(np.sqrt(np.mean(a**2)))
         fe, truth = -dM * a, {"delta_M": dM}
     elif effect == "actuator_delay":
-        d = level if name != "bam" else level * float(np.median(np.diff(t)))
+        d = level if name == "emps" else level * float(np.median(np.diff(t)))
         return (replace(rec, i=np.interp(t + d, t, u), source=f"{rec.source}+delay{d:.4g}"),
                 {"delay": d})
     elif effect == "force_constant_error":
@@ -168,10 +190,10 @@ def cases(name: str) -> list[tuple[str, str, float]]:
     """``(case id, effect, level)`` of one record, the untouched one first."""
     out = [(f"{name}/untouched", "", 0.0)]
     for eff in ("cable_spring", "position_dependent_friction", "cogging", "payload_mass"):
-        out += [(f"{name}/{eff}/{lv:g}", eff, lv) for lv in FORCE_LEVELS]
+        out += [(f"{name}/{eff}/{lv:g}", eff, lv) for lv in FORCE_LEVELS[name]]
     out += [(f"{name}/actuator_delay/{d:g}", "actuator_delay", d) for d in DELAYS[name]]
     out += [(f"{name}/force_constant_error/{s:g}", "force_constant_error", s)
-            for s in SCALES]
+            for s in SCALES[name]]
     return out
 
 
@@ -193,8 +215,17 @@ def summary(d: dict[str, Any]) -> dict[str, Any]:
 
 def score(effect: str, truth: dict[str, float], s: dict[str, Any],
           untouched: dict[str, Any] | None) -> dict[str, Any]:
-    """Named first (or among equal alternatives), parameter error, untouched findings kept."""
-    first = s["findings"][0] if s["findings"] else None
+    """Named first (or among equal alternatives), parameter error, untouched findings kept.
+
+    ``named_first`` is strict (the first finding); ``named_first_new`` reads the first
+    finding that the untouched record does not already hold (a real rig's own finding may
+    rightly stay first), and the parameter is scored on that one.
+    """
+    old = {f["effect"] for f in untouched["findings"]} if untouched is not None else set()
+    first0 = s["findings"][0] if s["findings"] else None
+    strict = bool(first0 and (first0["effect"] == effect or effect in first0["alternatives"]))
+    new = [f for f in s["findings"] if f["effect"] not in old]
+    first = new[0] if new else None
     named = bool(first and (first["effect"] == effect or effect in first["alternatives"]))
     params = None
     if first is not None and first["effect"] == effect:
@@ -215,7 +246,9 @@ def score(effect: str, truth: dict[str, float], s: dict[str, Any],
     if untouched is not None:
         have = {f["effect"] for f in s["findings"]}
         kept = all(f["effect"] in have for f in untouched["findings"])
-    return {"named_first": named, "first": first["effect"] if first else None,
+    return {"named_first": strict, "named_first_new": named,
+            "first": first0["effect"] if first0 else None,
+            "first_new": first["effect"] if first else None,
             "value": value, "truth": truth[key], "error_pct": err, "kept": kept}
 
 
@@ -238,7 +271,7 @@ def run(names: list[str], n_boot: int, force: bool) -> dict[str, Any]:
                     "effect": "", "level": 0.0, "truth": {}, "summary": summary(d),
                     "seconds": round(time.time() - t0, 1)}
                 OUT.write_text(json.dumps(results, indent=1, default=float))
-            rig, meta = calibrated(rec, rig)
+            rig, meta = calibrated(rec, rig, given)
             given = given | {"rig.J", "rig.mgl"}
         untouched = results.get(f"{name}/untouched", {}).get("summary")
         for cid, effect, level in cases(name):
@@ -269,38 +302,43 @@ def run(names: list[str], n_boot: int, force: bool) -> dict[str, Any]:
 
 def table(results: dict[str, Any]) -> str:
     """The Markdown table of ``docs/realdata.md``."""
-    rows = ["| record | planted effect | magnitude | verdict | first finding | its parameter "
-            "| planted | error % | untouched findings kept |",
-            "|---|---|---|---|---|---|---|---|---|"]
-    named = ok = total = kept = 0
-    for cid, e in results.items():
+    rows = ["| record | planted effect | magnitude | verdict | first finding | first new "
+            "finding | its parameter | planted | error % | untouched findings kept |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    named = named_new = ok = total = kept = 0
+    order = [c for n in RECORDS
+             for c in [f"{n}_published/untouched"] + [c for c, _e, _l in cases(n)]]
+    for cid in sorted(results, key=lambda c: order.index(c) if c in order else len(order)):
+        e = results[cid]
         rec = cid.split("/")[0]
         s = e["summary"]
         first = s["findings"][0] if s["findings"] else None
         if not e["effect"]:
             rows.append(f"| {rec} | (untouched) | - | {s['verdict']} | "
-                        f"{first['effect'] if first else '-'} | "
+                        f"{first['effect'] if first else '-'} | - | "
                         f"{_fmt_params(first['parameters']) if first else '-'} | - | - | - |")
             continue
         sc = e["score"]
         total += 1
         named += sc["named_first"]
+        named_new += sc["named_first_new"]
         within = sc["error_pct"] is not None and abs(sc["error_pct"]) <= 30.0
-        ok += bool(sc["named_first"] and within)
+        ok += bool(sc["named_first_new"] and within)
         kept += sc["kept"]
         mag = _magnitude(rec, e)
         first_txt = "-" if first is None else first["effect"] + (
             f" (alt. {', '.join(first['alternatives'])})" if first["alternatives"] else "")
         err = "-" if sc["error_pct"] is None else f"{sc['error_pct']:+.0f}"
         rows.append(f"| {rec} | {e['effect']} | {mag} | {s['verdict']} | {first_txt} | "
-                    f"{_g(sc['value'])} | {_g(sc['truth'])} | {err} | "
+                    f"{sc['first_new'] or '-'} | {_g(sc['value'])} | {_g(sc['truth'])} | {err} | "
                     f"{'yes' if sc['kept'] else 'no'} |")
     if total:
         rows.append("")
         rows.append(f"Planted records: {total}; named first (or among equal alternatives): "
-                    f"{named} ({100 * named / total:.0f} %); named with the parameter within "
-                    f"30 %: {ok} ({100 * ok / total:.0f} %); untouched findings kept: "
-                    f"{kept} of {total}.")
+                    f"{named} ({100 * named / total:.0f} %); first among the findings the "
+                    f"untouched record lacks: {named_new} ({100 * named_new / total:.0f} %), "
+                    f"of them with the parameter within 30 %: {ok} "
+                    f"({100 * ok / total:.0f} %); untouched findings kept: {kept} of {total}.")
     return "\n".join(rows)
 
 
