@@ -584,7 +584,16 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
                             unit=unit)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // max(starts.size, 1))
     cap = COST_CAP if name == "presliding" else SHOOT_CAP
-    base = _segment_costs(wd, eq, base_model, starts, horizon, q, cap)
+    if name != "presliding":
+        # SHOOT_CAP is 12 x the floor of a model at the quantisation floor; on a real
+        # record whose 50 ms error is far above it (EMPS: 1000 x) every segment was capped
+        # and the profile empty (a planted 3 ms delay: gain 0): 12 x the baseline's
+        # median segment cost there (issue 14)
+        raw = _segment_costs(wd, eq, base_model, starts, horizon, q, np.inf)
+        cap = max(cap, 12.0 * float(np.median(raw)))
+        base = np.minimum(raw, cap)
+    else:
+        base = _segment_costs(wd, eq, base_model, starts, horizon, q, cap)
     if name == "presliding":
         # the whole sigma0 profile in one run: every segment once per grid value
         s0 = np.repeat(np.asarray(grid, dtype=float), starts.size)
