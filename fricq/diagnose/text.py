@@ -116,7 +116,8 @@ def format_diagnosis(d: dict[str, Any]) -> str:
         lines.append(f"  Sensor chain: log every {1e3 * sc['log_period_s']:.3g} ms, control "
                      f"every {1e3 * sc['control_period_s']:.3g} ms "
                      f"({sc['sources'].get('control_period', '?')}), encoder "
-                     f"{1e6 * sc['x_step_m']:.3g} u{u['position']}{obs_txt}"
+                     + (f"{1e6 * sc['x_step_m']:.3g} u{u['position']}" if u["position"] == "m"
+                        else f"{1e3 * sc['x_step_m']:.3g} m{u['position']}") + obs_txt
                      + (f", current noise {sc['current_noise_a']:.3g} A."
                         if not plant else "."))
     nul = ev.get("null", {})
