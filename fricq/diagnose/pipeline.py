@@ -1039,9 +1039,12 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
     Parameters
     ----------
     rec : Recording
-        A balancing (closed-loop) log with rod angle.
+        A balancing (closed-loop) log with rod angle; or, for a plain axis or a rotary
+        joint (:mod:`fricq.diagnose.rigs`), a log of position and command (and ``x_ref``
+        under ``pid``).
     rig : Rig
-        Mechanics, sensors and controller of the rig that wrote it.
+        Mechanics, sensors and controller of the rig that wrote it (a kind in
+        :data:`fricq.diagnose.rigs.DIAGNOSABLE_KINDS`).
     model : FrictionParams, optional
         The baseline model (default: identified from `rec`).
     n_boot : int
@@ -1070,6 +1073,10 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
     InputError
         If the log is unusable (no rod, too short, the cart hardly slides) or an option
         is out of range.
+    RigError
+        For a rig kind the diagnosis does not handle.
+    UsageError
+        For ``null="replicates"`` on a plain axis or rotary joint.
     MethodError
         If no baseline model can be identified.
     """

@@ -300,6 +300,8 @@ def plant_closed_loop(rec: Recording, rig: Rig, friction: FrictionParams,
     ``fit_pct`` is ``100 (1 - ||x - x_sim|| / ||x - mean(x)||)``; the recording's own
     entries are its encoder step (the floor of the RMSE) and 100 %.
     """
+    if rig.controller.kind == "pid" and rec.x_ref is None:
+        return {"not_run": "the log of a pid rig has no x_ref: the loop cannot be re-created"}
     sens = replace(rig.sensors, x_resolution=x_step)
     t, x_sim, skipped = simulate_plant_effects(replace(rig, sensors=sens), rec, friction,
                                                effects, Fc=Fc)
