@@ -11,6 +11,13 @@ deserialiser, checks every other message's length, encapsulation header and leng
 in one vectorised comparison, and gathers the wanted fields and the header stamp with small
 NumPy gathers. A topic whose layout varies is handed back to the per-message path with
 the reason (``fricq inspect`` prints it).
+
+Memory: the gathered values go straight into one output array per field (:class:`_Column`),
+sized from the storage's message count when it has one (ROS 1 chunk infos, MCAP
+statistics) or an estimate (SQLite: the first batch of pages extrapolated), grown in place
+(``realloc``, which moves pages rather than copying them) when the count was short, and cut
+to length at the end. No list of per-block pieces is concatenated at the end, so the
+decoded data exist once, never twice.
 """
 
 from __future__ import annotations
@@ -47,6 +54,40 @@ class Block:
     offs: IntArray
     lens: IntArray
     log_ns: IntArray
+    expect: int = 0  # messages of this topic in the file, estimated (0: not known)
+
+
+@dataclass(slots=True)
+class _Column:
+    """A growable output array: values appended block by block, no copy at the end.
+
+    Growing uses ``ndarray.resize`` (``realloc``: large arrays are remapped, not copied, so
+    the old and the new array never coexist); pages reserved beyond the values are never
+    touched, so they take no memory, and :meth:`done` gives them back.
+    """
+
+    a: np.ndarray
+    n: int = 0
+
+    @classmethod
+    def new(cls, dtype: Any, capacity: int) -> _Column:
+        return cls(np.empty(max(capacity, 16), dtype=dtype))
+
+    def take(self, m: int) -> np.ndarray:
+        """The next `m` slots to write into (a view; drop it before the next call)."""
+        need = self.n + m
+        if need > self.a.size:
+            # 1.25x: resize zero-fills the new part, so a big step would cost memory.
+            self.a.resize(max(need, self.a.size + self.a.size // 4), refcheck=True)
+        view = self.a[self.n : need]
+        self.n = need
+        return view
+
+    def done(self) -> np.ndarray:
+        """The values, the unused tail given back."""
+        if self.a.size != self.n:
+            self.a.resize(self.n, refcheck=True)
+        return self.a
 
 
 #: Payloads per NumPy gather: bounds the (payloads x bytes) int64 index to a few MiB.
@@ -129,20 +170,17 @@ class TopicDecoder:
     reason: str | None = None
     layout: Layout | None = None
     count: int = 0
-    _log: list[IntArray] = field(default_factory=list)
-    _stamp: list[IntArray] = field(default_factory=list)
-    _values: list[list[np.ndarray]] = field(default_factory=list)
+    _log: _Column | None = None
+    _stamp: _Column | None = None
+    _values: list[_Column] = field(default_factory=list)
     _ref_pos: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
     _ref: np.ndarray = field(default_factory=lambda: np.empty(0, np.uint8))
     _gather_pos: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
     _slices: list[tuple[int, np.dtype]] = field(default_factory=list)
 
-    def __post_init__(self) -> None:
-        self._values = [[] for _ in self.paths]
-
     def _fail(self, reason: str) -> None:
         self.reason = reason
-        self._log, self._stamp, self._values = [], [], [[] for _ in self.paths]
+        self._log, self._stamp, self._values = None, None, []
 
     def _deserialize(self, raw: bytes) -> Any:
         store = self.typestore
@@ -235,6 +273,14 @@ class TopicDecoder:
                 )
         return None
 
+    def _allocate(self, block: Block) -> None:
+        """Output columns for about as many messages as the storage says the topic has."""
+        cap = block.expect if block.expect >= block.offs.size else 4 * block.offs.size
+        self._log = _Column.new(np.int64, cap)
+        self._values = [_Column.new(np.float64, cap) for _ in self.paths]
+        if self.layout is not None and self.layout.stamp is not None:
+            self._stamp = _Column.new(np.int64, cap)
+
     def feed(self, block: Block) -> None:
         """Gather the wanted fields of every payload of `block`."""
         if self.reason is not None or block.offs.size == 0:
@@ -245,26 +291,31 @@ class TopicDecoder:
             if self.layout is None:
                 return
             self._plan()
+            self._allocate(block)
         problem = self._check(block)
         if problem is not None:
             self._fail(problem)
             return
-        layout = self.layout
+        assert self._log is not None
         n = block.offs.size
-        self._log.append(np.asarray(block.log_ns, dtype=np.int64))
-        raw = gather_pos(block.buf, block.offs, self._gather_pos)
+        self._log.take(n)[:] = block.log_ns
+        for a in range(0, n, _SUB):
+            b = min(n, a + _SUB)
+            raw = gather_pos(block.buf, block.offs[a:b], self._gather_pos)
 
-        def column(k: int) -> np.ndarray:
-            a, dt = self._slices[k]
-            return raw[:, a : a + dt.itemsize].view(dt).reshape(n)
+            def column(k: int, raw: np.ndarray = raw, m: int = b - a) -> np.ndarray:
+                at, dt = self._slices[k]
+                return raw[:, at : at + dt.itemsize].view(dt).reshape(m)
 
-        for k in range(len(self.paths)):
-            self._values[k].append(column(k).astype(np.float64))
-        if layout.stamp is not None:
-            sec = column(len(self.paths)).astype(np.int64)
-            sec *= 1_000_000_000
-            sec += column(len(self.paths) + 1).astype(np.int64)
-            self._stamp.append(sec)
+            for k, col in enumerate(self._values):
+                # The cast of astype(float64), as float(value) does per message.
+                np.copyto(col.take(b - a), column(k), casting="unsafe")
+            if self._stamp is not None:
+                out = self._stamp.take(b - a)
+                np.copyto(out, column(len(self.paths)), casting="unsafe")
+                out *= 1_000_000_000
+                out += column(len(self.paths) + 1)
+                del out  # no view of a column may live on when it grows
         self.count += n
 
     def finish(self) -> tuple[IntArray, IntArray | None, list[np.ndarray]]:
@@ -274,10 +325,10 @@ class TopicDecoder:
         rosbags readers yield them.
         """
         assert self.reason is None
-        log = _cat(self._log, np.int64)
-        stamp = _cat(self._stamp, np.int64) if self.layout and self.layout.stamp else None
-        values = [_cat(v, np.float64) for v in self._values]
-        self._log, self._stamp, self._values = [], [], []
+        log = self._log.done() if self._log else np.empty(0, np.int64)
+        stamp = self._stamp.done() if self._stamp else None
+        values = [c.done() for c in self._values]
+        self._log, self._stamp, self._values = None, None, []
         if log.size > 1 and np.any(log[1:] < log[:-1]):
             order = np.argsort(log, kind="stable")
             log = log[order]
@@ -286,9 +337,3 @@ class TopicDecoder:
         return log, stamp, values
 
 
-def _cat(parts: list[np.ndarray], dtype: Any) -> np.ndarray:
-    if not parts:
-        return np.empty(0, dtype=dtype)
-    if len(parts) == 1:
-        return parts[0]
-    return np.concatenate(parts)

@@ -7,10 +7,10 @@ reads against the file size before it allocates anything, so a damaged file ends
 
 * SQLite (``.db3``): the ``messages`` table B-tree is walked page by page (the file format of
   https://www.sqlite.org/fileformat2.html): interior pages in Python, leaf pages in batches
-  with a compiled kernel; cells with overflow pages, WAL-mode files or another table shape
+  with vectorised NumPy; cells with overflow pages, WAL-mode files or another table shape
   go through the ``sqlite3`` module instead (slower, same payloads).
-* MCAP: chunk records (none, zstd or lz4 compressed) are walked with a compiled kernel; files
-  without a summary are scanned from the start.
+* MCAP: chunk by chunk (none, zstd or lz4 compressed), the message records found from the
+  message index records after each chunk (walked record by record when there are none).
 * ROS 1 (``#ROSBAG V2.0``): connection and chunk-info records from the index section, then
   each chunk decompressed (none, bz2, lz4) and its messages found from the chunk's index
   data records, as rosbags does.
@@ -31,7 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from fricq.io._bulk import Block
+from fricq.io._bulk import Block, gather
+from fricq.io._bulk_kernels import mcap_index, mcap_records, sqlite_leaves
 
 __all__ = [
     "BulkError",
@@ -45,7 +46,7 @@ __all__ = [
     "ros1_topics",
 ]
 
-_LEAF_BATCH = 4096  # leaf pages per kernel call (16 MiB of 4 KiB pages)
+_LEAF_BATCH = 1024  # leaf pages parsed at once (4 MiB of 4 KiB pages)
 #: Largest chunk fricq decompresses [bytes]; larger claims are damage, not data.
 MAX_CHUNK = 1 << 31
 
@@ -81,28 +82,29 @@ class TopicInfo:
     defkind: str = ""
 
 
-# ---------------------------------------------------------------- compiled kernels
-
-
-def _kernels() -> tuple[Any, Any]:
-    """The compiled walkers (importing numba on first use only)."""
-    from fricq.io._bulk_kernels import mcap_records, sqlite_leaves
-
-    return sqlite_leaves, mcap_records
-
-
 def _u8(raw: bytes | memoryview) -> np.ndarray:
     return np.frombuffer(raw, dtype=np.uint8)
 
 
 def _split(
     names: dict[int, str], chan: np.ndarray, ts: np.ndarray, off: np.ndarray, ln: np.ndarray,
-    buf: np.ndarray,
+    buf: np.ndarray, expect: dict[str, int] | None = None,
 ) -> Iterator[tuple[str, Block]]:
-    """One block per topic out of the records of one buffer (storage order kept)."""
+    """One block per channel out of the records of one buffer (storage order kept);
+    `expect` is the message count of each topic in the file, where the storage tells it."""
+    expect = expect or {}
     for cid in np.unique(chan).tolist():
         sel = chan == cid
-        yield names[int(cid)], Block(buf, off[sel], ln[sel], ts[sel])
+        topic = names[int(cid)]
+        yield topic, Block(buf, off[sel], ln[sel], ts[sel], expect.get(topic, 0))
+
+
+def _per_topic(counts: dict[int, int], names: dict[int, str]) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for cid, n in counts.items():
+        if cid in names:
+            out[names[cid]] = out.get(names[cid], 0) + int(n)
+    return out
 
 
 # ---------------------------------------------------------------- SQLite (ROS 2 .db3)
@@ -179,7 +181,7 @@ def _btree_leaves(fh: Any, root: int, page_size: int, npages: int) -> list[int]:
             children.append(struct.unpack_from(">I", raw, p)[0])
         children.append(right)
         # A B-tree is balanced: when the first child is a leaf, all of them are (the leaf
-        # kernel checks each page type again), so they need not be read here one by one.
+        # parser checks each page type again), so they need not be read here one by one.
         first = children[0]
         if 1 <= first <= npages and os.pread(fh, 1, (first - 1) * page_size)[0] == 0x0D:
             if any(not 1 <= c <= npages for c in children):
@@ -246,7 +248,7 @@ def db3_blocks(path: Path, topics: set[str]) -> Iterator[tuple[str, Block]]:
         leaves = _btree_leaves(fd, root, page_size, size // page_size)
         want = np.zeros(max(ids) + 1, dtype=np.bool_)
         want[list(ids)] = True
-        sqlite_leaves = _kernels()[0]
+        expect: dict[str, int] | None = None
         for k in range(0, len(leaves), _LEAF_BATCH):
             batch = leaves[k : k + _LEAF_BATCH]
             buf = bytearray(len(batch) * page_size + 64)
@@ -273,7 +275,15 @@ def db3_blocks(path: Path, topics: set[str]) -> Iterator[tuple[str, Block]]:
             if status == 2:
                 msg = f"SQLite page {batch[int(where)]} damaged"
                 raise BulkError(msg)
-            yield from _split(ids, tid, ts, off, ln, arr)
+            if expect is None:
+                # The table does not say how many rows a topic has: extrapolate the first
+                # batch over all leaf pages (5 % over; the decoder grows if it falls short).
+                scale = 1.05 * len(leaves) / len(batch)
+                cids, n = np.unique(tid, return_counts=True)
+                expect = _per_topic(
+                    {int(c): int(m * scale) + 16 for c, m in zip(cids, n, strict=True)}, ids
+                )
+            yield from _split(ids, tid, ts, off, ln, arr, expect)
 
 
 def _db3_rows(con: sqlite3.Connection, ids: dict[int, str]) -> Iterator[tuple[str, Block]]:
@@ -417,20 +427,24 @@ def mcap_blocks(
 ) -> Iterator[tuple[str, Block]]:
     """Raw payloads of `topics` in an MCAP file with a summary, chunk by chunk.
 
-    Chunks go in file order; unchunked message records (and chunks the summary does not
-    index) are found by scanning the data section when the summary has no chunk index.
+    Chunks go in file order. A chunk's message index records (one per channel, right after
+    the chunk) give the offset of every message record of the wanted channels, so the
+    decompressed chunk is not walked record by record; each indexed record is checked
+    (opcode, channel, length, log time) and a chunk whose index disagrees, or that has
+    none, is walked instead. Chunks the index shows without a wanted channel are skipped,
+    as rosbags does. Without a chunk index the data section is scanned (top-level messages
+    and chunks).
     """
     ids = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
     if not ids:
         return
     want = np.zeros(max(ids) + 1, dtype=np.bool_)
     want[list(ids)] = True
-    mcap_records = _kernels()[1]
+    stats = summary.statistics
+    expect = _per_topic(stats.channel_message_counts, ids) if stats is not None else {}
     size = path.stat().st_size
     with path.open("rb") as fh:
-        if summary.chunk_indexes:
-            starts = sorted(ci.chunk_start_offset for ci in summary.chunk_indexes)
-        else:
+        if not summary.chunk_indexes:
             # No chunk index: scan the whole data section (top-level messages and chunks).
             if size > MAX_CHUNK:
                 why = "unindexed MCAP larger than 2 GiB"
@@ -442,16 +456,65 @@ def mcap_blocks(
             if status:
                 msg = f"record at byte {int(where)} runs past the end of the file"
                 raise BulkError(msg)
-            yield from _split(ids, chan, ts, off, ln, top)
-            starts = starts_a.tolist()
+            yield from _split(ids, chan, ts, off, ln, top, expect)
             del top
-        for at in starts:
-            buf = _mcap_chunk(fh, int(at), size)
-            chan, ts, off, ln, _, status, where = mcap_records(buf, 0, buf.size, want)
-            if status:
-                msg = f"chunk at byte {at}: record at byte {int(where)} of the chunk is damaged"
-                raise BulkError(msg)
-            yield from _split(ids, chan, ts, off, ln, buf)
+            for at in starts_a.tolist():
+                yield from _mcap_walk(fh, int(at), size, ids, want, expect)
+            return
+        for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+            index = ci.message_index_offsets
+            if index and not any(cid in index for cid in ids):
+                continue
+            at = int(ci.chunk_start_offset)
+            buf = _mcap_chunk(fh, at, size)
+            got = _mcap_indexed(fh, ci, buf, set(ids), size) if index else None
+            if got is None:
+                yield from _mcap_walk(fh, at, size, ids, want, expect, buf)
+                continue
+            yield from _split(ids, *got, buf, expect)
+
+
+def _mcap_walk(
+    fh: Any, at: int, size: int, ids: dict[int, str], want: np.ndarray,
+    expect: dict[str, int], buf: np.ndarray | None = None,
+) -> Iterator[tuple[str, Block]]:
+    """The message records of the chunk at byte `at`, found by walking its records."""
+    if buf is None:
+        buf = _mcap_chunk(fh, at, size)
+    chan, ts, off, ln, _, status, where = mcap_records(buf, 0, buf.size, want)
+    if status:
+        msg = f"chunk at byte {at}: record at byte {int(where)} of the chunk is damaged"
+        raise BulkError(msg)
+    yield from _split(ids, chan, ts, off, ln, buf, expect)
+
+
+def _mcap_indexed(
+    fh: Any, ci: Any, buf: np.ndarray, want: set[int], size: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """(channel, log time, data start, data length) of the wanted messages of one chunk,
+    from its message index records; None when the index does not match the chunk."""
+    start = int(ci.chunk_start_offset + ci.chunk_length)
+    where = f"message index after the chunk at byte {ci.chunk_start_offset}"
+    raw = _read_at(fh, start, int(ci.message_index_length), size, where)
+    got = mcap_index(raw, ci.message_index_offsets, start, want)
+    if got is None:
+        return None
+    chan, log, off = got
+    if off.size == 0:
+        return chan, log, off, off.copy()
+    if int(off.min()) < 0 or int(off.max()) + 31 > buf.size:
+        return None
+    length = gather(buf, off, 1, "<u8").astype(np.int64)
+    ok = (
+        (gather(buf, off, 0, "u1") == 0x05).all()
+        and (gather(buf, off, 9, "<u2").astype(np.int64) == chan).all()
+        and (length >= 22).all()
+        and int((off + 9 + length).max()) <= buf.size
+        and (gather(buf, off, 15, "<u8").astype(np.int64) == log).all()
+    )
+    if not ok:
+        return None
+    return chan, log, off + 31, length - 22
 
 
 def _data_end(top: np.ndarray) -> int:
@@ -518,6 +581,7 @@ def _u32f(head: dict[str, bytes], key: str, where: str) -> int:
 class _Ros1Index:
     conns: dict[int, TopicInfo]
     chunks: list[tuple[int, int]]  # (chunk position, number of connections in it)
+    counts: dict[int, int]  # messages per connection, from the chunk info records
 
 
 def _ros1_index(path: Path) -> _Ros1Index:
@@ -539,6 +603,7 @@ def _ros1_index(path: Path) -> _Ros1Index:
             raise BulkError(msg)
         conns: dict[int, TopicInfo] = {}
         chunks: list[tuple[int, int]] = []
+        counts: dict[int, int] = {}
         at = index_pos
         for _ in range(n_conn + n_chunk):
             where = f"index record at byte {at}"
@@ -558,8 +623,10 @@ def _ros1_index(path: Path) -> _Ros1Index:
                     msg = f"{where}: chunk position or count does not fit the file"
                     raise BulkError(msg)
                 chunks.append((pos, count))
+                for cid, n in struct.iter_unpack("<II", body):
+                    counts[cid] = counts.get(cid, 0) + n
             at = end
-    return _Ros1Index(conns, chunks)
+    return _Ros1Index(conns, chunks, counts)
 
 
 def ros1_topics(path: Path) -> dict[str, TopicInfo]:
@@ -581,8 +648,8 @@ def ros1_blocks(path: Path, topics: set[str]) -> Iterator[tuple[str, Block]]:
     if not wanted:
         return
     size = path.stat().st_size
+    expect = _per_topic(index.counts, wanted)
     entry = np.dtype([("sec", "<u4"), ("nsec", "<u4"), ("off", "<u4")])
-    from fricq.io._bulk import gather
 
     with path.open("rb") as fh:
         for pos, count in index.chunks:
@@ -627,7 +694,7 @@ def ros1_blocks(path: Path, topics: set[str]) -> Iterator[tuple[str, Block]]:
                     msg = f"{where}: message data runs past the chunk"
                     raise BulkError(msg)
                 ns = e["sec"].astype(np.int64) * 1_000_000_000 + e["nsec"].astype(np.int64)
-                yield wanted[cid], Block(raw, offs, dl, ns)
+                yield wanted[cid], Block(raw, offs, dl, ns, expect.get(wanted[cid], 0))
 
 
 # ---------------------------------------------------------------- structure checks
