@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from fricq.io._bulk_kernels import unaligned
 from fricq.io._cdr_layout import Layout, LayoutError, find_layout
 from fricq.io.mapping import FieldPath, format_field_path
 
@@ -63,7 +64,10 @@ class _Column:
 
     Growing uses ``ndarray.resize`` (``realloc``: large arrays are remapped, not copied, so
     the old and the new array never coexist); pages reserved beyond the values are never
-    touched, so they take no memory, and :meth:`done` gives them back.
+    touched, so they take no memory, and :meth:`done` gives them back. ``refcheck=False``
+    because NumPy's reference count check also counts the references a profiler or
+    tracer (coverage) holds; the rule that makes it safe: no view of `a` outlives the
+    statement that wrote through it (:meth:`take`'s views are written and dropped).
     """
 
     a: np.ndarray
@@ -78,7 +82,7 @@ class _Column:
         need = self.n + m
         if need > self.a.size:
             # 1.25x: resize zero-fills the new part, so a big step would cost memory.
-            self.a.resize(max(need, self.a.size + self.a.size // 4), refcheck=True)
+            self.a.resize(max(need, self.a.size + self.a.size // 4), refcheck=False)
         view = self.a[self.n : need]
         self.n = need
         return view
@@ -86,54 +90,50 @@ class _Column:
     def done(self) -> np.ndarray:
         """The values, the unused tail given back."""
         if self.a.size != self.n:
-            self.a.resize(self.n, refcheck=True)
+            self.a.resize(self.n, refcheck=False)
         return self.a
 
 
-#: Payloads per NumPy gather: bounds the (payloads x bytes) int64 index to a few MiB.
-_SUB = 16384
+def gather(buf: ByteArray, offs: IntArray, off: int, dtype: Any) -> np.ndarray:
+    """Read one `dtype` value at ``offs + off`` of `buf` for every payload (a copy).
 
-
-def gather_pos(buf: ByteArray, offs: IntArray, pos: IntArray) -> np.ndarray:
-    """Bytes at ``offs[k] + pos`` of every payload ``k``: an (n, len(pos)) uint8 array.
-
-    Plain NumPy fancy indexing in slices of :data:`_SUB` payloads (no compiled kernel, so
-    reading a ROS 1 bag needs no numba); bounds were checked by the storage reader.
+    One fancy index into a byte-strided view of `buf` (:func:`unaligned`), so each value
+    is read whole wherever it sits; bounds were checked by the storage reader.
     """
-    n, m = offs.size, pos.size
-    out = np.empty((n, m), dtype=np.uint8)
-    for a in range(0, n, _SUB):
-        b = min(n, a + _SUB)
-        np.take(buf, offs[a:b, None] + pos[None, :], out=out[a:b])
+    return unaligned(buf, dtype)[offs + off]
+
+
+def _pieces(pos: list[int]) -> list[tuple[int, int, int]]:
+    """Cover byte positions with reads of 8, 4, 2 or 1 bytes lying inside them.
+
+    Returns ``(index into pos, position, size)`` per read; reads may overlap (a run of 5
+    bytes is two 4-byte reads), never reach a byte outside `pos`.
+    """
+    out = []
+    k = 0
+    while k < len(pos):
+        j = k
+        while j + 1 < len(pos) and pos[j + 1] == pos[j] + 1:
+            j += 1
+        n = j - k + 1
+        size = 8 if n >= 8 else 4 if n >= 4 else 2 if n >= 2 else 1
+        starts = list(range(0, n - size + 1, size))
+        if starts[-1] + size < n:
+            starts.append(n - size)
+        out += [(k + s, pos[k] + s, size) for s in starts]
+        k = j + 1
     return out
 
 
-def first_mismatch(buf: ByteArray, offs: IntArray, pos: IntArray, ref: np.ndarray) -> int:
+def first_mismatch(buf: ByteArray, offs: IntArray, pos: np.ndarray, ref: np.ndarray) -> int:
     """Index of the first payload whose byte at any ``pos[j]`` differs from ``ref[j]``, or -1."""
-    n = offs.size
-    for a in range(0, n, _SUB):
-        b = min(n, a + _SUB)
-        bad = np.flatnonzero((buf[offs[a:b, None] + pos[None, :]] != ref).any(axis=1))
-        if bad.size:
-            return a + int(bad[0])
-    return -1
-
-
-def gather(buf: ByteArray, offs: IntArray, off: int, dtype: str) -> np.ndarray:
-    """Read one `dtype` value at ``offs + off`` of `buf` for every payload (a copy)."""
-    dt = np.dtype(dtype)
-    raw = gather_pos(buf, offs, np.arange(off, off + dt.itemsize, dtype=np.int64))
-    return raw.view(dt).reshape(offs.size)
-
-
-def _byte_plan(items: list[tuple[int, int]]) -> tuple[np.ndarray, list[int]]:
-    """Byte positions covering ``(offset, size)`` items, and where each item starts in them."""
-    pos: list[int] = []
-    starts = []
-    for off, size in items:
-        starts.append(len(pos))
-        pos.extend(range(off, off + size))
-    return np.array(pos, dtype=np.int64), starts
+    bad = np.zeros(offs.size, dtype=np.bool_)
+    for k, p, size in _pieces(pos.tolist()):
+        dt = np.dtype(f"<u{size}")
+        want = ref[k : k + size].view(dt)[0]
+        bad |= gather(buf, offs, p, dt) != want
+    hit = np.flatnonzero(bad)
+    return int(hit[0]) if hit.size else -1
 
 
 def _as_float(v: Any) -> float:
@@ -175,8 +175,7 @@ class TopicDecoder:
     _values: list[_Column] = field(default_factory=list)
     _ref_pos: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
     _ref: np.ndarray = field(default_factory=lambda: np.empty(0, np.uint8))
-    _gather_pos: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
-    _slices: list[tuple[int, np.dtype]] = field(default_factory=list)
+    _items: list[tuple[int, np.dtype]] = field(default_factory=list)
 
     def _fail(self, reason: str) -> None:
         self.reason = reason
@@ -246,13 +245,8 @@ class TopicDecoder:
             ref += np.array(value, end + "u4").tobytes()
         self._ref_pos = np.array(pos, dtype=np.int64)
         self._ref = np.frombuffer(bytes(ref), dtype=np.uint8)
-        items = [(o, np.dtype(d).itemsize) for o, d in layout.fields.values()]
-        dtypes = [d for _, d in layout.fields.values()]
-        if layout.stamp is not None:
-            items += [(o, np.dtype(d).itemsize) for o, d in layout.stamp]
-            dtypes += [d for _, d in layout.stamp]
-        self._gather_pos, starts = _byte_plan(items)
-        self._slices = [(a, np.dtype(d)) for a, d in zip(starts, dtypes, strict=True)]
+        items = list(layout.fields.values()) + list(layout.stamp or ())
+        self._items = [(o, np.dtype(d)) for o, d in items]
 
     def _check(self, block: Block) -> str | None:
         """Why `block` does not share the layout, or None."""
@@ -299,23 +293,17 @@ class TopicDecoder:
         assert self._log is not None
         n = block.offs.size
         self._log.take(n)[:] = block.log_ns
-        for a in range(0, n, _SUB):
-            b = min(n, a + _SUB)
-            raw = gather_pos(block.buf, block.offs[a:b], self._gather_pos)
-
-            def column(k: int, raw: np.ndarray = raw, m: int = b - a) -> np.ndarray:
-                at, dt = self._slices[k]
-                return raw[:, at : at + dt.itemsize].view(dt).reshape(m)
-
-            for k, col in enumerate(self._values):
-                # The cast of astype(float64), as float(value) does per message.
-                np.copyto(col.take(b - a), column(k), casting="unsafe")
-            if self._stamp is not None:
-                out = self._stamp.take(b - a)
-                np.copyto(out, column(len(self.paths)), casting="unsafe")
-                out *= 1_000_000_000
-                out += column(len(self.paths) + 1)
-                del out  # no view of a column may live on when it grows
+        buf, offs = block.buf, block.offs
+        for col, (off, dt) in zip(self._values, self._items, strict=False):
+            # The cast of astype(float64), as float(value) does per message.
+            np.copyto(col.take(n), gather(buf, offs, off, dt), casting="unsafe")
+        if self._stamp is not None:
+            (o_s, d_s), (o_n, d_n) = self._items[len(self.paths) :]
+            out = self._stamp.take(n)
+            np.copyto(out, gather(buf, offs, o_s, d_s), casting="unsafe")
+            out *= 1_000_000_000
+            out += gather(buf, offs, o_n, d_n)
+            del out  # no view of a column may live on when it grows
         self.count += n
 
     def finish(self) -> tuple[IntArray, IntArray | None, list[np.ndarray]]:

@@ -19,12 +19,21 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["mcap_index", "mcap_records", "sqlite_leaves", "varints"]
+__all__ = ["mcap_index", "mcap_records", "sqlite_leaves", "unaligned", "varints"]
 
 IntArray = np.ndarray
 _I64 = np.int64
 #: Serial type -> size [bytes] of an SQLite integer (types 0 NULL, 8 and 9 constants: 0).
 _INTSIZE = np.array([0, 1, 2, 3, 4, 6, 8, 8, 0, 0], dtype=_I64)
+
+
+def unaligned(buf: np.ndarray, dtype: Any) -> np.ndarray:
+    """`buf` seen as `dtype` values starting at every byte: ``view[k]`` is the value whose
+    first byte is ``buf[k]`` (a byte-strided view, no copy), so a fancy index reads values
+    at any byte offsets in one step."""
+    dt = np.dtype(dtype)
+    n = max(buf.size - dt.itemsize + 1, 0)
+    return np.ndarray((n,), dtype=dt, buffer=buf, strides=(1,))
 
 
 def varints(buf: np.ndarray, pos: IntArray) -> tuple[IntArray, IntArray]:
@@ -56,17 +65,19 @@ def _intcol(buf: np.ndarray, pos: IntArray, t: IntArray) -> IntArray:
     """Signed big-endian integers of serial types `t` (1-6, 8, 9) at `pos`."""
     out = np.zeros(pos.size, dtype=_I64)
     out[t == 9] = 1
-    for st in np.unique(t).tolist():
+    kinds = np.unique(t).tolist()
+    for st in kinds:
         n = int(_INTSIZE[st]) if 0 <= st < _INTSIZE.size else 0
         if n == 0:
             continue
-        sel = np.flatnonzero(t == st)
-        raw = np.take(buf, pos[sel, None] + np.arange(n, dtype=_I64), mode="clip")
-        full = np.zeros((sel.size, 8), dtype=np.uint8)
-        full[:, 8 - n :] = raw
-        if n < 8:
-            full[raw[:, 0] >= 0x80, : 8 - n] = 0xFF  # sign extension
-        out[sel] = full.view(">i8").reshape(sel.size)
+        sel: Any = slice(None) if len(kinds) == 1 else np.flatnonzero(t == st)
+        p = pos[sel]
+        if n in (1, 2, 4, 8):
+            out[sel] = unaligned(buf, f">i{n}")[p]
+        else:  # 3 or 6 bytes: a signed high part and an unsigned low part
+            hi, lo = (1, 2) if n == 3 else (2, 4)
+            top = unaligned(buf, f">i{hi}")[p].astype(_I64)
+            out[sel] = (top << (8 * lo)) | unaligned(buf, f">u{lo}")[p + hi]
     return out
 
 

@@ -93,9 +93,19 @@ def _split(
     """One block per channel out of the records of one buffer (storage order kept);
     `expect` is the message count of each topic in the file, where the storage tells it."""
     expect = expect or {}
-    for cid in np.unique(chan).tolist():
-        sel = chan == cid
-        topic = names[int(cid)]
+    if chan.size == 0:
+        return
+    lo, hi = int(chan.min()), int(chan.max())
+    for cid in sorted(names):
+        if not lo <= cid <= hi:
+            continue
+        if lo == hi:
+            sel: Any = slice(None)  # one channel in the buffer: no copies
+        else:
+            sel = np.flatnonzero(chan == cid)
+            if sel.size == 0:
+                continue
+        topic = names[cid]
         yield topic, Block(buf, off[sel], ln[sel], ts[sel], expect.get(topic, 0))
 
 
@@ -279,10 +289,8 @@ def db3_blocks(path: Path, topics: set[str]) -> Iterator[tuple[str, Block]]:
                 # The table does not say how many rows a topic has: extrapolate the first
                 # batch over all leaf pages (5 % over; the decoder grows if it falls short).
                 scale = 1.05 * len(leaves) / len(batch)
-                cids, n = np.unique(tid, return_counts=True)
-                expect = _per_topic(
-                    {int(c): int(m * scale) + 16 for c, m in zip(cids, n, strict=True)}, ids
-                )
+                n = np.bincount(tid, minlength=want.size)  # tid < want.size: wanted only
+                expect = _per_topic({c: int(n[c] * scale) + 16 for c in ids}, ids)
             yield from _split(ids, tid, ts, off, ln, arr, expect)
 
 

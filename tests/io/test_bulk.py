@@ -223,3 +223,55 @@ def test_random_flat_types_decode_like_rosbags(data, fields, header, enc) -> Non
         np.testing.assert_array_equal(stamp, want_ns)
     else:
         assert stamp is None
+
+
+# --------------------------------------------------------------- blocks and output columns
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    cuts=st.lists(st.integers(1, 400), min_size=1, max_size=30),
+    expect=st.sampled_from([0, 1, 50, 10_000]),
+    shuffle=st.booleans(),
+)
+def test_blocks_of_any_size_and_count_hint_give_the_same_arrays(cuts, expect, shuffle) -> None:
+    """Output columns grow (or shrink) to exactly the messages fed, whatever the storage
+    said to expect; out-of-order log times come back sorted, ties in storage order."""
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    js = store.types["sensor_msgs/msg/JointState"]
+    hdr, tm = store.types["std_msgs/msg/Header"], store.types["builtin_interfaces/msg/Time"]
+    n = sum(cuts)
+    rng = np.random.default_rng(n)
+    pos = rng.standard_normal((n, 2))
+    sec = rng.integers(0, 2**31, n)
+    raws = [
+        bytes(store.serialize_cdr(
+            js(header=hdr(stamp=tm(sec=int(sec[k]), nanosec=k), frame_id="base"),
+               name=["x", "theta"], position=pos[k], velocity=np.zeros(2),
+               effort=np.zeros(2)),
+            "sensor_msgs/msg/JointState",
+        ))
+        for k in range(n)
+    ]
+    log = rng.integers(0, 50, n) if shuffle else np.arange(n)
+    dec = TopicDecoder("/js", "sensor_msgs/msg/JointState", [("position", 0), ("position", 1)],
+                       True, store)
+    k = 0
+    for m in cuts:
+        # Each block its own buffer, with a gap before the first payload.
+        part = raws[k : k + m]
+        lens = np.array([len(r) for r in part], dtype=np.int64)
+        offs = 7 + np.concatenate([[0], np.cumsum(lens)[:-1]]).astype(np.int64)
+        buf = np.frombuffer(bytes(7) + b"".join(part), dtype=np.uint8)
+        dec.feed(Block(buf, offs, lens, log[k : k + m].astype(np.int64), expect))
+        k += m
+    assert dec.reason is None, dec.reason
+    got_log, got_stamp, (x, theta) = dec.finish()
+    order = np.argsort(log, kind="stable")
+    np.testing.assert_array_equal(got_log, log[order])
+    np.testing.assert_array_equal(got_stamp, (sec * 1_000_000_000 + np.arange(n))[order])
+    assert x.tobytes() == pos[order, 0].tobytes()
+    assert theta.tobytes() == pos[order, 1].tobytes()
+    assert x.size == n and x.base is None
