@@ -125,17 +125,6 @@ def _pieces(pos: list[int]) -> list[tuple[int, int, int]]:
     return out
 
 
-def first_mismatch(buf: ByteArray, offs: IntArray, pos: np.ndarray, ref: np.ndarray) -> int:
-    """Index of the first payload whose byte at any ``pos[j]`` differs from ``ref[j]``, or -1."""
-    bad = np.zeros(offs.size, dtype=np.bool_)
-    for k, p, size in _pieces(pos.tolist()):
-        dt = np.dtype(f"<u{size}")
-        want = ref[k : k + size].view(dt)[0]
-        bad |= gather(buf, offs, p, dt) != want
-    hit = np.flatnonzero(bad)
-    return int(hit[0]) if hit.size else -1
-
-
 def _as_float(v: Any) -> float:
     return float(v)
 
@@ -173,9 +162,9 @@ class TopicDecoder:
     _log: _Column | None = None
     _stamp: _Column | None = None
     _values: list[_Column] = field(default_factory=list)
-    _ref_pos: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
-    _ref: np.ndarray = field(default_factory=lambda: np.empty(0, np.uint8))
-    _items: list[tuple[int, np.dtype]] = field(default_factory=list)
+    _rec: np.dtype | None = None
+    _lo: int = 0
+    _refs: list[tuple[str, Any]] = field(default_factory=list)
 
     def _fail(self, reason: str) -> None:
         self.reason = reason
@@ -234,7 +223,13 @@ class TopicDecoder:
         return sec
 
     def _plan(self) -> None:
-        """Byte positions to compare (header, prefixes) and to gather (fields, stamp)."""
+        """One record type over the bytes every payload is read at: the reads that check the
+        layout (encapsulation header, length prefixes, compared to the first payload's
+        values) and the wanted fields and stamp, at their offsets from the first of them.
+
+        Reading that record at every payload is one gather a message, whatever the number
+        of fields and prefixes.
+        """
         layout = self.layout
         assert layout is not None
         end = "<" if (not self.cdr or layout.head[1:2] == b"\x01") else ">"
@@ -243,29 +238,29 @@ class TopicDecoder:
         for off, value in layout.prefixes:
             pos.extend(range(off, off + 4))
             ref += np.array(value, end + "u4").tobytes()
-        self._ref_pos = np.array(pos, dtype=np.int64)
-        self._ref = np.frombuffer(bytes(ref), dtype=np.uint8)
+        ref_b = np.frombuffer(bytes(ref), dtype=np.uint8)
+        names, formats, offsets = [], [], []
+        self._refs = []
+        for k, p, size in _pieces(pos):
+            dt = np.dtype(f"<u{size}")
+            names.append(f"c{k}")
+            formats.append(dt)
+            offsets.append(p)
+            self._refs.append((f"c{k}", ref_b[k : k + size].view(dt)[0]))
         items = list(layout.fields.values()) + list(layout.stamp or ())
-        self._items = [(o, np.dtype(d)) for o, d in items]
-
-    def _check(self, block: Block) -> str | None:
-        """Why `block` does not share the layout, or None."""
-        layout = self.layout
-        assert layout is not None
-        bad = np.flatnonzero(block.lens != layout.size)
-        if bad.size:
-            k = int(bad[0])
-            return (
-                f"payload size varies (message {self.count + k + 1}: {int(block.lens[k])}"
-                f" bytes, first: {layout.size})"
-            )
-        if self._ref_pos.size:
-            k = first_mismatch(block.buf, block.offs, self._ref_pos, self._ref)
-            if k >= 0:
-                return (
-                    f"CDR header or string/sequence sizes vary (message {self.count + k + 1})"
-                )
-        return None
+        for k, (off, dtype) in enumerate(items):
+            names.append(f"v{k}")
+            formats.append(np.dtype(dtype))
+            offsets.append(off)
+        if not offsets:  # nothing to check or read (no fields wanted, no prefixes)
+            self._rec = None
+            return
+        self._lo = lo = min(offsets)
+        hi = max(o + np.dtype(f).itemsize for o, f in zip(offsets, formats, strict=True))
+        self._rec = np.dtype({
+            "names": names, "formats": formats, "offsets": [o - lo for o in offsets],
+            "itemsize": hi - lo,
+        })
 
     def _allocate(self, block: Block) -> None:
         """Output columns for about as many messages as the storage says the topic has."""
@@ -286,24 +281,46 @@ class TopicDecoder:
                 return
             self._plan()
             self._allocate(block)
-        problem = self._check(block)
-        if problem is not None:
-            self._fail(problem)
+        layout = self.layout
+        assert layout is not None and self._log is not None
+        bad = np.flatnonzero(block.lens != layout.size)
+        if bad.size:
+            k = int(bad[0])
+            self._fail(
+                f"payload size varies (message {self.count + k + 1}: {int(block.lens[k])}"
+                f" bytes, first: {layout.size})"
+            )
             return
-        assert self._log is not None
         n = block.offs.size
         self._log.take(n)[:] = block.log_ns
-        buf, offs = block.buf, block.offs
-        for col, (off, dt) in zip(self._values, self._items, strict=False):
-            # The cast of astype(float64), as float(value) does per message.
-            np.copyto(col.take(n), gather(buf, offs, off, dt), casting="unsafe")
-        if self._stamp is not None:
-            (o_s, d_s), (o_n, d_n) = self._items[len(self.paths) :]
-            out = self._stamp.take(n)
-            np.copyto(out, gather(buf, offs, o_s, d_s), casting="unsafe")
-            out *= 1_000_000_000
-            out += gather(buf, offs, o_n, d_n)
-            del out  # no view of a column may live on when it grows
+        if self._rec is None:
+            self.count += n
+            return
+        # Gathered as opaque records (a plain copy of each span; a structured dtype's
+        # gather copies field by field, five times slower), then seen field by field.
+        view = unaligned(block.buf, f"V{self._rec.itemsize}")
+        # Sub-blocks bound the gathered records to about 4 MiB.
+        step = max(256, (4 << 20) // self._rec.itemsize)
+        n_val = len(self.paths)
+        for a in range(0, n, step):
+            rec = view[block.offs[a : a + step] + self._lo].view(self._rec)
+            m = rec.size
+            wrong = np.zeros(m, dtype=np.bool_)
+            for name, want in self._refs:
+                wrong |= rec[name] != want
+            if wrong.any():
+                k = self.count + a + int(np.argmax(wrong))
+                self._fail(f"CDR header or string/sequence sizes vary (message {k + 1})")
+                return
+            for k, col in enumerate(self._values):
+                # The cast of astype(float64), as float(value) does per message.
+                np.copyto(col.take(m), rec[f"v{k}"], casting="unsafe")
+            if self._stamp is not None:
+                out = self._stamp.take(m)
+                np.copyto(out, rec[f"v{n_val}"], casting="unsafe")
+                out *= 1_000_000_000
+                out += rec[f"v{n_val + 1}"]
+                del out  # no view of a column may live on when it grows
         self.count += n
 
     def finish(self) -> tuple[IntArray, IntArray | None, list[np.ndarray]]:

@@ -65,7 +65,8 @@ def _intcol(buf: np.ndarray, pos: IntArray, t: IntArray) -> IntArray:
     """Signed big-endian integers of serial types `t` (1-6, 8, 9) at `pos`."""
     out = np.zeros(pos.size, dtype=_I64)
     out[t == 9] = 1
-    kinds = np.unique(t).tolist()
+    # Serial types are 0-9 here (checked by the caller): a count finds the ones present.
+    kinds = np.flatnonzero(np.bincount(t, minlength=10)).tolist() if t.size else []
     for st in kinds:
         n = int(_INTSIZE[st]) if 0 <= st < _INTSIZE.size else 0
         if n == 0:

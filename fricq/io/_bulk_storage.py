@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from fricq.io._bulk import Block, gather
-from fricq.io._bulk_kernels import mcap_index, mcap_records, sqlite_leaves
+from fricq.io._bulk_kernels import mcap_index, mcap_records, sqlite_leaves, unaligned
 
 __all__ = [
     "BulkError",
@@ -157,9 +157,9 @@ def db3_topics(path: Path) -> dict[str, TopicInfo]:
     }
 
 
-def _btree_leaves(fh: Any, root: int, page_size: int, npages: int) -> list[int]:
+def _btree_leaves(fh: Any, root: int, page_size: int, npages: int) -> np.ndarray:
     """Leaf page numbers of the table rooted at `root`, in rowid order."""
-    leaves: list[int] = []
+    leaves: list[np.ndarray] = []
     stack = [root]
     seen = 0
     while stack:
@@ -172,7 +172,7 @@ def _btree_leaves(fh: Any, root: int, page_size: int, npages: int) -> list[int]:
         h = 100 if page == 1 else 0
         kind = raw[h]
         if kind == 0x0D:
-            leaves.append(page)
+            leaves.append(np.array([page], dtype=np.int64))
             continue
         if kind != 0x05:
             msg = f"SQLite b-tree damaged at page {page} (page type {kind})"
@@ -182,26 +182,23 @@ def _btree_leaves(fh: Any, root: int, page_size: int, npages: int) -> list[int]:
         if h + 12 + 2 * ncell > page_size:
             msg = f"SQLite b-tree damaged at page {page} ({ncell} cells)"
             raise BulkError(msg)
-        ptrs = struct.unpack_from(f">{ncell}H", raw, h + 12)
-        children = []
-        for p in ptrs:
-            if p + 4 > page_size:
-                msg = f"SQLite b-tree damaged at page {page} (cell at {p})"
-                raise BulkError(msg)
-            children.append(struct.unpack_from(">I", raw, p)[0])
-        children.append(right)
+        ptrs = np.frombuffer(raw, dtype=">u2", count=ncell, offset=h + 12).astype(np.int64)
+        if ncell and int(ptrs.max()) + 4 > page_size:
+            msg = f"SQLite b-tree damaged at page {page} (cell at {int(ptrs.max())})"
+            raise BulkError(msg)
+        children = np.append(unaligned(_u8(raw), ">u4")[ptrs].astype(np.int64), right)
         # A B-tree is balanced: when the first child is a leaf, all of them are (the leaf
         # parser checks each page type again), so they need not be read here one by one.
-        first = children[0]
+        first = int(children[0])
         if 1 <= first <= npages and os.pread(fh, 1, (first - 1) * page_size)[0] == 0x0D:
-            if any(not 1 <= c <= npages for c in children):
+            if int(children.min()) < 1 or int(children.max()) > npages:
                 msg = f"SQLite b-tree damaged at page {page} (child out of range)"
                 raise BulkError(msg)
-            leaves.extend(children)
-            seen += len(children)
+            leaves.append(children)
+            seen += children.size
             continue
-        stack.extend(reversed(children))  # pop() takes them left to right
-    return leaves
+        stack.extend(reversed(children.tolist()))  # pop() takes them left to right
+    return np.concatenate(leaves) if leaves else np.empty(0, dtype=np.int64)
 
 
 def _db3_shape(con: sqlite3.Connection) -> int | None:
@@ -263,18 +260,15 @@ def db3_blocks(path: Path, topics: set[str]) -> Iterator[tuple[str, Block]]:
             batch = leaves[k : k + _LEAF_BATCH]
             buf = bytearray(len(batch) * page_size + 64)
             view = memoryview(buf)
-            j = 0
-            while j < len(batch):  # read runs of consecutive pages with one call
-                r = j
-                while r + 1 < len(batch) and batch[r + 1] == batch[r] + 1:
-                    r += 1
-                want_len = (r - j + 1) * page_size
-                got = os.preadv(fd, [view[j * page_size : (r + 1) * page_size]],
-                                (batch[j] - 1) * page_size)
+            # Read runs of consecutive pages with one call each.
+            cuts = np.flatnonzero(np.diff(batch) != 1) + 1
+            for j, r in zip([0, *cuts.tolist()], [*cuts.tolist(), len(batch)], strict=True):
+                want_len = (r - j) * page_size
+                got = os.preadv(fd, [view[j * page_size : r * page_size]],
+                                (int(batch[j]) - 1) * page_size)
                 if got != want_len:
-                    msg = f"SQLite file truncated at page {batch[j]}"
+                    msg = f"SQLite file truncated at page {int(batch[j])}"
                     raise BulkError(msg)
-                j = r + 1
             arr = np.frombuffer(buf, dtype=np.uint8)
             tid, ts, off, ln, status, where = sqlite_leaves(
                 arr, len(batch), page_size, page_size - reserved, want
@@ -496,6 +490,11 @@ def _mcap_walk(
     yield from _split(ids, chan, ts, off, ln, buf, expect)
 
 
+#: The start of an MCAP message record: opcode, length, channel, sequence, log time.
+_MSG_HEAD = np.dtype([("op", "u1"), ("len", "<u8"), ("chan", "<u2"), ("seq", "<u4"),
+                      ("log", "<u8")])
+
+
 def _mcap_indexed(
     fh: Any, ci: Any, buf: np.ndarray, want: set[int], size: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
@@ -512,13 +511,14 @@ def _mcap_indexed(
         return chan, log, off, off.copy()
     if int(off.min()) < 0 or int(off.max()) + 31 > buf.size:
         return None
-    length = gather(buf, off, 1, "<u8").astype(np.int64)
+    head = unaligned(buf, f"V{_MSG_HEAD.itemsize}")[off].view(_MSG_HEAD)
+    length = head["len"].astype(np.int64)
     ok = (
-        (gather(buf, off, 0, "u1") == 0x05).all()
-        and (gather(buf, off, 9, "<u2").astype(np.int64) == chan).all()
+        (head["op"] == 0x05).all()
+        and (head["chan"] == chan).all()
         and (length >= 22).all()
         and int((off + 9 + length).max()) <= buf.size
-        and (gather(buf, off, 15, "<u8").astype(np.int64) == log).all()
+        and (head["log"].astype(np.int64) == log).all()
     )
     if not ok:
         return None
