@@ -9,13 +9,25 @@ at 1 kHz), then measures
   bare ``rosbags`` loop that reads and deserialises every message of the same bag, and
   against fricq's own CSV time.
 
-Every read runs in a fresh process (the readers imported before it starts), `--repeat`
-times, the readers of one file taking turns so that load from other processes falls on
-both alike. Time: the best run. Memory: the peak resident set growth of the read (VmHWM,
-reset through ``/proc/self/clear_refs`` once the imports are done, minus the resident set
-then), the worst run; it is printed for the baselines too, and for fricq also as a ratio to
-the size of the final arrays. Targets: CSV time <= 1.5x pandas; each bag <= 5x fricq's CSV
-time and >= 10x faster than the rosbags loop (issue 17); memory < 3x the final arrays.
+Every read runs in a fresh process, `--repeat` times, the readers of one file taking turns
+so that load from other processes falls on both alike. Time: the best run.
+
+Memory: the question is "does reading a log need much more memory than the data it
+returns", so the measure is the memory the read itself adds: the peak resident set during
+the read minus the resident set just before it (VmHWM, reset through
+``/proc/self/clear_refs`` right before the read), the worst run, as a ratio to the size of
+the final arrays (t, i, x, theta as float64). Before the reset every process imports the
+same libraries (pandas, pyarrow.csv, rosbags with its ROS 1 and ROS 2 type stores,
+``fricq.io``), so none of them is counted against any reader. Anything the read imports
+on its own *is* counted (fricq's bag reader modules, the mcap library; until issue 17's
+memory work, numba and its compiled kernels, some 150 MiB): a user's first read pays for
+it. RSS, not tracemalloc: it also sees memory NumPy or a C library takes outside Python's
+allocator and memory freed but not returned to the system.
+
+Targets: CSV time <= 1.5x pandas; each bag <= 5x fricq's CSV time and >= 10x faster than
+the rosbags loop (issue 17); memory < 3x the final arrays. The load average is printed at
+the start and the end: on a shared machine compare ratios from one run, not times across
+runs.
 
 Usage: ``python benchmarks/bench_ingest.py [--rows N] [--repeat N] [--bags db3,mcap,ros1]
 [--no-bag] [--keep DIR]`` (``--keep`` reuses the files already in DIR).
@@ -25,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing as mp
+import os
 import resource
 import sys
 import tempfile
@@ -242,6 +255,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="skip pandas and the rosbags loops (fricq only)")
     ap.add_argument("--keep", type=Path, help="write the files here, keep and reuse them")
     args = ap.parse_args(argv)
+    load0 = os.getloadavg()
     bags = () if args.no_bag else tuple(b for b in args.bags.split(",") if b)
     with tempfile.TemporaryDirectory(prefix="fricq-bench-") as tmp:
         folder = args.keep or Path(tmp)
@@ -252,7 +266,10 @@ def main(argv: list[str] | None = None) -> int:
         for bag, path in bag_paths.items():
             bkinds = (f"fricq-{bag}",) if args.no_baseline else (f"rosbags-{bag}", f"fricq-{bag}")
             results |= _measure(bkinds, path, args.repeat)
-    print(f"\n{args.rows} rows, {args.repeat} runs per reader, each in a fresh process:\n")
+    load1 = os.getloadavg()
+    print(f"\n{args.rows} rows, {args.repeat} runs per reader, each in a fresh process;"
+          f" load average (1 min) {load0[0]:.1f} at the start, {load1[0]:.1f} at the end"
+          f" ({os.cpu_count()} CPUs):\n")
     print("\n".join(_table(results)))
     print()
     if not args.no_baseline:

@@ -46,7 +46,7 @@ __all__ = [
     "ros1_topics",
 ]
 
-_LEAF_BATCH = 1024  # leaf pages parsed at once (4 MiB of 4 KiB pages)
+_LEAF_BATCH = 512  # leaf pages parsed at once (2 MiB of 4 KiB pages; ~10 MiB of temporaries)
 #: Largest chunk fricq decompresses [bytes]; larger claims are damage, not data.
 MAX_CHUNK = 1 << 31
 
