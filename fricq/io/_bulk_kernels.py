@@ -168,9 +168,17 @@ def mcap_index(raw: bytes, offsets: dict[int, int], base: int, want: set[int]) -
         The file bytes from `base` on, covering every message index record of the chunk.
     offsets : dict of int to int
         Channel id -> file offset of its message index record (the chunk index's map).
+    base : int
+        File offset of ``raw[0]``.
+    want : set of int
+        Channel ids to collect.
 
-    Returns None when a record is not a message index of its channel (the caller walks the
-    chunk instead).
+    Returns
+    -------
+    tuple of three int64 arrays, or None
+        Channel, log time [ns] and record offset (into the decompressed chunk) of each
+        message; None when a record is not a message index of its channel (the caller
+        walks the chunk instead).
     """
     chans, logs, offs = [], [], []
     for cid, at in offsets.items():
@@ -200,8 +208,12 @@ def mcap_records(buf: np.ndarray, start: int, stop: int, want: Any) -> Any:
     length running past `stop` (the offset where it happened is returned). A Python loop,
     record by record: only files without message indexes come here.
     """
-    raw = memoryview(buf).cast("B")
-    chan, ts, off, ln, chunks = [], [], [], [], []
+    raw = buf.data  # a memoryview of the uint8 bytes: struct reads it in place
+    chan: list[int] = []
+    ts: list[int] = []
+    off: list[int] = []
+    ln: list[int] = []
+    chunks: list[int] = []
     p = start
     unpack = struct.unpack_from
     while p < stop:
