@@ -58,6 +58,10 @@ class Block:
     expect: int = 0  # messages of this topic in the file, estimated (0: not known)
 
 
+#: Largest message count taken from the storage for sizing the output columns.
+_MAX_HINT = 1 << 26
+
+
 @dataclass(slots=True)
 class _Column:
     """A growable output array: values appended block by block, no copy at the end.
@@ -265,6 +269,9 @@ class TopicDecoder:
     def _allocate(self, block: Block) -> None:
         """Output columns for about as many messages as the storage says the topic has."""
         cap = block.expect if block.expect >= block.offs.size else 4 * block.offs.size
+        # A count read from a damaged file can be absurd: reserve at most 2**26 messages
+        # (512 MiB of address space a column, never touched unless filled) and grow beyond.
+        cap = min(cap, max(_MAX_HINT, block.offs.size))
         self._log = _Column.new(np.int64, cap)
         self._values = [_Column.new(np.float64, cap) for _ in self.paths]
         if self.layout is not None and self.layout.stamp is not None:
