@@ -20,9 +20,9 @@ the final arrays (t, i, x, theta as float64). Before the reset every process imp
 same libraries (pandas, pyarrow.csv, rosbags with its ROS 1 and ROS 2 type stores,
 ``fricq.io``), so none of them is counted against any reader. Anything the read imports
 on its own *is* counted (fricq's bag reader modules, the mcap library; until issue 17's
-memory work, numba and its compiled kernels, some 150 MiB): a user's first read pays for
-it. RSS, not tracemalloc: it also sees memory NumPy or a C library takes outside Python's
-allocator and memory freed but not returned to the system.
+memory work, numba and its compiled kernels: 65 MiB for the import alone): a user's first
+read pays for it. RSS, not tracemalloc: it also sees memory NumPy or a C library takes
+outside Python's allocator and memory freed but not returned to the system.
 
 Targets: CSV time <= 1.5x pandas; each bag <= 5x fricq's CSV time and >= 10x faster than
 the rosbags loop (issue 17); memory < 3x the final arrays. The load average is printed at
