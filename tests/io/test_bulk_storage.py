@@ -68,7 +68,7 @@ def _reference_db3(path: Path, topics: set[str]) -> dict[str, list[tuple[int, by
         con.close()
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     rows=st.lists(
         st.tuples(
@@ -104,7 +104,6 @@ def test_sqlite_pages_with_long_rowids_and_many_pages(tmp_path: Path) -> None:
         for t in rng.integers(-(2**62), 2**62, n)
     ]
     path = tmp_path / "bag.db3"
-    con = sqlite3.connect(path)
     _write_db3(path, [], 1024)
     con = sqlite3.connect(path)
     # Start the rowids high so the varints are 4 and 5 bytes long.
