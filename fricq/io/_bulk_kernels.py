@@ -8,8 +8,9 @@
 * :func:`mcap_records` walks MCAP records one by one (Python), for the rare files without
   message indexes.
 
-These replaced numba kernels: importing numba and loading the cached kernels added some
-150 MiB of resident memory and 0.5-1 s to every read, more than the walk itself costs here.
+These replaced numba kernels: importing numba alone added 65 MiB of resident memory and
+0.5-0.6 s to a process's first read (loading the cached kernels more), more than the walk
+itself costs here.
 """
 
 from __future__ import annotations
