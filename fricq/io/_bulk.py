@@ -11,6 +11,13 @@ deserialiser, checks every other message's length, encapsulation header and leng
 in one vectorised comparison, and gathers the wanted fields and the header stamp with small
 NumPy gathers. A topic whose layout varies is handed back to the per-message path with
 the reason (``fricq inspect`` prints it).
+
+Memory: the gathered values go straight into one output array per field (:class:`_Column`),
+sized from the storage's message count when it has one (ROS 1 chunk infos, MCAP
+statistics) or an estimate (SQLite: the first batch of pages extrapolated), grown in place
+(``realloc``, which moves pages rather than copying them) when the count was short, and cut
+to length at the end. No list of per-block pieces is concatenated at the end, so the
+decoded data exist once, never twice.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from fricq.io._bulk_kernels import unaligned
 from fricq.io._cdr_layout import Layout, LayoutError, find_layout
 from fricq.io.mapping import FieldPath, format_field_path
 
@@ -47,52 +55,78 @@ class Block:
     offs: IntArray
     lens: IntArray
     log_ns: IntArray
+    expect: int = 0  # messages of this topic in the file, estimated (0: not known)
 
 
-#: Payloads per NumPy gather: bounds the (payloads x bytes) int64 index to a few MiB.
-_SUB = 16384
+#: Largest message count taken from the storage for sizing the output columns.
+_MAX_HINT = 1 << 26
 
 
-def gather_pos(buf: ByteArray, offs: IntArray, pos: IntArray) -> np.ndarray:
-    """Bytes at ``offs[k] + pos`` of every payload ``k``: an (n, len(pos)) uint8 array.
+@dataclass(slots=True)
+class _Column:
+    """A growable output array: values appended block by block, no copy at the end.
 
-    Plain NumPy fancy indexing in slices of :data:`_SUB` payloads (no compiled kernel, so
-    reading a ROS 1 bag needs no numba); bounds were checked by the storage reader.
+    Growing uses ``ndarray.resize`` (``realloc``: large arrays are remapped, not copied, so
+    the old and the new array never coexist); pages reserved beyond the values are never
+    touched, so they take no memory, and :meth:`done` gives them back. ``refcheck=False``
+    because NumPy's reference count check also counts the references a profiler or
+    tracer (coverage) holds; the rule that makes it safe: no view of `a` outlives the
+    statement that wrote through it (:meth:`take`'s views are written and dropped).
     """
-    n, m = offs.size, pos.size
-    out = np.empty((n, m), dtype=np.uint8)
-    for a in range(0, n, _SUB):
-        b = min(n, a + _SUB)
-        np.take(buf, offs[a:b, None] + pos[None, :], out=out[a:b])
+
+    a: np.ndarray
+    n: int = 0
+
+    @classmethod
+    def new(cls, dtype: Any, capacity: int) -> _Column:
+        return cls(np.empty(max(capacity, 16), dtype=dtype))
+
+    def take(self, m: int) -> np.ndarray:
+        """The next `m` slots to write into (a view; drop it before the next call)."""
+        need = self.n + m
+        if need > self.a.size:
+            # 1.25x: resize zero-fills the new part, so a big step would cost memory.
+            self.a.resize(max(need, self.a.size + self.a.size // 4), refcheck=False)
+        view = self.a[self.n : need]
+        self.n = need
+        return view
+
+    def done(self) -> np.ndarray:
+        """The values, the unused tail given back."""
+        if self.a.size != self.n:
+            self.a.resize(self.n, refcheck=False)
+        return self.a
+
+
+def gather(buf: ByteArray, offs: IntArray, off: int, dtype: Any) -> np.ndarray:
+    """Read one `dtype` value at ``offs + off`` of `buf` for every payload (a copy).
+
+    One fancy index into a byte-strided view of `buf` (:func:`unaligned`), so each value
+    is read whole wherever it sits; bounds were checked by the storage reader.
+    """
+    return unaligned(buf, dtype)[offs + off]
+
+
+def _pieces(pos: list[int]) -> list[tuple[int, int, int]]:
+    """Cover byte positions with reads of 8, 4, 2 or 1 bytes lying inside them.
+
+    Returns ``(index into pos, position, size)`` per read; reads may overlap (a run of 5
+    bytes is two 4-byte reads), never reach a byte outside `pos`.
+    """
+    out = []
+    k = 0
+    while k < len(pos):
+        j = k
+        while j + 1 < len(pos) and pos[j + 1] == pos[j] + 1:
+            j += 1
+        n = j - k + 1
+        size = 8 if n >= 8 else 4 if n >= 4 else 2 if n >= 2 else 1
+        starts = list(range(0, n - size + 1, size))
+        if starts[-1] + size < n:
+            starts.append(n - size)
+        out += [(k + s, pos[k] + s, size) for s in starts]
+        k = j + 1
     return out
-
-
-def first_mismatch(buf: ByteArray, offs: IntArray, pos: IntArray, ref: np.ndarray) -> int:
-    """Index of the first payload whose byte at any ``pos[j]`` differs from ``ref[j]``, or -1."""
-    n = offs.size
-    for a in range(0, n, _SUB):
-        b = min(n, a + _SUB)
-        bad = np.flatnonzero((buf[offs[a:b, None] + pos[None, :]] != ref).any(axis=1))
-        if bad.size:
-            return a + int(bad[0])
-    return -1
-
-
-def gather(buf: ByteArray, offs: IntArray, off: int, dtype: str) -> np.ndarray:
-    """Read one `dtype` value at ``offs + off`` of `buf` for every payload (a copy)."""
-    dt = np.dtype(dtype)
-    raw = gather_pos(buf, offs, np.arange(off, off + dt.itemsize, dtype=np.int64))
-    return raw.view(dt).reshape(offs.size)
-
-
-def _byte_plan(items: list[tuple[int, int]]) -> tuple[np.ndarray, list[int]]:
-    """Byte positions covering ``(offset, size)`` items, and where each item starts in them."""
-    pos: list[int] = []
-    starts = []
-    for off, size in items:
-        starts.append(len(pos))
-        pos.extend(range(off, off + size))
-    return np.array(pos, dtype=np.int64), starts
 
 
 def _as_float(v: Any) -> float:
@@ -129,20 +163,16 @@ class TopicDecoder:
     reason: str | None = None
     layout: Layout | None = None
     count: int = 0
-    _log: list[IntArray] = field(default_factory=list)
-    _stamp: list[IntArray] = field(default_factory=list)
-    _values: list[list[np.ndarray]] = field(default_factory=list)
-    _ref_pos: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
-    _ref: np.ndarray = field(default_factory=lambda: np.empty(0, np.uint8))
-    _gather_pos: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
-    _slices: list[tuple[int, np.dtype]] = field(default_factory=list)
-
-    def __post_init__(self) -> None:
-        self._values = [[] for _ in self.paths]
+    _log: _Column | None = None
+    _stamp: _Column | None = None
+    _values: list[_Column] = field(default_factory=list)
+    _rec: np.dtype | None = None
+    _lo: int = 0
+    _refs: list[tuple[str, Any]] = field(default_factory=list)
 
     def _fail(self, reason: str) -> None:
         self.reason = reason
-        self._log, self._stamp, self._values = [], [], [[] for _ in self.paths]
+        self._log, self._stamp, self._values = None, None, []
 
     def _deserialize(self, raw: bytes) -> Any:
         store = self.typestore
@@ -197,7 +227,13 @@ class TopicDecoder:
         return sec
 
     def _plan(self) -> None:
-        """Byte positions to compare (header, prefixes) and to gather (fields, stamp)."""
+        """One record type over the bytes every payload is read at: the reads that check the
+        layout (encapsulation header, length prefixes, compared to the first payload's
+        values) and the wanted fields and stamp, at their offsets from the first of them.
+
+        Reading that record at every payload is one gather a message, whatever the number
+        of fields and prefixes.
+        """
         layout = self.layout
         assert layout is not None
         end = "<" if (not self.cdr or layout.head[1:2] == b"\x01") else ">"
@@ -206,34 +242,40 @@ class TopicDecoder:
         for off, value in layout.prefixes:
             pos.extend(range(off, off + 4))
             ref += np.array(value, end + "u4").tobytes()
-        self._ref_pos = np.array(pos, dtype=np.int64)
-        self._ref = np.frombuffer(bytes(ref), dtype=np.uint8)
-        items = [(o, np.dtype(d).itemsize) for o, d in layout.fields.values()]
-        dtypes = [d for _, d in layout.fields.values()]
-        if layout.stamp is not None:
-            items += [(o, np.dtype(d).itemsize) for o, d in layout.stamp]
-            dtypes += [d for _, d in layout.stamp]
-        self._gather_pos, starts = _byte_plan(items)
-        self._slices = [(a, np.dtype(d)) for a, d in zip(starts, dtypes, strict=True)]
+        ref_b = np.frombuffer(bytes(ref), dtype=np.uint8)
+        names, formats, offsets = [], [], []
+        self._refs = []
+        for k, p, size in _pieces(pos):
+            dt = np.dtype(f"<u{size}")
+            names.append(f"c{k}")
+            formats.append(dt)
+            offsets.append(p)
+            self._refs.append((f"c{k}", ref_b[k : k + size].view(dt)[0]))
+        items = list(layout.fields.values()) + list(layout.stamp or ())
+        for k, (off, dtype) in enumerate(items):
+            names.append(f"v{k}")
+            formats.append(np.dtype(dtype))
+            offsets.append(off)
+        if not offsets:  # nothing to check or read (no fields wanted, no prefixes)
+            self._rec = None
+            return
+        self._lo = lo = min(offsets)
+        hi = max(o + np.dtype(f).itemsize for o, f in zip(offsets, formats, strict=True))
+        self._rec = np.dtype({
+            "names": names, "formats": formats, "offsets": [o - lo for o in offsets],
+            "itemsize": hi - lo,
+        })
 
-    def _check(self, block: Block) -> str | None:
-        """Why `block` does not share the layout, or None."""
-        layout = self.layout
-        assert layout is not None
-        bad = np.flatnonzero(block.lens != layout.size)
-        if bad.size:
-            k = int(bad[0])
-            return (
-                f"payload size varies (message {self.count + k + 1}: {int(block.lens[k])}"
-                f" bytes, first: {layout.size})"
-            )
-        if self._ref_pos.size:
-            k = first_mismatch(block.buf, block.offs, self._ref_pos, self._ref)
-            if k >= 0:
-                return (
-                    f"CDR header or string/sequence sizes vary (message {self.count + k + 1})"
-                )
-        return None
+    def _allocate(self, block: Block) -> None:
+        """Output columns for about as many messages as the storage says the topic has."""
+        cap = block.expect if block.expect >= block.offs.size else 4 * block.offs.size
+        # A count read from a damaged file can be absurd: reserve at most 2**26 messages
+        # (512 MiB of address space a column, never touched unless filled) and grow beyond.
+        cap = min(cap, max(_MAX_HINT, block.offs.size))
+        self._log = _Column.new(np.int64, cap)
+        self._values = [_Column.new(np.float64, cap) for _ in self.paths]
+        if self.layout is not None and self.layout.stamp is not None:
+            self._stamp = _Column.new(np.int64, cap)
 
     def feed(self, block: Block) -> None:
         """Gather the wanted fields of every payload of `block`."""
@@ -245,26 +287,47 @@ class TopicDecoder:
             if self.layout is None:
                 return
             self._plan()
-        problem = self._check(block)
-        if problem is not None:
-            self._fail(problem)
-            return
+            self._allocate(block)
         layout = self.layout
+        assert layout is not None and self._log is not None
+        bad = np.flatnonzero(block.lens != layout.size)
+        if bad.size:
+            k = int(bad[0])
+            self._fail(
+                f"payload size varies (message {self.count + k + 1}: {int(block.lens[k])}"
+                f" bytes, first: {layout.size})"
+            )
+            return
         n = block.offs.size
-        self._log.append(np.asarray(block.log_ns, dtype=np.int64))
-        raw = gather_pos(block.buf, block.offs, self._gather_pos)
-
-        def column(k: int) -> np.ndarray:
-            a, dt = self._slices[k]
-            return raw[:, a : a + dt.itemsize].view(dt).reshape(n)
-
-        for k in range(len(self.paths)):
-            self._values[k].append(column(k).astype(np.float64))
-        if layout.stamp is not None:
-            sec = column(len(self.paths)).astype(np.int64)
-            sec *= 1_000_000_000
-            sec += column(len(self.paths) + 1).astype(np.int64)
-            self._stamp.append(sec)
+        self._log.take(n)[:] = block.log_ns
+        if self._rec is None:
+            self.count += n
+            return
+        # Gathered as opaque records (a plain copy of each span; a structured dtype's
+        # gather copies field by field, five times slower), then seen field by field.
+        view = unaligned(block.buf, f"V{self._rec.itemsize}")
+        # Sub-blocks bound the gathered records to about 4 MiB.
+        step = max(256, (4 << 20) // self._rec.itemsize)
+        n_val = len(self.paths)
+        for a in range(0, n, step):
+            rec = view[block.offs[a : a + step] + self._lo].view(self._rec)
+            m = rec.size
+            wrong = np.zeros(m, dtype=np.bool_)
+            for name, want in self._refs:
+                wrong |= rec[name] != want
+            if wrong.any():
+                k = self.count + a + int(np.argmax(wrong))
+                self._fail(f"CDR header or string/sequence sizes vary (message {k + 1})")
+                return
+            for k, col in enumerate(self._values):
+                # The cast of astype(float64), as float(value) does per message.
+                np.copyto(col.take(m), rec[f"v{k}"], casting="unsafe")
+            if self._stamp is not None:
+                out = self._stamp.take(m)
+                np.copyto(out, rec[f"v{n_val}"], casting="unsafe")
+                out *= 1_000_000_000
+                out += rec[f"v{n_val + 1}"]
+                del out  # no view of a column may live on when it grows
         self.count += n
 
     def finish(self) -> tuple[IntArray, IntArray | None, list[np.ndarray]]:
@@ -274,10 +337,10 @@ class TopicDecoder:
         rosbags readers yield them.
         """
         assert self.reason is None
-        log = _cat(self._log, np.int64)
-        stamp = _cat(self._stamp, np.int64) if self.layout and self.layout.stamp else None
-        values = [_cat(v, np.float64) for v in self._values]
-        self._log, self._stamp, self._values = [], [], []
+        log = self._log.done() if self._log else np.empty(0, np.int64)
+        stamp = self._stamp.done() if self._stamp else None
+        values = [c.done() for c in self._values]
+        self._log, self._stamp, self._values = None, None, []
         if log.size > 1 and np.any(log[1:] < log[:-1]):
             order = np.argsort(log, kind="stable")
             log = log[order]
@@ -286,9 +349,3 @@ class TopicDecoder:
         return log, stamp, values
 
 
-def _cat(parts: list[np.ndarray], dtype: Any) -> np.ndarray:
-    if not parts:
-        return np.empty(0, dtype=dtype)
-    if len(parts) == 1:
-        return parts[0]
-    return np.concatenate(parts)
