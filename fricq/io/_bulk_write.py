@@ -1,9 +1,12 @@
 """Write a recording fast: columnar CSV, Parquet or MCAP chosen by the file extension.
 
-* CSV: every float in its shortest round-trip form (Python ``repr`` or pyarrow's formatter,
-  both exact: reading the text back gives the same float64). With pyarrow installed (the
-  ``parquet`` extra) the multi-threaded ``pyarrow.csv`` writer formats the columns; without
-  it the columns are formatted with ``repr`` in blocks of rows.
+* CSV: every float in its shortest round-trip form (reading the text back gives the same
+  float64, bit for bit). The default engine is the compiled formatter of
+  :mod:`fricq.io._fastfloat` (exact shortest digits, pyarrow's spelling), run on blocks of
+  rows in worker threads while the main thread writes; :class:`CsvStream` takes the rows
+  as they are produced (``fricq simulate`` formats one chunk while it computes the next).
+  ``pyarrow`` (its multi-threaded ``pyarrow.csv`` writer) and ``repr`` (Python's ``repr``
+  per float) are kept for comparison and as references in the tests.
 * Parquet: :func:`fricq.io.parquet.write` (float64 kept exactly).
 * MCAP: one CDR message per sample on ``/fricq/recording`` (schema ``fricq_msgs/msg/Sample``,
   one float64 per column, time ``t`` included exactly), in uncompressed chunks built with
@@ -18,7 +21,9 @@ from __future__ import annotations
 
 import contextlib
 import struct
-from collections.abc import Iterable, Iterator
+from collections import deque
+from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import IO, Any
 
@@ -30,6 +35,8 @@ from fricq.outputs import atomic_path
 
 __all__ = [
     "MCAP_TOPIC",
+    "CsvStream",
+    "open_csv_stream",
     "write_csv_columns",
     "write_mcap",
     "write_output",
@@ -37,7 +44,10 @@ __all__ = [
 
 MCAP_TOPIC = "/fricq/recording"
 MCAP_SCHEMA = "fricq_msgs/msg/Sample"
-_ROWS = 65536  # rows per formatted block (fallback writer) and per MCAP chunk
+_ROWS = 65536  # rows per formatted block and per MCAP chunk
+#: Formatting threads of the compiled CSV engine (it releases the GIL): the machines this
+#: runs on have two or more cores.
+_CSV_THREADS = 2
 
 
 @contextlib.contextmanager
@@ -77,6 +87,77 @@ def _csv_repr(cols: dict[str, np.ndarray], fh: IO[bytes]) -> None:
         fh.write(b"\n")
 
 
+def _format_rows(cols: Sequence[np.ndarray]) -> memoryview:
+    from fricq.io._fastfloat import format_block
+
+    return format_block(np.stack(cols))
+
+
+class CsvStream:
+    """CSV rows written as they come: blocks formatted in worker threads, written in order.
+
+    ``write(cols)`` takes equal-length float64 columns (views are fine; they must not change
+    until :meth:`close`) and returns at once; :meth:`close` waits for the last block. The
+    formatter (:func:`fricq.io._fastfloat.format_block`) releases the GIL, so formatting
+    overlaps the caller's work and the other worker's.
+
+    Parameters
+    ----------
+    fh : binary file
+        Open for writing; the header ``names`` joined by commas is written first.
+    names : sequence of str
+        Column names.
+    threads : int
+        Formatting threads.
+    """
+
+    def __init__(self, fh: IO[bytes], names: Sequence[str], *, threads: int = _CSV_THREADS
+                 ) -> None:
+        self._fh = fh
+        self._n_cols = len(names)
+        self._pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="fricq-csv")
+        self._pending: deque[Future[memoryview]] = deque()
+        self._depth = 2 * threads  # blocks in flight: bounds the memory held
+        fh.write((",".join(names) + "\n").encode())
+
+    def write(self, cols: Sequence[np.ndarray]) -> None:
+        """Queue the rows of `cols` (one array per column, in header order)."""
+        if len(cols) != self._n_cols:
+            msg = f"CsvStream: {len(cols)} columns given, the header has {self._n_cols}"
+            raise ValueError(msg)
+        n = cols[0].size if cols else 0
+        for start in range(0, n, _ROWS):
+            part = [c[start : start + _ROWS] for c in cols]
+            self._pending.append(self._pool.submit(_format_rows, part))
+            while len(self._pending) > self._depth:
+                self._fh.write(self._pending.popleft().result())
+
+    def close(self) -> None:
+        """Write every queued block and stop the threads."""
+        try:
+            while self._pending:
+                self._fh.write(self._pending.popleft().result())
+        finally:
+            self.abort()
+
+    def abort(self) -> None:
+        """Drop what is queued (after a failure) and stop the threads."""
+        for f in self._pending:
+            f.cancel()
+        self._pending.clear()
+        self._pool.shutdown(wait=True)
+
+
+def _csv_fast(cols: dict[str, np.ndarray], fh: IO[bytes]) -> None:
+    stream = CsvStream(fh, list(cols))
+    try:
+        stream.write(list(cols.values()))
+    except BaseException:
+        stream.abort()
+        raise
+    stream.close()
+
+
 def write_csv_columns(recording: Recording, path: str | Path, *, engine: str = "auto",
                       inputs: Iterable[str | Path] = ()) -> None:
     """Write the canonical columns of `recording` as CSV, every float exact and shortest.
@@ -87,19 +168,41 @@ def write_csv_columns(recording: Recording, path: str | Path, *, engine: str = "
         Signals in SI units (t [s], i, x [m], theta [rad], ...).
     path : str or Path
         Target file; replaced only when the write succeeds.
-    engine : {"auto", "pyarrow", "repr"}
-        ``auto`` uses pyarrow when installed, else Python ``repr``.
+    engine : {"auto", "fast", "pyarrow", "repr"}
+        ``auto`` and ``fast``: the compiled formatter in threads; ``pyarrow``: the
+        ``pyarrow.csv`` writer (the ``parquet`` extra); ``repr``: Python ``repr``. All
+        write the same digits (the shortest that read back exactly; ``repr`` spells
+        exponents and integers its own way).
     inputs : paths
         Files the command read, never to be written over.
     """
     p = Path(path)
+    if engine not in ("auto", "fast", "pyarrow", "repr"):
+        msg = f"unknown CSV engine {engine!r} (known: auto, fast, pyarrow, repr)"
+        raise UsageError(msg, source=str(p))
     cols = _columns(recording)
     with _atomic(p, inputs) as fh:
-        if engine == "repr" or not (engine in ("auto", "pyarrow") and _csv_pyarrow(cols, fh)):
-            if engine == "pyarrow":
-                msg = "engine 'pyarrow' needs pyarrow: pip install 'fricq[parquet]'"
-                raise InputError(msg, source=str(p))
+        if engine in ("auto", "fast"):
+            _csv_fast(cols, fh)
+        elif engine == "repr":
             _csv_repr(cols, fh)
+        elif not _csv_pyarrow(cols, fh):
+            msg = "engine 'pyarrow' needs pyarrow: pip install 'fricq[parquet]'"
+            raise InputError(msg, source=str(p))
+
+
+@contextlib.contextmanager
+def open_csv_stream(path: str | Path, names: Sequence[str], *,
+                    inputs: Iterable[str | Path] = ()) -> Iterator[CsvStream]:
+    """A :class:`CsvStream` into `path`, renamed into place when the block exits cleanly."""
+    with _atomic(Path(path), inputs) as fh:
+        stream = CsvStream(fh, names)
+        try:
+            yield stream
+        except BaseException:
+            stream.abort()
+            raise
+        stream.close()
 
 
 # ---------------------------------------------------------------- MCAP
