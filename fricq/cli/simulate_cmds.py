@@ -12,7 +12,7 @@ from fricq.errors import ExitCode
 from fricq.io import read_log
 from fricq.io._bulk_write import write_output
 from fricq.physics.plant import simulate_recording
-from fricq.physics.simulate import RampProfile, simulate
+from fricq.physics.simulate import RampProfile, simulate, simulate_to_file
 from fricq.rig import Rig, load_rig
 
 __all__ = ["register"]
@@ -98,18 +98,17 @@ def simulate_cmd(rig_path: Path | None, duration: float | None, drive: Path | No
         msg = "give --duration [s]"
         raise click.UsageError(msg)
     ramp = RampProfile(rate=ramp_rate, travel=ramp_travel)
-    with progress_bar("simulating", enabled=not quiet and duration >= 30) as progress:
-        result = simulate(rig, duration=duration, mode=mode,  # type: ignore[arg-type]
-                          seed=seed, n_sub=substeps, ramp=ramp, progress=progress)
-    rec = result.to_recording(source=str(output))
     step = 1
     if log_rate is not None:
         if log_rate <= 0:
             msg = "must be > 0"
             raise click.BadParameter(msg, param_hint="--log-rate")
         step = max(1, round(1.0 / (log_rate * rig.controller.sample_time)))
-        rec = rec.select(slice(None, None, step))  # type: ignore[arg-type]
-    write_output(rec, output, inputs=() if rig_path is None else (rig_path,))
+    with progress_bar("simulating", enabled=not quiet and duration >= 30) as progress:
+        result, rec = simulate_to_file(
+            rig, output, duration=duration, mode=mode,  # type: ignore[arg-type]
+            seed=seed, n_sub=substeps, ramp=ramp, log_step=step, progress=progress,
+            inputs=() if rig_path is None else (rig_path,))
     truth = result.truth() | {"log_decimation": step, "columns": list(rec.signals())}
     write_json(truth, output.with_suffix(".json"))
     click.echo(f"wrote {output} ({rec.n_samples} rows, {rec.duration:.1f} s) and "

@@ -32,7 +32,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from fricq._jit import light_numba_start
 from fricq._typing import FloatArray
+
+light_numba_start()  # before the first kernel loads: no scipy.linalg import
 
 __all__ = ["format_block", "format_float", "shortest_digits"]
 

@@ -15,6 +15,10 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from fricq._jit import light_numba_start
+
+light_numba_start()  # before the first kernel loads: no scipy.linalg import
+
 # Friction model codes (order of fricq.rig.FRICTION_MODELS).
 COULOMB, COULOMB_STATIC, STRIBECK, KARNOPP, LUGRE = 0, 1, 2, 3, 4
 P_FS_POS, P_FS_NEG, P_FC_POS, P_FC_NEG, P_FV_POS, P_FV_NEG, P_DV, P_VS, P_S0, P_S1 = range(10)
@@ -409,7 +413,9 @@ def init_state(x0: np.ndarray, sens: np.ndarray, ramp: np.ndarray, has_rod: bool
     out[ST_TICK] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+# nogil: fricq.physics.simulate formats and writes finished chunks in other threads while
+# the next chunk runs
+@njit(cache=True, error_model="numpy", nogil=True)
 def simulate_kernel(
     mech: np.ndarray, code: int, fp: np.ndarray, sens: np.ndarray, K: np.ndarray,
     T: float, n_sub: int, n_ticks: int, st: np.ndarray, mode: int,

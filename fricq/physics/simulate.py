@@ -13,8 +13,9 @@ Why numba: see ``docs/simulator.md``. The kernels live in :mod:`fricq.physics._k
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -35,12 +36,13 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "simulate_cart_velocity",
+    "simulate_to_file",
 ]
 
 Mode = Literal["closed", "open", "ramp"]
 _MODES = {"closed": _k.MODE_CLOSED, "open": _k.MODE_OPEN, "ramp": _k.MODE_RAMP}
-#: Ticks per kernel call when a progress callback is given.
-_CHUNK_TICKS = 20_000
+#: Ticks per kernel call when a progress or chunk callback is given.
+_CHUNK_TICKS = 32_768
 
 
 @dataclass(frozen=True, slots=True)
@@ -237,6 +239,7 @@ def simulate(
     ramp: RampProfile | None = None,
     compensator: Any | None = None,
     progress: Callable[[float], None] | None = None,
+    on_chunk: Callable[[int, dict[str, FloatArray]], None] | None = None,
 ) -> SimulationResult:
     """Simulate `rig` for `duration` seconds.
 
@@ -266,6 +269,11 @@ def simulate(
         and state arrays); closed loop only.
     progress : callable, optional
         Called with the completed fraction in [0, 1] between chunks.
+    on_chunk : callable, optional
+        Called after each chunk of ticks with the index of its first tick and the logged
+        signals of the chunk (``t, i, x, theta, xdot, thetadot`` as in
+        :meth:`SimulationResult.to_recording`, as views that stay valid and unchanged), so
+        a caller can write them while the next chunk runs (the kernel releases the GIL).
 
     Returns
     -------
@@ -296,16 +304,19 @@ def simulate(
     else:
         comp_code, cp, cs = 0, np.zeros(1), np.zeros(1)
     out = np.empty((_k.N_OUT, n))
-    chunk = n if progress is None else _CHUNK_TICKS
+    t = t_start + np.arange(n, dtype=np.float64) * T
+    logged = _logged(t, out, rig.mechanics.has_rod)
+    chunk = n if progress is None and on_chunk is None else _CHUNK_TICKS
     for k0 in range(0, n, chunk):
         k1 = min(n, k0 + chunk)
         _k.simulate_kernel(mech, model.code, model.vector(), sens,
                            np.asarray(rig.controller.K, dtype=float), T, n_sub, k1 - k0, st,
                            _MODES[mode], cmd[k0:k1], rampv, rig.controller.current_limit,
                            noise[k0:k1], comp_code, cp, cs, out[:, k0:k1])
+        if on_chunk is not None:
+            on_chunk(k0, {k: v[k0:k1] for k, v in logged.items()})
         if progress is not None:
             progress(k1 / n)
-    t = t_start + np.arange(n, dtype=np.float64) * T
     info = {"seed": seed, "n_sub": n_sub, "duration": duration,
             "x0": _initial_state(rig, mode, x0)[:4].tolist()}
     if mode == "ramp":
@@ -316,6 +327,73 @@ def simulate(
         v_true=out[_k.OUT_VT], omega_true=out[_k.OUT_OMT], friction=out[_k.OUT_F],
         u_c=out[_k.OUT_UC], u_f=out[_k.OUT_UF], rig=rig, mode=mode, info=info,
     )
+
+
+def _logged(t: FloatArray, out: FloatArray, has_rod: bool) -> dict[str, FloatArray]:
+    """The logged channels of the kernel output, in the order of a recording's columns."""
+    sig = {"t": t, "i": out[_k.OUT_I], "x": out[_k.OUT_X], "theta": out[_k.OUT_TH],
+           "xdot": out[_k.OUT_XD], "thetadot": out[_k.OUT_THD]}
+    if not has_rod:
+        del sig["theta"], sig["thetadot"]
+    return sig
+
+
+def simulate_to_file(
+    rig: Rig,
+    path: str | Path,
+    *,
+    duration: float,
+    mode: Mode = "closed",
+    seed: int = 0,
+    n_sub: int = 8,
+    ramp: RampProfile | None = None,
+    log_step: int = 1,
+    progress: Callable[[float], None] | None = None,
+    inputs: Iterable[str | Path] = (),
+) -> tuple[SimulationResult, Recording]:
+    """Simulate `rig` (as :func:`simulate`) and write the log to `path`.
+
+    The format follows the suffix (:func:`fricq.io.write_output`: ``.csv``, ``.parquet``,
+    ``.mcap``). A CSV is written while the simulation runs: each finished chunk of ticks is
+    formatted in worker threads as the next one is computed.
+
+    Parameters
+    ----------
+    log_step : int
+        Log every `log_step`-th tick (1: the controller rate).
+    inputs : paths
+        Files the command read (a rig file), never to be written over.
+
+    Returns
+    -------
+    (SimulationResult, Recording)
+        The run at the controller rate, and the recording written (``log_step`` applied,
+        ``source`` = `path`).
+    """
+    from fricq.io._bulk_write import open_csv_stream, write_output
+
+    p = Path(path)
+    step = max(1, int(log_step))
+    kw: dict[str, Any] = {"duration": duration, "mode": mode, "seed": seed, "n_sub": n_sub,
+                          "ramp": ramp, "progress": progress}
+    if p.suffix.lower() != ".csv":
+        result = simulate(rig, **kw)
+        rec = _decimated(result.to_recording(source=str(p)), step)
+        write_output(rec, p, inputs=inputs)
+        return result, rec
+    names = list(_logged(np.empty(0), np.empty((_k.N_OUT, 0)), rig.mechanics.has_rod))
+    with open_csv_stream(p, names, inputs=inputs) as stream:
+
+        def write(k0: int, sig: dict[str, FloatArray]) -> None:
+            first = (-k0) % step  # the first tick of this chunk that is logged
+            stream.write([sig[c][first::step] for c in names])
+
+        result = simulate(rig, on_chunk=write, **kw)
+    return result, _decimated(result.to_recording(source=str(p)), step)
+
+
+def _decimated(rec: Recording, step: int) -> Recording:
+    return rec if step == 1 else rec.select(slice(None, None, step))  # type: ignore[arg-type]
 
 
 def simulate_batch(
