@@ -3,11 +3,18 @@
 Simulates 600 s of the default rig at 2 kHz (1.2 M rows, t, i, x, theta, xdot, thetadot),
 then times, best of ``--repeat``:
 
-* each writer alone on that recording: the columnar CSV (pyarrow formatter, and the pure
-  ``repr`` fallback used without pyarrow), Parquet, MCAP, and the former
-  ``DataFrame.to_csv`` writer for comparison; each file is read back and compared bit for bit;
+* each writer alone on that recording: the columnar CSV with the compiled formatter (the
+  default, :mod:`fricq.io._fastfloat`, two threads), with pyarrow's formatter and with
+  Python ``repr``, Parquet, MCAP, and the former ``DataFrame.to_csv`` writer for
+  comparison; each file is read back and compared bit for bit (and the default CSV byte for
+  byte with pyarrow's);
 * ``fricq simulate --duration 600 -o run.EXT`` end to end in a fresh process (start-up,
-  kernel, writing), as the real-time factor 600 s / wall time. Target: >= 300x for CSV.
+  kernel, writing), as the real-time factor 600 s / wall time, and where the time goes in a
+  fresh process (the CSV is written while the simulation runs, so "simulate + write" is
+  compared with the kernel alone). Target: >= 300x for CSV.
+
+The machine load (``os.getloadavg``) is printed with the tables: on a shared machine the
+times scale with it.
 
 Usage: ``python benchmarks/bench_write.py [--duration S] [--repeat N] [--no-cli]``
 """
@@ -32,18 +39,17 @@ import json, sys, time
 t0 = time.perf_counter()
 import fricq.cli.simulate_cmds
 t1 = time.perf_counter()
-from fricq.io._bulk_write import write_output
-from fricq.physics.simulate import simulate
+from fricq.physics.simulate import simulate, simulate_to_file
 from fricq.rig import Rig
 rig = Rig()
 simulate(rig, duration=0.01)
 t2 = time.perf_counter()
-rec = simulate(rig, duration=float(sys.argv[1])).to_recording(source="bench")
+simulate_to_file(rig, sys.argv[2], duration=float(sys.argv[1]))
 t3 = time.perf_counter()
-write_output(rec, sys.argv[2])
+simulate(rig, duration=float(sys.argv[1]))
 t4 = time.perf_counter()
 print(json.dumps({"import the command": t1 - t0, "numba start-up + kernel cache load": t2 - t1,
-                  "kernel": t3 - t2, "write": t4 - t3}))
+                  "simulate + write": t3 - t2, "(kernel alone, not in total)": t4 - t3}))
 import gc
 gc.freeze()  # as fricq.cli.main does before the process exits
 """
@@ -56,7 +62,10 @@ def _phases(duration: float, out: Path) -> dict[str, float]:
                          check=True, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     phases: dict[str, float] = json.loads(run.stdout.strip().splitlines()[-1])
-    return {"interpreter start + exit": wall - sum(phases.values()), **phases, "total": wall}
+    alone = phases.pop("(kernel alone, not in total)")
+    wall -= alone
+    return {"interpreter start + exit": wall - sum(phases.values()), **phases, "total": wall,
+            "(kernel alone)": alone}
 
 
 def _same(a: object, b: object) -> bool:
@@ -89,9 +98,10 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="fricq-write-") as tmp:
         d = Path(tmp)
         writers = {
-            "CSV, columnar (pyarrow)": ("a.csv", lambda p: write_csv_columns(rec, p)),
-            "CSV, columnar (repr fallback)": (
-                "b.csv", lambda p: write_csv_columns(rec, p, engine="repr")),
+            "CSV, compiled formatter (default)": ("a.csv", lambda p: write_csv_columns(rec, p)),
+            "CSV, pyarrow formatter": (
+                "a2.csv", lambda p: write_csv_columns(rec, p, engine="pyarrow")),
+            "CSV, repr": ("b.csv", lambda p: write_csv_columns(rec, p, engine="repr")),
             "CSV, DataFrame.to_csv (before)": (
                 "c.csv", lambda p: rec.to_frame().to_csv(p, index=False)),
             "Parquet": ("d.parquet", lambda p: write_output(rec, p)),
@@ -103,7 +113,10 @@ def main(argv: list[str] | None = None) -> int:
             same = _same(rec, read_log(p))
             rows.append((label, secs, same))
             print(f"  {label}: {secs:.2f} s, read back identical: {same}", flush=True)
+        same_text = (d / "a.csv").read_bytes() == (d / "a2.csv").read_bytes()
+        print(f"  default CSV byte-identical to pyarrow's: {same_text}", flush=True)
         cli: list[tuple[str, float]] = []
+        where: dict[str, dict[str, float]] = {}
         if not args.no_cli:
             env = dict(os.environ)
             for ext in ("csv", "parquet", "mcap"):
@@ -118,12 +131,13 @@ def main(argv: list[str] | None = None) -> int:
                     best = min(best, time.perf_counter() - t0)
                 cli.append((ext, best))
                 print(f"  fricq simulate -o sim.{ext}: {best:.2f} s", flush=True)
-                phases = _phases(args.duration, d / f"phases.{ext}")
+                phases = where[ext] = _phases(args.duration, d / f"phases.{ext}")
                 print("    where it goes: " + ", ".join(f"{k} {v:.2f} s"
                                                        for k, v in phases.items()), flush=True)
     n = rec.n_samples
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     print(f"\n{n} rows ({args.duration:g} s at {n / args.duration:.0f} Hz), best of"
-          f" {args.repeat}:\n")
+          f" {args.repeat}, load average {load} on {os.cpu_count()} cores:\n")
     print("| writer | time [s] | rows/s | real-time factor of writing | read back identical |")
     print("|---|---|---|---|---|")
     for label, secs, same in rows:
@@ -136,6 +150,12 @@ def main(argv: list[str] | None = None) -> int:
             rtf = args.duration / secs
             verdict = ("met" if rtf >= 300 else "MISSED") if ext == "csv" else "-"
             print(f"| -o sim.{ext} | {secs:.2f} | {rtf:.0f}x | >= 300x: {verdict} |")
+        keys = list(next(iter(where.values())))
+        print("\n| where the time goes [s] (fresh process) | "
+              + " | ".join(f"-o sim.{e}" for e in where) + " |")
+        print("|---|" + "---|" * len(where))
+        for k in keys:
+            print(f"| {k} | " + " | ".join(f"{where[e][k]:.2f}" for e in where) + " |")
     return 0
 
 
