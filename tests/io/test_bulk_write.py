@@ -42,8 +42,8 @@ def _engines() -> list[str]:
     try:
         import pyarrow  # noqa: F401
     except ImportError:
-        return ["repr"]
-    return ["repr", "pyarrow"]
+        return ["auto", "repr"]
+    return ["auto", "repr", "pyarrow"]
 
 
 @pytest.mark.parametrize("engine", _engines())
@@ -68,6 +68,52 @@ def test_any_finite_float_survives_the_csv_round_trip(tmp_path_factory, values) 
         np.testing.assert_array_equal(back.i, rec.i)
         nz = rec.i != 0
         assert back.i[nz].tobytes() == rec.i[nz].tobytes()
+
+
+def test_default_csv_is_pyarrows_text_and_streams_the_same(tmp_path: Path) -> None:
+    pytest.importorskip("pyarrow")
+    from fricq.io._bulk_write import open_csv_stream
+
+    rec = _rec(150_000)  # several 65536-row blocks
+    write_csv_columns(rec, tmp_path / "fast.csv")
+    write_csv_columns(rec, tmp_path / "pa.csv", engine="pyarrow")
+    assert (tmp_path / "fast.csv").read_bytes() == (tmp_path / "pa.csv").read_bytes()
+    names = list(rec.signals())
+    with open_csv_stream(tmp_path / "stream.csv", names) as stream:
+        for start in range(0, rec.n_samples, 40_000):  # chunks that straddle the blocks
+            stream.write([v[start : start + 40_000] for v in rec.signals().values()])
+    assert (tmp_path / "stream.csv").read_bytes() == (tmp_path / "fast.csv").read_bytes()
+
+
+def test_a_failed_stream_leaves_nothing(tmp_path: Path) -> None:
+    from fricq.io._bulk_write import open_csv_stream
+
+    target = tmp_path / "keep.csv"
+    target.write_text("old")
+    with pytest.raises(ValueError, match="columns"), \
+            open_csv_stream(target, ["t", "i"]) as stream:
+        stream.write([np.arange(3.0), np.zeros(3)])
+        stream.write([np.arange(3.0)])  # one column short
+    assert target.read_text() == "old"
+    assert [f.name for f in tmp_path.iterdir()] == ["keep.csv"]
+
+
+def test_simulate_to_file_streams_what_the_writers_write(tmp_path: Path) -> None:
+    from fricq.physics.simulate import simulate_to_file
+    from fricq.rig import Rig
+
+    rig = Rig()
+    for step in (1, 3):
+        res, rec = simulate_to_file(rig, tmp_path / f"s{step}.csv", duration=40.0,
+                                    log_step=step)
+        full = res.to_recording()
+        assert rec.n_samples == len(range(0, full.n_samples, step))
+        assert rec.t.tobytes() == full.t[::step].tobytes()
+        write_csv_columns(rec, tmp_path / f"w{step}.csv", engine="repr")
+        _same(read_log(tmp_path / f"s{step}.csv"), read_log(tmp_path / f"w{step}.csv"))
+        _same(rec, read_log(tmp_path / f"s{step}.csv"))
+    _, rec_m = simulate_to_file(rig, tmp_path / "s.mcap", duration=5.0)
+    _same(rec_m, read_log(tmp_path / "s.mcap"))
 
 
 def test_mcap_reads_back_bit_identical_without_a_mapping(tmp_path: Path) -> None:
