@@ -42,7 +42,7 @@ __all__ = [
 Mode = Literal["closed", "open", "ramp"]
 _MODES = {"closed": _k.MODE_CLOSED, "open": _k.MODE_OPEN, "ramp": _k.MODE_RAMP}
 #: Ticks per kernel call when a progress or chunk callback is given.
-_CHUNK_TICKS = 32_768
+_CHUNK_TICKS = 20_000
 
 
 @dataclass(frozen=True, slots=True)
