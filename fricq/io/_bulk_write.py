@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import struct
+import threading
 from collections import deque
 from collections.abc import Iterable, Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -87,19 +88,15 @@ def _csv_repr(cols: dict[str, np.ndarray], fh: IO[bytes]) -> None:
         fh.write(b"\n")
 
 
-def _format_rows(cols: Sequence[np.ndarray]) -> memoryview:
-    from fricq.io._fastfloat import format_block
-
-    return format_block(np.stack(cols))
-
-
 class CsvStream:
-    """CSV rows written as they come: blocks formatted in worker threads, written in order.
+    """CSV rows written as they come: blocks formatted and written by worker threads.
 
     ``write(cols)`` takes equal-length float64 columns (views are fine; they must not change
-    until :meth:`close`) and returns at once; :meth:`close` waits for the last block. The
-    formatter (:func:`fricq.io._fastfloat.format_block`) releases the GIL, so formatting
-    overlaps the caller's work and the other worker's.
+    until :meth:`close`) and returns at once unless ``2 * threads`` blocks are already in
+    flight; :meth:`close` waits for the last block. Each worker formats a block with its own
+    reused buffers (:class:`fricq.io._fastfloat.RowFormatter`, compiled, GIL released),
+    waits for the block before it to be written, and writes its own: the caller's thread
+    (``fricq simulate``'s kernel) neither formats nor writes.
 
     Parameters
     ----------
@@ -116,9 +113,31 @@ class CsvStream:
         self._fh = fh
         self._n_cols = len(names)
         self._pool = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="fricq-csv")
-        self._pending: deque[Future[memoryview]] = deque()
+        self._pending: deque[tuple[Future[None], threading.Event]] = deque()
         self._depth = 2 * threads  # blocks in flight: bounds the memory held
+        self._local = threading.local()
+        self._last_written = threading.Event()
+        self._last_written.set()
+        self._failed = False
         fh.write((",".join(names) + "\n").encode())
+
+    def _block(self, cols: list[np.ndarray], before: threading.Event,
+               done: threading.Event) -> None:
+        try:
+            fmt = getattr(self._local, "fmt", None)
+            if fmt is None:
+                from fricq.io._fastfloat import RowFormatter
+
+                fmt = self._local.fmt = RowFormatter()
+            text = fmt(np.stack(cols, axis=1))
+            before.wait()
+            if not self._failed:
+                self._fh.write(text)
+        except BaseException:
+            self._failed = True
+            raise
+        finally:
+            done.set()
 
     def write(self, cols: Sequence[np.ndarray]) -> None:
         """Queue the rows of `cols` (one array per column, in header order)."""
@@ -127,23 +146,29 @@ class CsvStream:
             raise ValueError(msg)
         n = cols[0].size if cols else 0
         for start in range(0, n, _ROWS):
-            part = [c[start : start + _ROWS] for c in cols]
-            self._pending.append(self._pool.submit(_format_rows, part))
+            part = [np.asarray(c[start : start + _ROWS], dtype=np.float64) for c in cols]
+            done = threading.Event()
+            future = self._pool.submit(self._block, part, self._last_written, done)
+            self._pending.append((future, done))
+            self._last_written = done
             while len(self._pending) > self._depth:
-                self._fh.write(self._pending.popleft().result())
+                self._pending.popleft()[0].result()
 
     def close(self) -> None:
-        """Write every queued block and stop the threads."""
+        """Wait for every queued block to be written and stop the threads."""
         try:
             while self._pending:
-                self._fh.write(self._pending.popleft().result())
+                self._pending.popleft()[0].result()
         finally:
             self.abort()
 
     def abort(self) -> None:
         """Drop what is queued (after a failure) and stop the threads."""
-        for f in self._pending:
-            f.cancel()
+        if self._pending:
+            self._failed = True
+        for future, done in self._pending:
+            future.cancel()
+            done.set()  # a block waiting for a cancelled one goes on (and writes nothing)
         self._pending.clear()
         self._pool.shutdown(wait=True)
 

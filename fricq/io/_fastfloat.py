@@ -37,7 +37,7 @@ from fricq._typing import FloatArray
 
 light_numba_start()  # before the first kernel loads: no scipy.linalg import
 
-__all__ = ["format_block", "format_float", "shortest_digits"]
+__all__ = ["RowFormatter", "format_block", "format_float", "shortest_digits"]
 
 #: Status codes of :func:`_digits_kernel`, per value.
 OK, FALLBACK, ZERO, INF, NAN = 0, 1, 2, 3, 4
@@ -388,11 +388,17 @@ def shortest_digits(values: FloatArray) -> tuple[np.ndarray, np.ndarray, np.ndar
     status = np.empty(a.shape, dtype=np.uint8)
     digits = np.empty(a.shape, dtype=np.int64)
     exp10 = np.empty(a.shape, dtype=np.int16)
+    _digits_into(a, status, digits, exp10)
+    return status, digits, exp10
+
+
+def _digits_into(a: np.ndarray, status: np.ndarray, digits: np.ndarray,
+                 exp10: np.ndarray) -> None:
+    """:func:`_digits_kernel` on the 1-D float64 `a`, the flagged values from ``repr``."""
     if _digits_kernel(a.view(np.uint64), status, digits, exp10):
         for j in np.flatnonzero(status == FALLBACK).tolist():
             d, x = _repr_digits(float(a[j]))
             digits[j], exp10[j], status[j] = d, x, OK | (len(str(d)) << 3)
-    return status, digits, exp10
 
 
 _PAIRS = np.frombuffer("".join(f"{k:02d}" for k in range(100)).encode(), dtype=np.uint8).copy()
@@ -496,18 +502,43 @@ def _write_rows(bits: np.ndarray, status: np.ndarray, digits: np.ndarray,
     return pos
 
 
+class RowFormatter:
+    """Formats blocks of rows into buffers it keeps and reuses (one per thread).
+
+    Calling it with a float64 array of shape (n_rows, n_cols) returns the CSV text, one
+    line per row, as a view that stays valid until the next call.
+    """
+
+    def __init__(self) -> None:
+        self._n = -1
+        self._buf = np.empty(0, dtype=np.uint8)
+
+    def _arrays(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        if n > self._n:  # grow (page faults of fresh memory cost as much as the formatting)
+            self._n = n
+            self._status = np.empty(n, dtype=np.uint8)
+            self._digits = np.empty(n, dtype=np.int64)
+            self._exp10 = np.empty(n, dtype=np.int16)
+            self._buf = np.empty(n * MAX_FIELD, dtype=np.uint8)
+        return self._status[:n], self._digits[:n], self._exp10[:n], self._buf
+
+    def __call__(self, rows: np.ndarray) -> memoryview:
+        a = np.ascontiguousarray(rows, dtype=np.float64)
+        n_cols = a.shape[1] if a.ndim == 2 else 1
+        flat = a.reshape(-1)
+        status, digits, exp10, buf = self._arrays(flat.size)
+        _digits_into(flat, status, digits, exp10)
+        n = _write_rows(flat.view(np.uint64), status, digits, exp10, n_cols, buf)
+        return memoryview(buf[:n])
+
+
 def format_block(block: np.ndarray) -> memoryview:
     """CSV text of a float64 array of shape (n_cols, n_rows): one line per row, values
     comma-separated, each in its shortest round-trip form.
 
     The compiled parts release the GIL, so threads can format blocks side by side.
     """
-    a = np.ascontiguousarray(np.asarray(block, dtype=np.float64).T)  # row-major rows
-    n_cols = a.shape[1] if a.ndim == 2 else 1
-    status, digits, exp10 = shortest_digits(a)
-    buf = np.empty(a.size * MAX_FIELD, dtype=np.uint8)
-    n = _write_rows(a.reshape(-1).view(np.uint64), status, digits, exp10, n_cols, buf)
-    return memoryview(buf[:n])
+    return RowFormatter()(np.asarray(block, dtype=np.float64).T)
 
 
 def format_float(v: float) -> str:
