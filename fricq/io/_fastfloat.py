@@ -70,7 +70,7 @@ _POW10I = _POW10.astype(np.int64)
 _SCRATCH_LIMBS = _POW5.shape[1] + 3
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _mul_shift(x: np.uint64, q: int, s: int, pow5: np.ndarray, pow5_len: np.ndarray,
                w: np.ndarray) -> tuple[np.uint64, int, bool]:
     """``floor(x 5**q / 2**s)``, the remainder against ``2**(s-1)`` (-1, 0, +1) and whether
@@ -137,7 +137,7 @@ def _mul_shift(x: np.uint64, q: int, s: int, pow5: np.ndarray, pow5_len: np.ndar
     return quo, cmp, fits
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _is_zero_rem(x: np.uint64, q: int, s: int, pow5: np.ndarray, pow5_len: np.ndarray,
                  w: np.ndarray) -> bool:
     """Whether ``x 5**q`` is a multiple of ``2**s`` (the limbs of the last product are in
@@ -185,23 +185,6 @@ def _shift128(hi: np.uint64, lo: np.uint64, s: int) -> tuple[np.uint64, bool, in
         h = one << np.uint64(s - 65)
         cmp = -1 if rem_hi < h else (0 if (rem_hi == h and rem == 0) else 1)
     return quo, fits, cmp, rem == 0 and rem_hi == 0
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _mul64(a: np.uint64, b: np.uint64) -> tuple[np.uint64, np.uint64]:
-    """The 128-bit product ``a b`` as (high, low) 64-bit words."""
-    m32 = np.uint64(0xFFFFFFFF)
-    u32 = np.uint64(32)
-    a0, a1 = a & m32, a >> u32
-    b0, b1 = b & m32, b >> u32
-    ll = a0 * b0
-    lh = a0 * b1
-    hl = a1 * b0
-    hh = a1 * b1
-    mid = (ll >> u32) + (lh & m32) + (hl & m32)
-    lo = (ll & m32) | (mid << u32)
-    hi = hh + (lh >> u32) + (hl >> u32) + (mid >> u32)
-    return hi, lo
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
