@@ -189,7 +189,7 @@ def _shift128(hi: np.uint64, lo: np.uint64, s: int) -> tuple[np.uint64, bool, in
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _wide_interval(m4: np.uint64, delta: np.uint64, q: int, s: int, w: np.ndarray
-                   ) -> tuple[bool, int, bool, int, bool, bool, int, bool]:
+                   ) -> tuple[bool, np.int64, bool, np.int64, bool, np.int64, int, bool]:
     """The three products of :func:`_digits_kernel` in limbs, for any ``q`` of the table:
     (fits, lo_q, lo_exact, hi_q, hi_exact, ..., v_q, v_cmp, v_exact) as the fast path's."""
     lo_q, _c, ok1 = _mul_shift(m4 - delta, q, s, _POW5, _POW5_LEN, w)
@@ -288,7 +288,7 @@ def _digits_kernel(bits: np.ndarray, status: np.ndarray, digits: np.ndarray,
         hi = hi_i if (not hi_exact or even) else hi_i - 1
         # drop decimal digits while a multiple of the next power of ten stays in [lo, hi];
         # keep what was dropped from v 10**q: its last digit, and whether any below was not 0
-        d = v_q
+        d = int(v_q)  # int (a Python annotation for mypy; numba compiles int64 either way)
         last = 0
         sticky = False
         r = 0
@@ -327,7 +327,7 @@ def _digits_kernel(bits: np.ndarray, status: np.ndarray, digits: np.ndarray,
         n = (17 if v_q < 100000000000000000 else 18) - r
         if up:
             d += 1
-        d = min(max(d, lo), hi)
+        d = min(max(d, lo), hi)  # type: ignore[assignment]
         if d >= _POW10I[n]:
             n += 1
         elif d < _POW10I[n - 1]:
@@ -512,7 +512,7 @@ class RowFormatter:
         status, digits, exp10, buf = self._arrays(flat.size)
         _digits_into(flat, status, digits, exp10)
         n = _write_rows(flat.view(np.uint64), status, digits, exp10, n_cols, buf)
-        return memoryview(buf[:n])
+        return memoryview(buf[:n])  # type: ignore[arg-type]
 
 
 def format_block(block: np.ndarray) -> memoryview:
