@@ -192,6 +192,53 @@ def _pool_map(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
     return map_jobs(fn, items, jobs=jobs, threads=True)
 
 
+#: The replicates of the running null step, for forked workers (they inherit it, so the
+#: records are not pickled to them); set only around one :func:`_replicate_steps` call.
+_STEP_JOB: dict[str, Any] = {}
+
+
+def _replicate_step(job: int | tuple[WeakData, Equations, float, float, tuple[float, float]]
+                    ) -> dict[str, CandidateFit]:
+    """One replicate through the identical selection step (a worker's task: module-level,
+    by index into :data:`_STEP_JOB` under ``fork``, else the pickled record itself)."""
+    if isinstance(job, int):
+        wd, eq, until = (_STEP_JOB[k][job] for k in ("reps", "eqs", "until"))
+        q, Fs = _STEP_JOB["q"], _STEP_JOB["Fs"]
+    else:
+        wd, eq, until, q, Fs = job
+    return run_step(wd, eq, select_until=until, q=q, Fs=Fs)
+
+
+def _replicate_steps(reps: list[WeakData], eqs: list[Equations], until: list[float],
+                     q: float, Fs: tuple[float, float],
+                     progress: Callable[[int, int], Any] | None = None
+                     ) -> list[dict[str, CandidateFit]]:
+    """:func:`run_step` on every replicate, over worker *processes* of
+    :func:`fricq.parallel.map_jobs` (the step is mostly Python and numpy that hold the
+    GIL; the replicates are independent). Serial inside a worker and for one replicate."""
+    from fricq.parallel import START_METHOD, default_jobs, in_worker, map_jobs
+
+    n = len(reps)
+    jobs = 1 if in_worker() or n <= 1 else min(default_jobs(), n)
+    if jobs == 1:
+        out = []
+        for j, (r, e, u) in enumerate(zip(reps, eqs, until, strict=True)):
+            out.append(run_step(r, e, select_until=u, q=q, Fs=Fs))
+            if progress is not None:
+                progress(j + 1, n)
+        return out
+    items: list[Any]
+    if START_METHOD == "fork":
+        _STEP_JOB.update(reps=reps, eqs=eqs, until=until, q=q, Fs=Fs)
+        items = list(range(n))
+    else:
+        items = [(r, e, u, q, Fs) for r, e, u in zip(reps, eqs, until, strict=True)]
+    try:
+        return map_jobs(_replicate_step, items, jobs=jobs, progress=progress)
+    finally:
+        _STEP_JOB.clear()
+
+
 # --- baseline ---------------------------------------------------------------------------
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -737,15 +784,16 @@ def _g4(f: CandidateFit, null_max: float, per: dict[str, float], kind: str) -> b
     return f.gain > null_max
 
 
-def _step_null(base: _Baseline, null: _Null, eq: Equations, step: int, cache: dict
+def _step_null(base: _Baseline, null: _Null, eq: Equations, step: int, cache: dict,
+               progress: Callable[[int, int], Any] | None = None
                ) -> tuple[float, dict[str, float], list[Equations]]:
     if null.kind == "block_bootstrap":
         rep_fits = _bootstrap_fits(base, eq, null.n_boot, null.seed + 1000 * step, cache)
         eqs = []
     elif null.kind == "replicates":
         eqs = null.eq_reps
-        rep_fits = [run_step(r, e, select_until=u, q=base.q, Fs=base.Fs)
-                    for r, e, u in zip(null.reps, eqs, null.rep_until, strict=True)]
+        rep_fits = _replicate_steps(null.reps, eqs, null.rep_until, base.q, base.Fs,
+                                    progress)
     else:
         return 0.0, {}, []
     null_max, per = _null_max(rep_fits)
@@ -792,7 +840,10 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
     cache: dict = {}
     for step in range(MAX_TERMS):
         fits = run_step(wd, eq, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
-        null_max, per, null_eqs = _step_null(base, null, eq, step, cache)
+        def step_done(done: int, total: int, step: int = step) -> None:
+            report(0.3 + 0.6 * (step + done / max(total, 1)) / MAX_TERMS)
+
+        null_max, per, null_eqs = _step_null(base, null, eq, step, cache, step_done)
         report(0.3 + 0.6 * (step + 1) / MAX_TERMS)
         if step == 0:
             first = fits

@@ -20,7 +20,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.signal import fftconvolve, savgol_filter
+from numba import njit
+from scipy.signal import savgol_filter
 
 from fricq._typing import FloatArray
 from fricq.errors import InputError
@@ -77,9 +78,11 @@ class WeakData:
     def project(self, signal: FloatArray, kernel: str = "phi") -> FloatArray:
         """``int phi_k signal dt`` for every window (`kernel`: phi, dphi or ddphi)."""
         w = {"phi": self.phi, "dphi": self.dphi, "ddphi": self.ddphi}[kernel]
-        full = (np.correlate(signal, w, mode="valid") if w.size <= 128
-                else fftconvolve(signal, w[::-1], mode="valid"))
-        return np.asarray(full[self.starts], dtype=np.float64)
+        # only the windows' own sums: a full correlation computes `stride` times more
+        # (10x for the 10 ms stride) and was a third of a diagnosis
+        return _window_sums(np.ascontiguousarray(signal, dtype=np.float64),
+                            np.ascontiguousarray(w, dtype=np.float64),
+                            np.ascontiguousarray(self.starts, dtype=np.int64))
 
     def cart_target(self, mech: Mechanics, i: FloatArray | None = None) -> FloatArray:
         """``y_k = int phi beta i - int phi'' [(M+m) x - m L sin(theta)]`` [N s]."""
@@ -99,6 +102,19 @@ class WeakData:
                     - self.project(np.sin(th) * om * v))
         return (a * self.project(th, "ddphi") - mL * mech.g * self.project(np.sin(th))
                 + mL * coupling + mech.pivot_viscous * self.project(om))
+
+
+@njit(cache=True, nogil=True)
+def _window_sums(signal: FloatArray, w: FloatArray, starts: np.ndarray
+                 ) -> FloatArray:  # pragma: no cover - compiled
+    """``sum_j w[j] signal[s + j]`` for each start ``s``."""
+    # windows innermost: independent sums, no dependency chain on one accumulator
+    out = np.zeros(starts.size)
+    for j in range(w.size):
+        wj = w[j]
+        for k in range(starts.size):
+            out[k] += wj * signal[starts[k] + j]
+    return out
 
 
 def rod_windows(wd: WeakData, *, window_s: float = 1.0, stride_s: float = 0.05) -> WeakData:

@@ -19,7 +19,7 @@ import numpy as np
 from fricq._typing import FloatArray
 from fricq.diagnose.catalogue import DDPHI, EFFECTS, SHOOTING, Context
 from fricq.diagnose.residuals import WeakData, rod_windows
-from fricq.diagnose.shooting import CartModel, kstep_errors, no_force, segment_starts
+from fricq.diagnose.shooting import CartModel, kstep_errors, segment_starts
 from fricq.rig import Mechanics
 
 __all__ = ["CandidateFit", "Equations", "N_FOLDS", "build_equations", "cart_model",
@@ -507,17 +507,18 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
             signals.extend((float(c[j + q]), s) for q, s in enumerate(sig))
         j += len(sig)
 
-    def extra(x: FloatArray, _v: FloatArray, k: np.ndarray) -> FloatArray:
-        out = np.zeros_like(x)
+    # the accepted weak-form effects are forces of time alone: one array for the kernels
+    force = None
+    if signals:
+        force = np.zeros_like(wd.x)
         for coef, sig in signals:
-            out += coef * sig[k]
-        return out
+            force += coef * sig
 
     Fc_pos, Fc_neg = max(float(c[0]), 0.0), max(float(c[1]), 0.0)
     return CartModel(Fc_pos=Fc_pos, Fc_neg=Fc_neg, Fv=float(c[2]), Fv_neg=float(c[3]),
                      Fs_pos=max(Fs[0], Fc_pos), Fs_neg=max(Fs[1], Fc_neg),
                      current=eq.ctx.current if current is None else current,
-                     extra=extra if signals else no_force, **kw)
+                     force=force, **kw)
 
 
 def slide_segments(wd: WeakData, horizon: int, *, t0: float, t1: float,

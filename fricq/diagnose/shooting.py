@@ -20,6 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from fricq._typing import FloatArray
 from fricq.diagnose.residuals import WeakData
@@ -63,12 +64,16 @@ class CartModel:
     pivot_b, pivot_c : float
         Extra pivot viscous [N m s/rad] and Coulomb [N m] torque.
     extra : callable
-        ``extra(x, v, k) -> F`` [N], an additional resisting force at sample `k`.
+        ``extra(x, v, k) -> F`` [N], an additional resisting force at sample `k` (a state-
+        dependent one: the predictors then step in numpy; prefer `force`).
     sigma0 : float or ndarray
         Bristle stiffness [N/m] of a LuGre friction; 0 (default): Karnopp with exact stick.
         An array gives one stiffness per simulated segment (a whole profile in one run).
     Fv_neg : float, optional
         Viscous coefficient for motion in -x [N s/m] (default: `Fv`).
+    force : ndarray, shape (n,), optional
+        An additional resisting force per sample [N] that depends on time only (the
+        accepted weak-form effects): the compiled predictors take it as an array.
     """
 
     Fc_pos: float
@@ -84,6 +89,7 @@ class CartModel:
     extra: ExtraForce = field(default=no_force)
     sigma0: float | FloatArray = 0.0
     Fv_neg: float | None = None
+    force: FloatArray | None = None
 
     def viscous(self, v: FloatArray) -> FloatArray:
         """Viscous force [N] at velocity `v` [m/s], per direction."""
@@ -100,8 +106,26 @@ def segment_starts(wd: WeakData, horizon: int, *, t0: float, t1: float,
     return np.arange(k0, max(k0, k1), stride or horizon)
 
 
-def _push(wd: WeakData, mech: Mechanics, model: CartModel) -> tuple[FloatArray, FloatArray]:
+#: The rod's terms of the last few records (key: ids; the entry holds the objects, so an
+#: id is never reused while its entry lives).
+_ROD_TERMS: dict[tuple[int, int], tuple[WeakData, Mechanics, FloatArray, FloatArray]] = {}
+
+
+def _rod_terms(wd: WeakData, mech: Mechanics) -> tuple[FloatArray, FloatArray]:
+    # every candidate of a step predicts the same record: the rod terms are computed once
+    key = (id(wd), id(mech))
+    hit = _ROD_TERMS.get(key)
+    if hit is not None and hit[0] is wd and hit[1] is mech:
+        return hit[2], hit[3]
     m_rod, f_rod = rod_terms(mech, wd.theta, wd.omega)
+    if len(_ROD_TERMS) >= 8:
+        _ROD_TERMS.clear()
+    _ROD_TERMS[key] = (wd, mech, m_rod, f_rod)
+    return m_rod, f_rod
+
+
+def _push(wd: WeakData, mech: Mechanics, model: CartModel) -> tuple[FloatArray, FloatArray]:
+    m_rod, f_rod = _rod_terms(wd, mech)
     if model.pivot_b or model.pivot_c:
         a = mech.J + mech.m * mech.L**2
         tau = model.pivot_b * wd.omega + model.pivot_c * np.sign(wd.omega)
@@ -110,17 +134,117 @@ def _push(wd: WeakData, mech: Mechanics, model: CartModel) -> tuple[FloatArray, 
     return push, mech.M + model.delta_M + m_rod
 
 
+@njit(cache=True, nogil=True)
+def _karnopp_kernel(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
+                    f_app: FloatArray, m_eff: FloatArray, fc_pos: float, fc_neg: float,
+                    fs_pos: float, fs_neg: float, fv_pos: float, fv_neg: float, dt: float,
+                    out: FloatArray) -> None:  # pragma: no cover - compiled
+    # segment by segment, the exact arithmetic of _simulate_numpy (stick held exactly)
+    for s in range(starts.size):
+        x, v = x0[s], v0[s]
+        for j in range(horizon):
+            out[s, j] = x
+            k = starts[s] + j
+            f = f_app[k]
+            moving = v != 0.0
+            ref = v if moving else f
+            d = 1.0 if ref > 0.0 else (-1.0 if ref < 0.0 else 0.0)
+            fc = fc_pos if d > 0 else fc_neg
+            fs = fs_pos if d > 0 else fs_neg
+            visc = (fv_pos if v >= 0 else fv_neg) * v
+            v_new = v + dt * (f - fc * d - visc) / m_eff[k]
+            if moving:
+                sn = 1.0 if v_new > 0.0 else (-1.0 if v_new < 0.0 else 0.0)
+                if sn != d:
+                    v_new = 0.0
+            elif not abs(f) > fs:
+                v_new = 0.0
+            x = x + 0.5 * dt * (v + v_new)
+            v = v_new
+
+
+@njit(cache=True, nogil=True)
+def _lugre_kernel(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
+                  f_app: FloatArray, m_eff: FloatArray, s0_seg: FloatArray, fc_pos: float,
+                  fc_neg: float, fs_pos: float, fs_neg: float, fv_pos: float, fv_neg: float,
+                  inv_vs: float, dt: float, substeps: int, out: FloatArray
+                  ) -> None:  # pragma: no cover - compiled
+    ds_pos, ds_neg = fs_pos - fc_pos, fs_neg - fc_neg
+    h = dt / substeps
+    for s in range(starts.size):
+        x, v, s0 = x0[s], v0[s], s0_seg[s]
+        r = v * inv_vs
+        g = max((fc_pos if v >= 0 else fc_neg)
+                + (ds_pos if v >= 0 else ds_neg) * np.exp(-(r * r)), 1e-6)
+        sv = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        z = sv * g / s0  # a sliding start: the bristles at their steady state
+        for j in range(horizon):
+            out[s, j] = x
+            k = starts[s] + j
+            m = m_eff[k]
+            s1_h = 2.0 * np.sqrt(s0 * m) / h
+            h_m = h / m
+            f_k = f_app[k]
+            for _ in range(substeps):
+                r = v * inv_vs
+                g = max((fc_pos if v >= 0 else fc_neg)
+                        + (ds_pos if v >= 0 else ds_neg) * np.exp(-(r * r)), 1e-6)
+                z_new = (z + h * v) / (1.0 + h * s0 * abs(v) / g)
+                f = s0 * z_new + s1_h * (z_new - z) + (fv_pos if v >= 0 else fv_neg) * v
+                v = v + h_m * (f_k - f)
+                x = x + h * v
+                z = z_new
+
+
 def _simulate(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
               push: FloatArray, m_eff: FloatArray, model: CartModel, dt: float
               ) -> FloatArray:
+    """Predicted positions [m], shape ``(starts.size, horizon)``: all segments at once.
+
+    A time-only extra force (`model.force`) goes into the compiled kernels; a state-
+    dependent ``model.extra`` takes the numpy path.
+    """
+    if model.extra is not no_force:
+        if np.any(np.asarray(model.sigma0) > 0):
+            return _simulate_lugre(starts, horizon, x0, v0, push, m_eff, model, dt)
+        return _simulate_numpy(starts, horizon, x0, v0, push, m_eff, model, dt)
+    f_app = push if model.force is None else push - model.force
+    f_app = np.ascontiguousarray(f_app, dtype=float)
+    m_eff = np.ascontiguousarray(m_eff, dtype=float)
+    st = np.ascontiguousarray(starts, dtype=np.int64)
+    x0 = np.ascontiguousarray(x0, dtype=float)
+    v0 = np.ascontiguousarray(v0, dtype=float)
+    fv_neg = model.Fv if model.Fv_neg is None else model.Fv_neg
+    out = np.empty((st.size, horizon))
+    s0 = np.asarray(model.sigma0, dtype=float)
+    if np.any(s0 > 0):
+        s0_seg = np.ascontiguousarray(np.broadcast_to(s0, st.shape), dtype=float)
+        _lugre_kernel(st, horizon, x0, v0, f_app, m_eff, s0_seg, float(model.Fc_pos),
+                      float(model.Fc_neg), float(model.Fs_pos), float(model.Fs_neg),
+                      float(model.Fv), float(fv_neg), 1.0 / LUGRE_VS, float(dt),
+                      LUGRE_SUBSTEPS, out)
+    else:
+        _karnopp_kernel(st, horizon, x0, v0, f_app, m_eff, float(model.Fc_pos),
+                        float(model.Fc_neg), float(model.Fs_pos), float(model.Fs_neg),
+                        float(model.Fv), float(fv_neg), float(dt), out)
+    return out
+
+
+def _simulate_numpy(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
+                    push: FloatArray, m_eff: FloatArray, model: CartModel, dt: float
+                    ) -> FloatArray:
+    """The reference predictor in numpy (any `model.extra`; also checks the kernel)."""
     if np.any(np.asarray(model.sigma0) > 0):
         return _simulate_lugre(starts, horizon, x0, v0, push, m_eff, model, dt)
     x, v = x0.copy(), v0.copy()
     out = np.empty((starts.size, horizon))
+    force = model.force
     for j in range(horizon):
         out[:, j] = x
         k = starts + j
         f_app = push[k] - model.extra(x, v, k)
+        if force is not None:
+            f_app = f_app - force[k]
         m = m_eff[k]
         moving = v != 0.0
         d = np.where(moving, np.sign(v), np.sign(f_app))
@@ -163,6 +287,8 @@ def _simulate_lugre(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatA
         h_m = h / m
         # the extra force is sampled like the push: once per controller tick
         f_app = push[k] - model.extra(x, v, k) if has_extra else push[k]
+        if model.force is not None:
+            f_app = f_app - model.force[k]
         for _ in range(LUGRE_SUBSTEPS):
             z_new = (z + h * v) / (1.0 + h * s0 * np.abs(v) / g(v))
             f = s0 * z_new + s1_h * (z_new - z) + model.viscous(v)
