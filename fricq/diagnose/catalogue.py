@@ -182,7 +182,15 @@ def _spring_size(p: dict[str, float], wd: WeakData, _ctx: Context) -> tuple[floa
     if p["k"] <= 0:
         return -1.0, 0.0, "N rms"
     x = _slide_x(wd)
-    return float(p["k"] * np.sqrt(np.mean((x - p["x0"]) ** 2))), _floor_force(_ctx), "N rms"
+    lo, hi = float(np.min(x)), float(np.max(x))
+    if not lo - (hi - lo) <= p["x0"] <= hi + (hi - lo):
+        # anchored far outside the travel, k (x - x0) is a constant force over the record,
+        # which on cart data *is* the baseline's Coulomb asymmetry (DIAGNOSE.md B5): not
+        # identified as a spring (G6)
+        return -1.0, 0.0, "N rms"
+    # only the part that varies along the travel: the constant k (mean(x) - x0) is again
+    # the Coulomb asymmetry and no evidence of a spring
+    return float(p["k"] * np.std(x)), _floor_force(_ctx), "N rms"
 
 
 def _cogging_grid(_wd: WeakData, _ctx: Context) -> list[Any]:
