@@ -83,6 +83,10 @@ ROD_BLOCK_S = 3.0
 WHITE_P = 0.01
 #: A residual line in time is significant below this false-alarm probability.
 LINE_FAP = 1e-3
+#: "explained" needs the accepted model's held-out k-step cost within this factor of the
+#: quantisation floor (twice "at the floor": logs decimated from the loop sit at 1.6-1.9
+#: with nothing missing, a record whose findings leave it at 5-10x is not explained).
+EXPLAINED_FLOOR_RATIO = 2.0 * FLOOR_RATIO_OK
 #: Replicates simulated first to judge whether they resemble the recording.
 RESEMBLE_N = 6
 #: Where gate G4's null may come from.
@@ -967,7 +971,19 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
                                              "not decisive under the block bootstrap)")
     line = residual_line(wd, eq)
     sanity_ok = base.sanity["ok"]
-    if sel.findings:
+    # findings that leave the held-out prediction far above the floor, or a line in time,
+    # have not explained the record: an outside force the controller counters is in the
+    # current, so a force-constant error absorbs part of it (scale 0.53 on a 1.5 N, 1.7 Hz
+    # push, k-step error 11x the floor); such a record is unexplained, findings kept
+    short = bool(sel.findings) and ((floor_ratio is not None
+                                     and floor_ratio > EXPLAINED_FLOOR_RATIO)
+                                    or line.get("significant", False))
+    if short:
+        # the line is told from the baseline's residual, before a term absorbed part of it
+        base_line = residual_line(wd, base.eq)
+        if base_line.get("significant", False) and not line.get("significant", False):
+            line = base_line
+    if sel.findings and not short:
         verdict = "explained"
     elif (at_floor and (white or q_limit is None) and sanity_ok
           and not line.get("significant", False)):
@@ -996,7 +1012,11 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
         full = np.zeros(wd.starts.size)
         full[eq.cart_rows] = eq.residual("cart")
         reasons = []
-        if not at_floor:
+        if short:
+            reasons.append("the findings (" + ", ".join(f.effect for f in sel.findings)
+                           + ") do not explain the record: the held-out k-step error stays "
+                           f"at {floor_ratio}x the measurement floor")
+        if not at_floor and not short:
             reasons.append("the k-step prediction error stays above the measurement floor "
                            "on held-out sliding segments")
         if not white and q_limit is not None:
@@ -1007,9 +1027,11 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
         if line.get("significant"):
             reasons.append(f"the residual holds a line at {line['frequency_hz']:.3g} Hz in "
                            "time (a force periodic in time, from outside the rig?)")
+        tail = ("the findings do not account for it" if sel.findings
+                else "no catalogue effect passes the gates")
         where = {**_locate(full, eq.cart_rows, wd, "cart"),
-                 "note": "; ".join(reasons) + "; no catalogue effect passes the gates; the "
-                 "bands hold 80 % of the squared weak-form cart residual"}
+                 "note": "; ".join(reasons) + f"; {tail}; the bands hold 80 % of the "
+                 "squared weak-form cart residual"}
         if line.get("significant"):
             where["periodic_in_time"] = line
         evidence["unexplained_where"] = where
