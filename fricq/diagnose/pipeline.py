@@ -842,6 +842,7 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
     history: list[float] = []
     null_eqs: list[Equations] = []
     cache: dict = {}
+    path = [eq]  # the accepted model after 0, 1, ... findings
     for step in range(MAX_TERMS):
         fits = run_step(wd, eq, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
         def step_done(done: int, total: int, step: int = step) -> None:
@@ -860,9 +861,11 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
                                  Fc=eq.ctx.Fc)
         done = [(f.effect, f.parameters) for f in findings]
         n_null = len(null_eqs) if null.kind == "replicates" else null.n_boot
+        # the closed-loop re-simulations are run once per model after the selection
         findings.append(_finding(base, rec, best, fits, eq, new_eq, done, null_max, n_null,
-                                 closed_loop, seed))
+                                 False, seed))
         eq = new_eq
+        path.append(eq)
         if null.kind == "replicates" and step + 1 < MAX_TERMS:
             # the next step's null: the accepted model (baseline plus the findings)
             # re-simulated through the calibrated chain, each replicate then put through
@@ -877,7 +880,28 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
                             for r, u in zip(null.reps, null.rep_until, strict=True)]
     if findings and null.kind == "replicates":
         null_eqs = null.eq_reps
+    if closed_loop and findings:
+        _closed_loops(base, rec, findings, path, seed)
     return _Selection(findings, eq, first, fits, history, null_eqs)
+
+
+def _closed_loops(base: _Baseline, rec: Recording, findings: list[Finding],
+                  path: list[Equations], seed: int) -> None:
+    """Each finding's closed loop before and after it (:func:`_closed_loop`), in place.
+
+    The model after finding k is the model before finding k + 1, so each of the
+    ``len(findings) + 1`` models is simulated once, all of them at the same time on threads
+    (the plant's kernel releases the GIL): they were half of an explained record's time.
+    """
+    effects = [(f.effect, f.parameters) for f in findings]
+
+    def one(k: int) -> dict[str, Any]:
+        return _closed_loop(rec, base, _null_model(path[k], base.model), effects[:k], seed)
+
+    sims = _pool_map(one, list(range(len(findings) + 1)))
+    for k, f in enumerate(findings):
+        f.fit_before["closed_loop"] = sims[k]
+        f.fit_after["closed_loop"] = sims[k + 1]
 
 
 def _refit_path(wd: WeakData, mech: Any, names: list[str], until: float, q: float,

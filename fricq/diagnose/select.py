@@ -439,17 +439,27 @@ def _fit_candidate(name: str, wd: WeakData, eq: Equations, cache: dict | None = 
     assert best is not None
     _sse, nl, X, y, cols = best
     k = len(cols) + (1 if len(eff.grid(wd, eq.ctx)) > 1 else 0)
-    return _score(name, nl, X0, y0, X, y, rows, eq, wd, k)
+    return _score(name, nl, X0, y0, X, y, rows, eq, wd, k, cache)
 
 
 def _score(name: str, nl: Any, X0: FloatArray, y0: FloatArray, X: FloatArray, y: FloatArray,
-           rows: np.ndarray, eq: Equations, wd: WeakData, k: int) -> CandidateFit:
+           rows: np.ndarray, eq: Equations, wd: WeakData, k: int, cache: dict | None = None
+           ) -> CandidateFit:
     eff = EFFECTS[name]
     coef = lsq(X[rows], y[rows])
     sse = float(np.sum((y[rows] - X[rows] @ coef) ** 2))
-    base_res = y0[rows] - X0[rows] @ lsq(X0[rows], y0[rows])
+    # the accepted model's own fit and folds are the same for every candidate of a step:
+    # once per step (the entry holds its arrays, so a hit is never a reused id)
+    key = ("base_fit", id(X0), id(y0), id(rows), eff.equation)
+    hit = cache.get(key) if cache is not None else None
+    if hit is not None and hit[0] is X0 and hit[1] is y0 and hit[2] is rows:
+        base_res, f0 = hit[3], hit[4]
+    else:
+        base_res = y0[rows] - X0[rows] @ lsq(X0[rows], y0[rows])
+        f0 = _fold_sse(X0, y0, rows, eq, eff.equation)
+        if cache is not None:
+            cache[key] = (X0, y0, rows, base_res, f0)
     sse0 = float(np.sum(base_res**2))
-    f0 = _fold_sse(X0, y0, rows, eq, eff.equation)
     f1 = _fold_sse(X, y, rows, eq, eff.equation)
     gain = 1.0 - float(f1.sum()) / max(float(f0.sum()), 1e-300)
     won = int(np.count_nonzero(f1 < f0))
@@ -648,6 +658,7 @@ def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     """
     done = {f.effect for f in eq.accepted}
     out = {}
+    cache = {} if cache is None else cache
     for name, eff in EFFECTS.items():
         if not eff.detectable or name in done:
             continue
