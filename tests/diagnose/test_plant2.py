@@ -22,7 +22,7 @@ from fricq.io import read_log
 from fricq.rig import load_rig
 
 PLANT = Path(__file__).parents[2] / "benchmarks" / "plant2"
-DURATION = 30.0
+DURATION = 20.0
 N_BOOT = 9
 _CACHE: dict = {}
 
@@ -99,6 +99,19 @@ def test_concealed_spring_is_named_with_k_within_30_percent(tmp_path_factory):
     assert first.parameters["k"] == pytest.approx(truth["parameters"]["k"], rel=0.3)
     # the baseline's negative viscous terms are reported as a symptom (issue 13, 3)
     assert any("negative" in flag for flag in res.evidence["sanity"]["flags"])
+
+
+def test_force_constant_error_is_named_without_a_spurious_spring(tmp_path_factory):
+    # a force-constant error puts -(1 - scale) K X into the force, partly a spring; once it
+    # is accepted the remainder must not come back as a cable spring (whose constant part
+    # is the Coulomb asymmetry)
+    res, truth = _diagnosis(tmp_path_factory, "heavy-2k-dec2-obs2", "S9")
+    assert res.findings, res.evidence
+    first = res.findings[0]
+    assert first.effect == "force_constant_error", [f.effect for f in res.findings]
+    true_err = 1.0 - truth["parameters"]["scale"]
+    assert 1.0 - first.parameters["scale"] == pytest.approx(true_err, rel=0.3)
+    assert "cable_spring" not in [f.effect for f in res.findings]
 
 
 def test_periodic_outside_force_is_unexplained_with_its_frequency(tmp_path_factory):
