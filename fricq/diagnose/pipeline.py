@@ -666,6 +666,57 @@ def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
 
 # --- explain ----------------------------------------------------------------------------
 
+#: Candidates that read the ratio of the current's gain to the inertia: the force constant
+#: and the mass (exact alternatives on cart data, ``beta i`` against ``M xdd``), so a
+#: misread gain of the logged current misreads either.
+CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass")
+
+
+def _current_gain(wd: WeakData, mech: Any, until: float) -> float:
+    """The force-constant scale the weak form reads off `wd` on top of the baseline [-]."""
+    eq = build_equations(wd, mech, [], select_until=until)
+    rows = eq.cart_rows
+    X = np.column_stack([eq.cart_X[rows], wd.project(mech.beta * wd.i)[rows]])
+    return float(1.0 - lsq(X, eq.cart_y[rows])[-1])
+
+
+def current_sampling(base: _Baseline) -> dict[str, Any]:
+    """Does the logged current measure the applied force's gain? (issue 13, 1)
+
+    A log decimated from its control loop keeps one command of several; where the command
+    chatters faster than the log's Nyquist rate, the kept samples alias that chatter into
+    the band of the weak form, and the current's gain is misread (measured on the
+    independent plant: a 1 kHz loop logged at 200 Hz read a force-constant scale of 0.79
+    with nothing wrong, and a log of every command read at half its rate 0.54 instead of
+    1.00). The check reads the gain again on the log's two half-rate versions (even and odd
+    samples); where it moves by more than gate G1's floor (3 %), the gain is not
+    identified from this log. A log that holds every command (decimation 1 with the
+    control period known) is not tested: halving it would add an aliasing it does not
+    have.
+    """
+    ch, wd = base.chain, base.wd
+    if ch.decimation <= 1.01 and ch.sources.get("control_period") != "assumed":
+        return {"checked": False, "reason": "the log holds every command"}
+    try:
+        est = [_current_gain(wd, base.mech, base.t_sel)]
+        for ph in (0, 1):
+            half = Recording(t=wd.t[ph::2], i=wd.i[ph::2], x=wd.x[ph::2],
+                             theta=wd.theta[ph::2], source=base.source)
+            est.append(_current_gain(weak_data(half, hold=0.5 * wd.hold), base.mech,
+                                     base.t_sel))
+    except (InputError, np.linalg.LinAlgError) as err:
+        return {"checked": False, "reason": f"the half-rate log cannot be read ({err})"}
+    moved = max(abs(e - est[0]) for e in est[1:])
+    floor = EFFECTS["force_constant_error"].size({"scale": 1.0}, wd, base.eq.ctx)[1]
+    return {"checked": True, "scale_log": round(est[0], 4),
+            "scale_half_rate": [round(e, 4) for e in est[1:]], "moved": round(moved, 4),
+            "allowed": floor, "stable": bool(moved <= floor),
+            "note": "" if moved <= floor else (
+                "the current's gain moves when the log is read at half its rate: the log's "
+                "command samples alias a faster chatter, so neither a force-constant error "
+                "nor a payload mass is identified from it")}
+
+
 def _null_max(steps: list[dict[str, CandidateFit]]) -> tuple[float, dict[str, float]]:
     """The family-wise null statistic and each candidate's own null maximum.
 
@@ -767,6 +818,7 @@ class _Selection:
     last: dict[str, CandidateFit]
     null_history: list[float]
     null_eqs: list[Equations]
+    current_sampling: dict[str, Any] = field(default_factory=dict)
 
 
 def _g4(f: CandidateFit, null_max: float, per: dict[str, float], kind: str) -> bool:
@@ -843,8 +895,12 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
     null_eqs: list[Equations] = []
     cache: dict = {}
     path = [eq]  # the accepted model after 0, 1, ... findings
+    sampling = current_sampling(base)
     for step in range(MAX_TERMS):
         fits = run_step(wd, eq, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
+        if not sampling.get("stable", True):
+            fits = {n: replace(f, identified=False) if n in CURRENT_GAIN_EFFECTS else f
+                    for n, f in fits.items()}
         def step_done(done: int, total: int, step: int = step) -> None:
             report(0.3 + 0.6 * (step + done / max(total, 1)) / MAX_TERMS)
 
@@ -882,7 +938,7 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
         null_eqs = null.eq_reps
     if closed_loop and findings:
         _closed_loops(base, rec, findings, path, seed)
-    return _Selection(findings, eq, first, fits, history, null_eqs)
+    return _Selection(findings, eq, first, fits, history, null_eqs, sampling)
 
 
 def _closed_loops(base: _Baseline, rec: Recording, findings: list[Finding],
@@ -1026,6 +1082,7 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
         "n_boot": len(sel.null_eqs) if null.kind == "replicates" else null.n_boot,
         "bootstrap_null_max": [round(v, 4) for v in sel.null_history],
         "sanity": base.sanity, "residual_line": line,
+        "current_sampling": sel.current_sampling,
         "coulomb_offset": _coulomb_offset(base),
         "strongest_rejected": None if top is None else {
             "effect": top.effect, "cv_gain": round(top.gain, 4), "gates": top.gates()},

@@ -90,6 +90,9 @@ class CandidateFit:
     unit: str
 
     at_edge: bool = False
+    #: False when the estimate is not stable under the log's own sampling (see
+    #: :func:`fricq.diagnose.pipeline.current_sampling`): not identified from this log (G6)
+    identified: bool = True
     #: lower 5 % bound of the held-out gain over a block bootstrap of the segments
     #: (shooting candidates only; None otherwise)
     ci_low: float | None = None
@@ -99,7 +102,7 @@ class CandidateFit:
         """Gate G6: sign and range plausible (the size function flags a wrong sign), and a
         profiled parameter inside its grid (at the edge it is not identified: the record
         does not sample both sides of it, DIAGNOSE.md 3.6)."""
-        if self.size < 0 or self.at_edge:
+        if self.size < 0 or self.at_edge or not self.identified:
             return False
         ranges = EFFECTS[self.effect].ranges
         return all(lo <= self.params[k] <= hi for k, (lo, hi) in ranges.items()
