@@ -891,23 +891,36 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
     findings: list[Finding] = []
     first: dict[str, CandidateFit] = {}
     fits: dict[str, CandidateFit] = {}
-    history: list[float] = []
+    history: list[float | None] = []
     null_eqs: list[Equations] = []
     cache: dict = {}
     path = [eq]  # the accepted model after 0, 1, ... findings
     sampling = current_sampling(base)
+    pending: list[tuple[str, dict[str, float]]] | None = None
     for step in range(MAX_TERMS):
         fits = run_step(wd, eq, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
         if not sampling.get("stable", True):
             fits = {n: replace(f, identified=False) if n in CURRENT_GAIN_EFFECTS else f
                     for n, f in fits.items()}
+        if step == 0:
+            first = fits
+        if not any(f.passes() and f.effect != "rail_tilt" for f in fits.values()):
+            # gate G4 can only refuse: with no candidate through the other gates the step
+            # accepts nothing whatever its null says, so the null is not run (the same
+            # verdict; on a null record the replicate steps were most of the time)
+            history.append(None)
+            if step == 0 and null.kind == "replicates":
+                null_eqs = null.eq_reps
+            break
+        if pending is not None:
+            _next_replicates(base, null, rec, eq, pending, seed + 1000 * step)
+            pending = None
+
         def step_done(done: int, total: int, step: int = step) -> None:
             report(0.3 + 0.6 * (step + done / max(total, 1)) / MAX_TERMS)
 
         null_max, per, null_eqs = _step_null(base, null, eq, step, cache, step_done)
         report(0.3 + 0.6 * (step + 1) / MAX_TERMS)
-        if step == 0:
-            first = fits
         history.append(null_max)
         ok = [f for f in fits.values() if f.passes() and _g4(f, null_max, per, null.kind)]
         if not ok:
@@ -923,19 +936,10 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
         eq = new_eq
         path.append(eq)
         if null.kind == "replicates" and step + 1 < MAX_TERMS:
-            # the next step's null: the accepted model (baseline plus the findings)
-            # re-simulated through the calibrated chain, each replicate then put through
-            # the identical path (fit the accepted effects in order)
-            effects = [(f.effect, f.parameters) for f in findings]
-            null.reps = _effect_replicates(base, null, rec, eq, effects,
-                                           seed + 1000 * (step + 1))
-            null.rep_until = [float(r.t[0] + SELECT_SHARE * (r.t[-1] - r.t[0]))
-                              for r in null.reps]
-            null.eq_reps = [_refit_path(r, base.mech, [f.effect for f in findings], u,
-                                        base.q, base.Fs)
-                            for r, u in zip(null.reps, null.rep_until, strict=True)]
+            pending = [(f.effect, f.parameters) for f in findings]  # when the next step needs it
     if findings and null.kind == "replicates":
-        null_eqs = null.eq_reps
+        # the replicates of the accepted model, unless its step never needed them
+        null_eqs = null.eq_reps if pending is None else []
     if closed_loop and findings:
         _closed_loops(base, rec, findings, path, seed)
     return _Selection(findings, eq, first, fits, history, null_eqs, sampling)
@@ -958,6 +962,17 @@ def _closed_loops(base: _Baseline, rec: Recording, findings: list[Finding],
     for k, f in enumerate(findings):
         f.fit_before["closed_loop"] = sims[k]
         f.fit_after["closed_loop"] = sims[k + 1]
+
+
+def _next_replicates(base: _Baseline, null: _Null, rec: Recording, eq: Equations,
+                     effects: list[tuple[str, dict[str, float]]], seed: int) -> None:
+    """The next step's null, in place: the accepted model (baseline plus the findings)
+    re-simulated through the calibrated chain, each replicate then put through the
+    identical path (fit the accepted effects in order)."""
+    null.reps = _effect_replicates(base, null, rec, eq, effects, seed)
+    null.rep_until = [float(r.t[0] + SELECT_SHARE * (r.t[-1] - r.t[0])) for r in null.reps]
+    null.eq_reps = [_refit_path(r, base.mech, [e for e, _p in effects], u, base.q, base.Fs)
+                    for r, u in zip(null.reps, null.rep_until, strict=True)]
 
 
 def _refit_path(wd: WeakData, mech: Any, names: list[str], until: float, q: float,
@@ -1079,8 +1094,12 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
         "ljung_box_q_null_max": round(max(rep_q), 2) if rep_q else None,
         "ljung_box_q_limit": None if q_limit is None else round(q_limit, 2), "white": white,
         "whiteness_test": how, "at_floor": at_floor,
-        "n_boot": len(sel.null_eqs) if null.kind == "replicates" else null.n_boot,
-        "bootstrap_null_max": [round(v, 4) for v in sel.null_history],
+        "n_boot": len(sel.null_eqs) if null.kind == "replicates" and sel.null_eqs
+        else null.n_boot,
+        "bootstrap_null_max": [None if v is None else round(v, 4) for v in sel.null_history],
+        "bootstrap_null_note": "" if None not in sel.null_history else (
+            "null: no candidate passed gates G1-G3 and G6 at that step, so its null was not "
+            "run (G4 could not change the outcome)"),
         "sanity": base.sanity, "residual_line": line,
         "current_sampling": sel.current_sampling,
         "coulomb_offset": _coulomb_offset(base),
@@ -1131,7 +1150,8 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
     baseline = {"model": base.model.to_dict(), "fit": base.fit,
                 "weak_form": {"Fc_pos": float(c0[0]), "Fc_neg": float(c0[1]),
                               "Fv_pos": float(c0[2]), "Fv_neg": float(c0[3])}}
-    threshold = max(MIN_CV_GAIN, sel.null_history[0] if sel.null_history else MIN_CV_GAIN)
+    h0 = sel.null_history[0] if sel.null_history else None
+    threshold = max(MIN_CV_GAIN, MIN_CV_GAIN if h0 is None else h0)
     maps = {"wd": base.wd, "eq_before": base.eq, "eq_after": sel.eq, "Fs": base.Fs,
             "t_sel": base.t_sel, "q": base.q}
     return DiagnosisResult(source=base.source, verdict=verdict, baseline=baseline,
