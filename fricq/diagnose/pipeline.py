@@ -956,7 +956,15 @@ def _closed_loops(base: _Baseline, rec: Recording, findings: list[Finding],
     effects = [(f.effect, f.parameters) for f in findings]
 
     def one(k: int) -> dict[str, Any]:
-        return _closed_loop(rec, base, _null_model(path[k], base.model), effects[:k], seed)
+        model = _null_model(path[k], base.model)
+        try:
+            return _closed_loop(rec, base, model, effects[:k], seed)
+        except (ZeroDivisionError, FloatingPointError, ValueError) as err:
+            # a report figure, not the verdict: a model the plant cannot run (no Coulomb
+            # level left, say) gets its reason instead of ending the diagnosis
+            return {"unavailable": f"the closed loop of this model cannot be simulated "
+                                   f"({type(err).__name__}: {err}; Fc+ {model.Fc_pos:.3g} N, "
+                                   f"Fc- {model.Fc_neg:.3g} N)"}
 
     sims = _pool_map(one, list(range(len(findings) + 1)))
     for k, f in enumerate(findings):

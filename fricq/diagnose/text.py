@@ -42,7 +42,7 @@ def format_diagnosis(d: dict[str, Any]) -> str:
         lines.append(f"  The model leaves out {f['effect']} ({_params(f['parameters'])}); "
                      f"it shows up in {_where(f['where'])}; {fit}.")
         cl_b, cl_a = f["fit_before"].get("closed_loop"), f["fit_after"].get("closed_loop")
-        if cl_b and cl_a:
+        if cl_b and cl_a and "unavailable" not in cl_b and "unavailable" not in cl_a:
             amp = cl_b["amplitude_x_m"]
             per = cl_b["period_s"]
             lines.append(
