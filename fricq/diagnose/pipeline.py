@@ -840,6 +840,19 @@ def _g4(f: CandidateFit, null_max: float, per: dict[str, float], kind: str) -> b
     return f.gain > null_max
 
 
+def _confounded(name: str, findings: list[Finding]) -> bool:
+    """`name` is a catalogue alternative of an accepted finding (or it of `name`).
+
+    Such a pair is nearly confounded on closed-loop cart data (DIAGNOSE.md: the current
+    holds K X, so a force-constant error is partly a spring and a mass): once one is
+    accepted, the other's gain is largely the first one's misfit (a 0.03 kg mass after a
+    force-constant error on plant2's light rig), so it is named as an alternative, never
+    as a second finding.
+    """
+    alts = set(EFFECTS[name].alternatives)
+    return any(f.effect in alts or name in EFFECTS[f.effect].alternatives for f in findings)
+
+
 def _step_null(base: _Baseline, null: _Null, eq: Equations, step: int, cache: dict,
                progress: Callable[[int, int], Any] | None = None
                ) -> tuple[float, dict[str, float], list[Equations]]:
@@ -922,7 +935,8 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
         null_max, per, null_eqs = _step_null(base, null, eq, step, cache, step_done)
         report(0.3 + 0.6 * (step + 1) / MAX_TERMS)
         history.append(null_max)
-        ok = [f for f in fits.values() if f.passes() and _g4(f, null_max, per, null.kind)]
+        ok = [f for f in fits.values() if f.passes() and _g4(f, null_max, per, null.kind)
+              and not _confounded(f.effect, findings)]
         if not ok:
             break
         best = max(ok, key=lambda f: f.gain)
