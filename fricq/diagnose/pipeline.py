@@ -668,8 +668,10 @@ def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
 
 #: Candidates that read the ratio of the current's gain to the inertia: the force constant
 #: and the mass (exact alternatives on cart data, ``beta i`` against ``M xdd``), so a
-#: misread gain of the logged current misreads either.
-CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass")
+#: misread gain of the logged current misreads either; and saturation, a gain below 1 at
+#: the current's peaks (on the 200 Hz log of a 1 kHz loop it was "found" on 2 of 3 nulls
+#: once the force constant was refused).
+CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass", "current_saturation")
 
 
 def _current_gain(wd: WeakData, mech: Any, until: float) -> float:
@@ -713,8 +715,8 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
             "allowed": floor, "stable": bool(moved <= floor),
             "note": "" if moved <= floor else (
                 "the current's gain moves when the log is read at half its rate: the log's "
-                "command samples alias a faster chatter, so neither a force-constant error "
-                "nor a payload mass is identified from it")}
+                "command samples alias a faster chatter, so neither a force-constant error, "
+                "a payload mass nor a current saturation is identified from it")}
 
 
 def _null_max(steps: list[dict[str, CandidateFit]]) -> tuple[float, dict[str, float]]:
