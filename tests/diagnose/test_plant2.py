@@ -3,7 +3,7 @@
 The records come from a plant that shares no code with fricq (semi-implicit Euler,
 time-stepping friction, its own sensor chains); they are written to CSV with a rig TOML
 holding only what a user knows and read back as a user's log would be. Truth is the plant's
-own parameters. 30 s records and 9 null replicates keep it fast; the full table is
+own parameters. 20 s records and 9 null replicates keep it fast; the full table is
 ``benchmarks/diagnose/run_plant2.py``.
 """
 
@@ -119,6 +119,21 @@ def test_periodic_outside_force_is_unexplained_with_its_frequency(tmp_path_facto
     assert res.verdict == "unexplained", [f.effect for f in res.findings]
     line = res.evidence["unexplained_where"]["periodic_in_time"]
     assert line["frequency_hz"] == pytest.approx(truth["parameters"]["frequency"], rel=0.05)
+
+
+def test_decimated_log_does_not_name_a_gain_it_cannot_read(tmp_path_factory):
+    # a 1 kHz loop logged at 200 Hz: the kept commands alias the light rig's chatter, so
+    # the current's gain moves on the half-rate logs and no gain-type effect is named
+    res, _truth = _diagnosis(tmp_path_factory, "light-1k-dec5-obs2", "N0")
+    cs = res.evidence["current_sampling"]
+    assert cs["checked"] and not cs["stable"], cs
+    gains = {"force_constant_error", "payload_mass", "current_saturation"}
+    assert not gains & {f.effect for f in res.findings}, [f.effect for f in res.findings]
+
+
+def test_log_of_every_command_keeps_its_gain_check_off(tmp_path_factory):
+    res, _truth = _diagnosis(tmp_path_factory, "light-1k-obs1", "N0")
+    assert res.evidence["current_sampling"]["checked"] is False
 
 
 def test_cli_reports_the_sensor_chain(tmp_path_factory, tmp_path):
