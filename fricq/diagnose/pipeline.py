@@ -818,7 +818,7 @@ class _Selection:
     eq: Equations
     first: dict[str, CandidateFit]
     last: dict[str, CandidateFit]
-    null_history: list[float]
+    null_history: list[float | None]
     null_eqs: list[Equations]
     current_sampling: dict[str, Any] = field(default_factory=dict)
 

@@ -521,17 +521,17 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
         j += len(sig)
 
     # the accepted weak-form effects are forces of time alone: one array for the kernels
-    force = None
+    force: FloatArray | None = None
     if signals:
         force = np.zeros_like(wd.x)
-        for coef, sig in signals:
-            force += coef * sig
+        for coef, signal in signals:
+            force += coef * signal
 
     Fc_pos, Fc_neg = max(float(c[0]), 0.0), max(float(c[1]), 0.0)
     return CartModel(Fc_pos=Fc_pos, Fc_neg=Fc_neg, Fv=float(c[2]), Fv_neg=float(c[3]),
                      Fs_pos=max(Fs[0], Fc_pos), Fs_neg=max(Fs[1], Fc_neg),
                      current=eq.ctx.current if current is None else current,
-                     force=force, **kw)
+                     force=force, **kw)  # type: ignore[arg-type]  # kw: floats by name
 
 
 def slide_segments(wd: WeakData, horizon: int, *, t0: float, t1: float,
