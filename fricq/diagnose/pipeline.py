@@ -92,6 +92,10 @@ ROD_BLOCK_S = 3.0
 WHITE_P = 0.01
 #: A residual line in time is significant below this false-alarm probability.
 LINE_FAP = 1e-3
+#: "explained" needs the accepted model's held-out k-step cost within this factor of the
+#: quantisation floor (twice "at the floor": logs decimated from the loop sit at 1.6-1.9
+#: with nothing missing, a record whose findings leave it at 5-10x is not explained).
+EXPLAINED_FLOOR_RATIO = 2.0 * FLOOR_RATIO_OK
 #: Replicates simulated first to judge whether they resemble the recording.
 RESEMBLE_N = 6
 #: Where gate G4's null may come from.
@@ -199,6 +203,53 @@ def _pool_map(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
 
     jobs = 1 if in_worker() or len(items) <= 1 else min(default_jobs(), len(items))
     return map_jobs(fn, items, jobs=jobs, threads=True)
+
+
+#: The replicates of the running null step, for forked workers (they inherit it, so the
+#: records are not pickled to them); set only around one :func:`_replicate_steps` call.
+_STEP_JOB: dict[str, Any] = {}
+
+
+def _replicate_step(job: int | tuple[WeakData, Equations, float, float, tuple[float, float]]
+                    ) -> dict[str, CandidateFit]:
+    """One replicate through the identical selection step (a worker's task: module-level,
+    by index into :data:`_STEP_JOB` under ``fork``, else the pickled record itself)."""
+    if isinstance(job, int):
+        wd, eq, until = (_STEP_JOB[k][job] for k in ("reps", "eqs", "until"))
+        q, Fs = _STEP_JOB["q"], _STEP_JOB["Fs"]
+    else:
+        wd, eq, until, q, Fs = job
+    return run_step(wd, eq, select_until=until, q=q, Fs=Fs)
+
+
+def _replicate_steps(reps: list[WeakData], eqs: list[Equations], until: list[float],
+                     q: float, Fs: tuple[float, float],
+                     progress: Callable[[int, int], Any] | None = None
+                     ) -> list[dict[str, CandidateFit]]:
+    """:func:`run_step` on every replicate, over worker *processes* of
+    :func:`fricq.parallel.map_jobs` (the step is mostly Python and numpy that hold the
+    GIL; the replicates are independent). Serial inside a worker and for one replicate."""
+    from fricq.parallel import START_METHOD, default_jobs, in_worker, map_jobs
+
+    n = len(reps)
+    jobs = 1 if in_worker() or n <= 1 else min(default_jobs(), n)
+    if jobs == 1:
+        out = []
+        for j, (r, e, u) in enumerate(zip(reps, eqs, until, strict=True)):
+            out.append(run_step(r, e, select_until=u, q=q, Fs=Fs))
+            if progress is not None:
+                progress(j + 1, n)
+        return out
+    items: list[Any]
+    if START_METHOD == "fork":
+        _STEP_JOB.update(reps=reps, eqs=eqs, until=until, q=q, Fs=Fs)
+        items = list(range(n))
+    else:
+        items = [(r, e, u, q, Fs) for r, e, u in zip(reps, eqs, until, strict=True)]
+    try:
+        return map_jobs(_replicate_step, items, jobs=jobs, progress=progress)
+    finally:
+        _STEP_JOB.clear()
 
 
 # --- baseline ---------------------------------------------------------------------------
@@ -654,6 +705,59 @@ def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
 
 # --- explain ----------------------------------------------------------------------------
 
+#: Candidates that read the ratio of the current's gain to the inertia: the force constant
+#: and the mass (exact alternatives on cart data, ``beta i`` against ``M xdd``), so a
+#: misread gain of the logged current misreads either; and saturation, a gain below 1 at
+#: the current's peaks (on the 200 Hz log of a 1 kHz loop it was "found" on 2 of 3 nulls
+#: once the force constant was refused).
+CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass", "current_saturation")
+
+
+def _current_gain(wd: WeakData, mech: Any, until: float) -> float:
+    """The force-constant scale the weak form reads off `wd` on top of the baseline [-]."""
+    eq = build_equations(wd, mech, [], select_until=until)
+    rows = eq.cart_rows
+    X = np.column_stack([eq.cart_X[rows], wd.project(mech.beta * wd.i)[rows]])
+    return float(1.0 - lsq(X, eq.cart_y[rows])[-1])
+
+
+def current_sampling(base: _Baseline) -> dict[str, Any]:
+    """Does the logged current measure the applied force's gain? (issue 13, 1)
+
+    A log decimated from its control loop keeps one command of several; where the command
+    chatters faster than the log's Nyquist rate, the kept samples alias that chatter into
+    the band of the weak form, and the current's gain is misread (measured on the
+    independent plant: a 1 kHz loop logged at 200 Hz read a force-constant scale of 0.79
+    with nothing wrong, and a log of every command read at half its rate 0.54 instead of
+    1.00). The check reads the gain again on the log's two half-rate versions (even and odd
+    samples); where it moves by more than gate G1's floor (3 %), the gain is not
+    identified from this log. A log that holds every command (decimation 1 with the
+    control period known) is not tested: halving it would add an aliasing it does not
+    have.
+    """
+    ch, wd = base.chain, base.wd
+    if ch.decimation <= 1.01 and ch.sources.get("control_period") != "assumed":
+        return {"checked": False, "reason": "the log holds every command"}
+    try:
+        est = [_current_gain(wd, base.mech, base.t_sel)]
+        for ph in (0, 1):
+            half = Recording(t=wd.t[ph::2], i=wd.i[ph::2], x=wd.x[ph::2],
+                             theta=wd.theta[ph::2], source=base.source)
+            est.append(_current_gain(weak_data(half, hold=0.5 * wd.hold), base.mech,
+                                     base.t_sel))
+    except (InputError, np.linalg.LinAlgError) as err:
+        return {"checked": False, "reason": f"the half-rate log cannot be read ({err})"}
+    moved = max(abs(e - est[0]) for e in est[1:])
+    floor = EFFECTS["force_constant_error"].size({"scale": 1.0}, wd, base.eq.ctx)[1]
+    return {"checked": True, "scale_log": round(est[0], 4),
+            "scale_half_rate": [round(e, 4) for e in est[1:]], "moved": round(moved, 4),
+            "allowed": floor, "stable": bool(moved <= floor),
+            "note": "" if moved <= floor else (
+                "the current's gain moves when the log is read at half its rate: the log's "
+                "command samples alias a faster chatter, so neither a force-constant error, "
+                "a payload mass nor a current saturation is identified from it")}
+
+
 def _null_max(steps: list[dict[str, CandidateFit]]) -> tuple[float, dict[str, float]]:
     """The family-wise null statistic and each candidate's own null maximum.
 
@@ -753,8 +857,9 @@ class _Selection:
     eq: Equations
     first: dict[str, CandidateFit]
     last: dict[str, CandidateFit]
-    null_history: list[float]
+    null_history: list[float | None]
     null_eqs: list[Equations]
+    current_sampling: dict[str, Any] = field(default_factory=dict)
 
 
 def _g4(f: CandidateFit, null_max: float, per: dict[str, float], kind: str) -> bool:
@@ -776,15 +881,29 @@ def _g4(f: CandidateFit, null_max: float, per: dict[str, float], kind: str) -> b
     return f.gain > null_max
 
 
-def _step_null(base: _Baseline, null: _Null, eq: Equations, step: int, cache: dict
+def _confounded(name: str, findings: list[Finding]) -> bool:
+    """`name` is a catalogue alternative of an accepted finding (or it of `name`).
+
+    Such a pair is nearly confounded on closed-loop cart data (DIAGNOSE.md: the current
+    holds K X, so a force-constant error is partly a spring and a mass): once one is
+    accepted, the other's gain is largely the first one's misfit (a 0.03 kg mass after a
+    force-constant error on plant2's light rig), so it is named as an alternative, never
+    as a second finding.
+    """
+    alts = set(EFFECTS[name].alternatives)
+    return any(f.effect in alts or name in EFFECTS[f.effect].alternatives for f in findings)
+
+
+def _step_null(base: _Baseline, null: _Null, eq: Equations, step: int, cache: dict,
+               progress: Callable[[int, int], Any] | None = None
                ) -> tuple[float, dict[str, float], list[Equations]]:
     if null.kind == "block_bootstrap":
         rep_fits = _bootstrap_fits(base, eq, null.n_boot, null.seed + 1000 * step, cache)
         eqs = []
     elif null.kind == "replicates":
         eqs = null.eq_reps
-        rep_fits = [run_step(r, e, select_until=u, q=base.q, Fs=base.Fs)
-                    for r, e, u in zip(null.reps, eqs, null.rep_until, strict=True)]
+        rep_fits = _replicate_steps(null.reps, eqs, null.rep_until, base.q, base.Fs,
+                                    progress)
     else:
         return 0.0, {}, []
     null_max, per = _null_max(rep_fits)
@@ -826,17 +945,39 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
     findings: list[Finding] = []
     first: dict[str, CandidateFit] = {}
     fits: dict[str, CandidateFit] = {}
-    history: list[float] = []
+    history: list[float | None] = []
     null_eqs: list[Equations] = []
     cache: dict = {}
+    path = [eq]  # the accepted model after 0, 1, ... findings
+    sampling = current_sampling(base)
+    pending: list[tuple[str, dict[str, float]]] | None = None
     for step in range(MAX_TERMS):
         fits = run_step(wd, eq, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
-        null_max, per, null_eqs = _step_null(base, null, eq, step, cache)
-        report(0.3 + 0.6 * (step + 1) / MAX_TERMS)
+        if not sampling.get("stable", True):
+            fits = {n: replace(f, identified=False) if n in CURRENT_GAIN_EFFECTS else f
+                    for n, f in fits.items()}
         if step == 0:
             first = fits
+        if not any(f.passes() and f.effect != "rail_tilt" for f in fits.values()):
+            # gate G4 can only refuse: with no candidate through the other gates the step
+            # accepts nothing whatever its null says, so the null is not run (the same
+            # verdict; on a null record the replicate steps were most of the time)
+            history.append(None)
+            if step == 0 and null.kind == "replicates":
+                null_eqs = null.eq_reps
+            break
+        if pending is not None:
+            _next_replicates(base, null, rec, eq, pending, seed + 1000 * step)
+            pending = None
+
+        def step_done(done: int, total: int, step: int = step) -> None:
+            report(0.3 + 0.6 * (step + done / max(total, 1)) / MAX_TERMS)
+
+        null_max, per, null_eqs = _step_null(base, null, eq, step, cache, step_done)
+        report(0.3 + 0.6 * (step + 1) / MAX_TERMS)
         history.append(null_max)
-        ok = [f for f in fits.values() if f.passes() and _g4(f, null_max, per, null.kind)]
+        ok = [f for f in fits.values() if f.passes() and _g4(f, null_max, per, null.kind)
+              and not _confounded(f.effect, findings)]
         if not ok:
             break
         best = max(ok, key=lambda f: f.gain)
@@ -844,24 +985,57 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
                                  Fc=eq.ctx.Fc)
         done = [(f.effect, f.parameters) for f in findings]
         n_null = len(null_eqs) if null.kind == "replicates" else null.n_boot
+        # the closed-loop re-simulations are run once per model after the selection
         findings.append(_finding(base, rec, best, fits, eq, new_eq, done, null_max, n_null,
-                                 closed_loop, seed))
+                                 False, seed))
         eq = new_eq
+        path.append(eq)
         if null.kind == "replicates" and step + 1 < MAX_TERMS:
-            # the next step's null: the accepted model (baseline plus the findings)
-            # re-simulated through the calibrated chain, each replicate then put through
-            # the identical path (fit the accepted effects in order)
-            effects = [(f.effect, f.parameters) for f in findings]
-            null.reps = _effect_replicates(base, null, rec, eq, effects,
-                                           seed + 1000 * (step + 1))
-            null.rep_until = [float(r.t[0] + SELECT_SHARE * (r.t[-1] - r.t[0]))
-                              for r in null.reps]
-            null.eq_reps = [_refit_path(r, base.mech, [f.effect for f in findings], u,
-                                        base.q, base.Fs)
-                            for r, u in zip(null.reps, null.rep_until, strict=True)]
+            pending = [(f.effect, f.parameters) for f in findings]  # when the next step needs it
     if findings and null.kind == "replicates":
-        null_eqs = null.eq_reps
-    return _Selection(findings, eq, first, fits, history, null_eqs)
+        # the replicates of the accepted model, unless its step never needed them
+        null_eqs = null.eq_reps if pending is None else []
+    if closed_loop and findings:
+        _closed_loops(base, rec, findings, path, seed)
+    return _Selection(findings, eq, first, fits, history, null_eqs, sampling)
+
+
+def _closed_loops(base: _Baseline, rec: Recording, findings: list[Finding],
+                  path: list[Equations], seed: int) -> None:
+    """Each finding's closed loop before and after it (:func:`_closed_loop`), in place.
+
+    The model after finding k is the model before finding k + 1, so each of the
+    ``len(findings) + 1`` models is simulated once, all of them at the same time on threads
+    (the plant's kernel releases the GIL): they were half of an explained record's time.
+    """
+    effects = [(f.effect, f.parameters) for f in findings]
+
+    def one(k: int) -> dict[str, Any]:
+        model = _null_model(path[k], base.model)
+        try:
+            return _closed_loop(rec, base, model, effects[:k], seed)
+        except (ZeroDivisionError, FloatingPointError, ValueError) as err:
+            # a report figure, not the verdict: a model the plant cannot run (no Coulomb
+            # level left, say) gets its reason instead of ending the diagnosis
+            return {"unavailable": f"the closed loop of this model cannot be simulated "
+                                   f"({type(err).__name__}: {err}; Fc+ {model.Fc_pos:.3g} N, "
+                                   f"Fc- {model.Fc_neg:.3g} N)"}
+
+    sims = _pool_map(one, list(range(len(findings) + 1)))
+    for k, f in enumerate(findings):
+        f.fit_before["closed_loop"] = sims[k]
+        f.fit_after["closed_loop"] = sims[k + 1]
+
+
+def _next_replicates(base: _Baseline, null: _Null, rec: Recording, eq: Equations,
+                     effects: list[tuple[str, dict[str, float]]], seed: int) -> None:
+    """The next step's null, in place: the accepted model (baseline plus the findings)
+    re-simulated through the calibrated chain, each replicate then put through the
+    identical path (fit the accepted effects in order)."""
+    null.reps = _effect_replicates(base, null, rec, eq, effects, seed)
+    null.rep_until = [float(r.t[0] + SELECT_SHARE * (r.t[-1] - r.t[0])) for r in null.reps]
+    null.eq_reps = [_refit_path(r, base.mech, [e for e, _p in effects], u, base.q, base.Fs)
+                    for r, u in zip(null.reps, null.rep_until, strict=True)]
 
 
 def _refit_path(wd: WeakData, mech: Any, names: list[str], until: float, q: float,
@@ -955,7 +1129,19 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
                                              "not decisive under the block bootstrap)")
     line = residual_line(wd, eq)
     sanity_ok = base.sanity["ok"]
-    if sel.findings:
+    # findings that leave the held-out prediction far above the floor, or a line in time,
+    # have not explained the record: an outside force the controller counters is in the
+    # current, so a force-constant error absorbs part of it (scale 0.53 on a 1.5 N, 1.7 Hz
+    # push, k-step error 11x the floor); such a record is unexplained, findings kept
+    short = bool(sel.findings) and ((floor_ratio is not None
+                                     and floor_ratio > EXPLAINED_FLOOR_RATIO)
+                                    or line.get("significant", False))
+    if short:
+        # the line is told from the baseline's residual, before a term absorbed part of it
+        base_line = residual_line(wd, base.eq)
+        if base_line.get("significant", False) and not line.get("significant", False):
+            line = base_line
+    if sel.findings and not short:
         verdict = "explained"
     elif (at_floor and (white or q_limit is None) and sanity_ok
           and not line.get("significant", False)):
@@ -971,9 +1157,14 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
         "ljung_box_q_null_max": round(max(rep_q), 2) if rep_q else None,
         "ljung_box_q_limit": None if q_limit is None else round(q_limit, 2), "white": white,
         "whiteness_test": how, "at_floor": at_floor,
-        "n_boot": len(sel.null_eqs) if null.kind == "replicates" else null.n_boot,
-        "bootstrap_null_max": [round(v, 4) for v in sel.null_history],
+        "n_boot": len(sel.null_eqs) if null.kind == "replicates" and sel.null_eqs
+        else null.n_boot,
+        "bootstrap_null_max": [None if v is None else round(v, 4) for v in sel.null_history],
+        "bootstrap_null_note": "" if None not in sel.null_history else (
+            "null: no candidate passed gates G1-G3 and G6 at that step, so its null was not "
+            "run (G4 could not change the outcome)"),
         "sanity": base.sanity, "residual_line": line,
+        "current_sampling": sel.current_sampling,
         "coulomb_offset": _coulomb_offset(base),
         "strongest_rejected": None if top is None else {
             "effect": top.effect, "cv_gain": round(top.gain, 4), "gates": top.gates()},
@@ -984,7 +1175,11 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
         full = np.zeros(wd.starts.size)
         full[eq.cart_rows] = eq.residual("cart")
         reasons = []
-        if not at_floor:
+        if short:
+            reasons.append("the findings (" + ", ".join(f.effect for f in sel.findings)
+                           + ") do not explain the record: the held-out k-step error stays "
+                           f"at {floor_ratio}x the measurement floor")
+        if not at_floor and not short:
             reasons.append("the k-step prediction error stays above the measurement floor "
                            "on held-out sliding segments")
         if not white and q_limit is not None:
@@ -995,9 +1190,11 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
         if line.get("significant"):
             reasons.append(f"the residual holds a line at {line['frequency_hz']:.3g} Hz in "
                            "time (a force periodic in time, from outside the rig?)")
+        tail = ("the findings do not account for it" if sel.findings
+                else "no catalogue effect passes the gates")
         where = {**_locate(full, eq.cart_rows, wd, "cart"),
-                 "note": "; ".join(reasons) + "; no catalogue effect passes the gates; the "
-                 "bands hold 80 % of the squared weak-form cart residual"}
+                 "note": "; ".join(reasons) + f"; {tail}; the bands hold 80 % of the "
+                 "squared weak-form cart residual"}
         if line.get("significant"):
             where["periodic_in_time"] = line
         evidence["unexplained_where"] = where
@@ -1017,7 +1214,8 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
                 "units": units(base.rig),
                 "weak_form": {"Fc_pos": float(c0[0]), "Fc_neg": float(c0[1]),
                               "Fv_pos": float(c0[2]), "Fv_neg": float(c0[3])}}
-    threshold = max(MIN_CV_GAIN, sel.null_history[0] if sel.null_history else MIN_CV_GAIN)
+    h0 = sel.null_history[0] if sel.null_history else None
+    threshold = max(MIN_CV_GAIN, MIN_CV_GAIN if h0 is None else h0)
     maps = {"wd": base.wd, "eq_before": base.eq, "eq_after": sel.eq, "Fs": base.Fs,
             "t_sel": base.t_sel, "q": base.q}
     minimum = _min_detectable(base.wd, sel.eq, threshold)

@@ -19,7 +19,7 @@ import numpy as np
 from fricq._typing import FloatArray
 from fricq.diagnose.catalogue import DDPHI, EFFECTS, SHOOTING, Context
 from fricq.diagnose.residuals import WeakData, rod_windows
-from fricq.diagnose.shooting import CartModel, kstep_errors, no_force, segment_starts
+from fricq.diagnose.shooting import CartModel, kstep_errors, segment_starts
 from fricq.rig import Mechanics
 
 __all__ = ["CandidateFit", "Equations", "N_FOLDS", "build_equations", "cart_model",
@@ -90,6 +90,9 @@ class CandidateFit:
     unit: str
 
     at_edge: bool = False
+    #: False when the estimate is not stable under the log's own sampling (see
+    #: :func:`fricq.diagnose.pipeline.current_sampling`): not identified from this log (G6)
+    identified: bool = True
     #: lower 5 % bound of the held-out gain over a block bootstrap of the segments
     #: (shooting candidates only; None otherwise)
     ci_low: float | None = None
@@ -99,7 +102,7 @@ class CandidateFit:
         """Gate G6: sign and range plausible (the size function flags a wrong sign), and a
         profiled parameter inside its grid (at the edge it is not identified: the record
         does not sample both sides of it, DIAGNOSE.md 3.6)."""
-        if self.size < 0 or self.at_edge:
+        if self.size < 0 or self.at_edge or not self.identified:
             return False
         ranges = EFFECTS[self.effect].ranges
         return all(lo <= self.params[k] <= hi for k, (lo, hi) in ranges.items()
@@ -439,17 +442,27 @@ def _fit_candidate(name: str, wd: WeakData, eq: Equations, cache: dict | None = 
     assert best is not None
     _sse, nl, X, y, cols = best
     k = len(cols) + (1 if len(eff.grid(wd, eq.ctx)) > 1 else 0)
-    return _score(name, nl, X0, y0, X, y, rows, eq, wd, k)
+    return _score(name, nl, X0, y0, X, y, rows, eq, wd, k, cache)
 
 
 def _score(name: str, nl: Any, X0: FloatArray, y0: FloatArray, X: FloatArray, y: FloatArray,
-           rows: np.ndarray, eq: Equations, wd: WeakData, k: int) -> CandidateFit:
+           rows: np.ndarray, eq: Equations, wd: WeakData, k: int, cache: dict | None = None
+           ) -> CandidateFit:
     eff = EFFECTS[name]
     coef = lsq(X[rows], y[rows])
     sse = float(np.sum((y[rows] - X[rows] @ coef) ** 2))
-    base_res = y0[rows] - X0[rows] @ lsq(X0[rows], y0[rows])
+    # the accepted model's own fit and folds are the same for every candidate of a step:
+    # once per step (the entry holds its arrays, so a hit is never a reused id)
+    key = ("base_fit", id(X0), id(y0), id(rows), eff.equation)
+    hit = cache.get(key) if cache is not None else None
+    if hit is not None and hit[0] is X0 and hit[1] is y0 and hit[2] is rows:
+        base_res, f0 = hit[3], hit[4]
+    else:
+        base_res = y0[rows] - X0[rows] @ lsq(X0[rows], y0[rows])
+        f0 = _fold_sse(X0, y0, rows, eq, eff.equation)
+        if cache is not None:
+            cache[key] = (X0, y0, rows, base_res, f0)
     sse0 = float(np.sum(base_res**2))
-    f0 = _fold_sse(X0, y0, rows, eq, eff.equation)
     f1 = _fold_sse(X, y, rows, eq, eff.equation)
     gain = 1.0 - float(f1.sum()) / max(float(f0.sum()), 1e-300)
     won = int(np.count_nonzero(f1 < f0))
@@ -507,17 +520,18 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
             signals.extend((float(c[j + q]), s) for q, s in enumerate(sig))
         j += len(sig)
 
-    def extra(x: FloatArray, _v: FloatArray, k: np.ndarray) -> FloatArray:
-        out = np.zeros_like(x)
-        for coef, sig in signals:
-            out += coef * sig[k]
-        return out
+    # the accepted weak-form effects are forces of time alone: one array for the kernels
+    force: FloatArray | None = None
+    if signals:
+        force = np.zeros_like(wd.x)
+        for coef, signal in signals:
+            force += coef * signal
 
     Fc_pos, Fc_neg = max(float(c[0]), 0.0), max(float(c[1]), 0.0)
     return CartModel(Fc_pos=Fc_pos, Fc_neg=Fc_neg, Fv=float(c[2]), Fv_neg=float(c[3]),
                      Fs_pos=max(Fs[0], Fc_pos), Fs_neg=max(Fs[1], Fc_neg),
                      current=eq.ctx.current if current is None else current,
-                     extra=extra if signals else no_force, **kw)
+                     force=force, **kw)  # type: ignore[arg-type]  # kw: floats by name
 
 
 def slide_segments(wd: WeakData, horizon: int, *, t0: float, t1: float,
@@ -656,6 +670,7 @@ def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     """
     done = {f.effect for f in eq.accepted}
     out = {}
+    cache = {} if cache is None else cache
     for name, eff in EFFECTS.items():
         if not eff.detectable or name in done:
             continue

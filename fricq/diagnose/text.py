@@ -83,7 +83,8 @@ def format_diagnosis(d: dict[str, Any]) -> str:
                      f"({_params(f['parameters'], u)}); "
                      f"it shows up in {_where(f['where'], u, plant)}; {fit}.")
         cl_b, cl_a = f["fit_before"].get("closed_loop"), f["fit_after"].get("closed_loop")
-        if cl_b and cl_a and "position_rmse" in cl_b and "position_rmse" in cl_a:
+        usable = cl_b and cl_a and "unavailable" not in cl_b and "unavailable" not in cl_a
+        if usable and "position_rmse" in cl_b and "position_rmse" in cl_a:
             # a one-coordinate rig: the run re-created under its controller
             lines.append(
                 f"    Closed loop ({cl_b.get('controller', '')}, the run re-created; before "
@@ -92,7 +93,7 @@ def format_diagnosis(d: dict[str, Any]) -> str:
                 f"{cl_b['fit_pct']['sim']:.2f} / {cl_a['fit_pct']['sim']:.2f} %"
                 + (f" (not simulated: {', '.join(cl_a['not_simulated'])})"
                    if cl_a.get("not_simulated") else "") + ".")
-        elif cl_b and cl_a and "amplitude_x_m" in cl_b:
+        elif usable and "amplitude_x_m" in cl_b:
             amp = cl_b["amplitude_x_m"]
             per = cl_b["period_s"]
             lines.append(
