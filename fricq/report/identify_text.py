@@ -74,7 +74,8 @@ def _method_block(name: str, res: dict[str, Any]) -> list[str]:
         val = res.get(key)
         if isinstance(val, float):
             extra = f"  [{ci[key][0]:.4g}, {ci[key][1]:.4g}]" if key in ci else ""
-            lines.append(f"      {key:8s} {val:10.4g} {_unit(key, res):{max(6, len(_unit(key, res)))}s}{extra}")
+            unit = _unit(key, res)
+            lines.append(f"      {key:8s} {val:10.4g} {unit:{max(6, len(unit))}s}{extra}")
     if isinstance(res.get("regularity"), float):
         lines.append(f"      regularity {res['regularity']:.4g} (> 1: a regular oscillation; "
                      "<= 1: inconclusive)")
