@@ -30,6 +30,7 @@ class AxisUnits:
     speed: str = "m/s"
     position: str = "m"
     mass: str = "kg"
+    stiffness: str = "N/m"
 
     def of(self, name: str) -> str:
         """Unit of friction parameter `name` (``Fc_pos`` -> ``N``; ``""`` if unknown)."""
@@ -43,7 +44,7 @@ class AxisUnits:
 LINEAR = AxisUnits()
 #: A rotary joint (``[rig] kind = "rotary"``).
 ANGULAR = AxisUnits(force="N m", damping="N m s/rad", speed="rad/s", position="rad",
-                    mass="kg m^2")
+                    mass="kg m^2", stiffness="N m/rad")
 
 
 def axis_units(kind: str) -> AxisUnits:

@@ -302,7 +302,7 @@ def _weak_se(eq: Equations) -> FloatArray:
     return np.sqrt(np.maximum(np.diag(cov), 0.0))
 
 
-def _sanity(eq: Equations, reg: dict[str, Any] | None) -> dict[str, Any]:
+def _sanity(eq: Equations, reg: dict[str, Any] | None, u: dict[str, str]) -> dict[str, Any]:
     """Sanity before statistics (issue 13, 3): a baseline that is itself implausible.
 
     A negative viscous coefficient (weak form or regression), or Coulomb levels that differ
@@ -317,13 +317,14 @@ def _sanity(eq: Equations, reg: dict[str, Any] | None) -> dict[str, Any]:
     flags: list[str] = []
     for k in ("Fv_pos", "Fv_neg"):
         if weak[k] + 2.0 * weak_se[k] < 0:
-            flags.append(f"the weak-form baseline's {k} is negative ({weak[k]:.3g} N s/m)")
+            flags.append(f"the weak-form baseline's {k} is negative ({weak[k]:.3g} "
+                         f"{u['viscous']})")
     comparison = {}
     if reg is not None:
         p, ci = reg["params"], reg["intervals"]
         for k in ("Fv_pos", "Fv_neg"):
             if k in p and p[k] < 0:
-                flags.append(f"the regression's {k} is negative ({p[k]:.3g} N s/m)")
+                flags.append(f"the regression's {k} is negative ({p[k]:.3g} {u['viscous']})")
         floor = max(0.05, 0.05 * eq.ctx.Fc)
         for k in ("Fc_pos", "Fc_neg"):
             if k not in p:
@@ -335,8 +336,9 @@ def _sanity(eq: Equations, reg: dict[str, Any] | None) -> dict[str, Any]:
             comparison[k] = {"weak_form": round(weak[k], 4), "regression": round(p[k], 4),
                              "allowed": round(allow, 4)}
             if abs(diff) > allow:
-                flags.append(f"{k} differs between the weak form ({weak[k]:.3g} N) and the "
-                             f"regression ({p[k]:.3g} N) by more than their intervals allow")
+                flags.append(f"{k} differs between the weak form ({weak[k]:.3g} {u['force']}) "
+                             f"and the regression ({p[k]:.3g} {u['force']}) by more than their "
+                             "intervals allow")
     return {"weak_form": {k: round(v, 5) for k, v in weak.items()},
             "weak_form_se": {k: round(v, 5) for k, v in weak_se.items()},
             "coulomb_comparison": comparison, "flags": flags, "ok": not flags}
@@ -366,7 +368,7 @@ def _baseline(rec: Recording, rig: Rig, model: FrictionParams | None,
     t_sel = float(wd.t[0] + SELECT_SHARE * (wd.t[-1] - wd.t[0]))
     eq = build_equations(wd, mech, [], select_until=t_sel)
     return _Baseline(source=rec.source, wd=wd, mech=mech, q=q, Fs=Fs, t_sel=t_sel, eq=eq,
-                     model=base_model, chain=chain, rig=rig, sanity=_sanity(eq, reg),
+                     model=base_model, chain=chain, rig=rig, sanity=_sanity(eq, reg, units(rig)),
                      fit=_heldout_fit(wd, eq, Fs, t_sel, q))
 
 
@@ -426,7 +428,7 @@ def _plant_null(base: _Baseline, mode: str, n_boot: int, seed: int) -> _Null:
         msg = (f"replicates are for a cart rig; a {base.rig.kind} rig is diagnosed against "
                "the block bootstrap (auto or block_bootstrap)")
         raise UsageError(msg, key="--null")
-    return _Null("block_bootstrap", f"a {base.rig.kind} rig: the replicate plant holds no "
+    return _Null("block_bootstrap", f"rig kind {base.rig.kind}: the replicate plant holds no "
                  "catalogue effect", n_boot, seed)
 
 

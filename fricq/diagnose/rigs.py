@@ -44,6 +44,7 @@ from fricq.errors import RigError
 from fricq.io.recording import Recording
 from fricq.physics.plant import measured_velocity
 from fricq.rig import FrictionParams, Mechanics, Rig
+from fricq.units import axis_units
 
 __all__ = ["DIAGNOSABLE_KINDS", "PlantWeakData", "check_diagnosable", "drive_command",
            "is_plant", "known_force", "plant_closed_loop", "plant_mechanics",
@@ -82,12 +83,10 @@ def is_plant(rig: Rig) -> bool:
 
 def units(rig: Rig) -> dict[str, str]:
     """The units of the diagnosis of `rig`: force, position, velocity, inertia, and the
-    coefficients of a viscous term and of a spring."""
-    if rig.mechanics.kind == "rotary":
-        return {"force": "N m", "position": "rad", "velocity": "rad/s",
-                "inertia": "kg m^2", "viscous": "N m s/rad", "stiffness": "N m/rad"}
-    return {"force": "N", "position": "m", "velocity": "m/s", "inertia": "kg",
-            "viscous": "N s/m", "stiffness": "N/m"}
+    coefficients of a viscous term and of a spring (:func:`fricq.units.axis_units`)."""
+    u = axis_units(rig.mechanics.kind)
+    return {"force": u.force, "position": u.position, "velocity": u.speed,
+            "inertia": u.mass, "viscous": u.damping, "stiffness": u.stiffness}
 
 
 def drive_command(rig: Rig, u: Any) -> Any:
