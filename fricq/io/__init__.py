@@ -20,11 +20,11 @@ from types import ModuleType
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from fricq.errors import FricqError, InputError
-from fricq.io._bulk_write import write_csv_columns, write_output
+from fricq.io._bulk_write import write_csv_columns, write_output, write_parquet_file
 from fricq.io.inventory import Channel, LogInventory
 from fricq.io.mapping import Mapping, load_mapping, parse_mapping
 from fricq.io.recording import SIGNALS, Recording, check_recording
-from fricq.outputs import atomic_path, note_input
+from fricq.outputs import note_input
 
 __all__ = [
     "FORMATS",
@@ -241,10 +241,7 @@ def write_csv(recording: Recording, path: str | Path) -> None:
 def write_parquet(recording: Recording, path: str | Path) -> None:
     """Write `recording` as Parquet (the ``parquet`` extra); metadata as JSON. Atomic and
     never over the recording's source, as :func:`write_csv`."""
-    from fricq.io import parquet
-
-    with atomic_path(path, inputs=_sources(recording)) as tmp:
-        parquet.write(recording, tmp)
+    write_parquet_file(recording, path, inputs=_sources(recording))
 
 
 def _sources(recording: Recording) -> tuple[Any, ...]:

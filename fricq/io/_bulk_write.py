@@ -331,6 +331,24 @@ def write_mcap(recording: Recording, path: str | Path, *,
 # ---------------------------------------------------------------- by extension
 
 
+def write_parquet_file(recording: Recording, path: str | Path, *,
+                       inputs: Iterable[str | Path] = ()) -> None:
+    """Write `recording` as Parquet (:func:`fricq.io.parquet.write`), atomically and never
+    over one of `inputs`: the one Parquet writer (``write_output``, ``fricq.io``).
+
+    Raises
+    ------
+    InputError
+        Without pyarrow (the ``parquet`` extra).
+    """
+    from fricq.io import parquet
+
+    p = Path(path)
+    parquet._pyarrow(str(p))
+    with _atomic(p, inputs) as fh:
+        parquet.write(recording, fh)  # type: ignore[arg-type]
+
+
 def write_output(recording: Recording, path: str | Path, *,
                  inputs: Iterable[str | Path] = ()) -> str:
     """Write `recording` as CSV, Parquet or MCAP by the suffix of `path`; return the format.
@@ -349,11 +367,7 @@ def write_output(recording: Recording, path: str | Path, *,
         write_csv_columns(recording, p, inputs=inputs)
         return "csv"
     if suffix in (".parquet", ".pq"):
-        from fricq.io import parquet
-
-        parquet._pyarrow(str(p))
-        with _atomic(p, inputs) as fh:
-            parquet.write(recording, fh)  # type: ignore[arg-type]
+        write_parquet_file(recording, p, inputs=inputs)
         return "parquet"
     if suffix == ".mcap":
         write_mcap(recording, p, inputs=inputs)

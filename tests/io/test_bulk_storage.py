@@ -68,13 +68,20 @@ def _reference_db3(path: Path, topics: set[str]) -> dict[str, list[tuple[int, by
         con.close()
 
 
+#: Payloads longer than a page (overflow chains) from a few random bytes repeated: the
+#: page layout is what is tested, and 8 kB of raw entropy per row made hypothesis refuse
+#: the inputs as too large (FailedHealthCheck data_too_large).
+_LONG_PAYLOADS = st.builds(lambda n, b: (b * (n // len(b) + 1))[:n],
+                           st.integers(8000, 8200), st.binary(min_size=1, max_size=32))
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     rows=st.lists(
         st.tuples(
             st.sampled_from(list(_TOPICS)),
             st.integers(-(2**63), 2**63 - 1),
-            st.one_of(st.binary(max_size=70), st.binary(min_size=8000, max_size=8200)),
+            st.one_of(st.binary(max_size=70), _LONG_PAYLOADS),
         ),
         max_size=60,
     ),
