@@ -136,7 +136,14 @@ def _one_line_warning(message: Warning | str, category: type[Warning], filename:
     click.echo(f"warning: {escape_control(text)}", err=True)
 
 
+#: Set when SIGTERM or Ctrl-C arrived during the command. A KeyboardInterrupt raised inside
+#: a C callback is swallowed there (numba compiling a kernel on a first run), and the
+#: command then fails with some other exception: that is still the interrupt, exit 130.
+_INTERRUPTED: list[bool] = [False]
+
+
 def _sigterm(signum: int, frame: Any) -> None:
+    _INTERRUPTED[0] = True
     raise KeyboardInterrupt  # ends like Ctrl-C: outputs are not half written, exit 130
 
 
@@ -145,17 +152,19 @@ def _process_setup() -> Iterator[None]:
     """One-line warnings and SIGTERM -> exit 130 while a command runs; restored after."""
     old_show = warnings.showwarning
     warnings.showwarning = _one_line_warning
-    old_term = None
+    _INTERRUPTED[0] = False
+    old: dict[int, Any] = {}
     try:
-        old_term = signal.signal(signal.SIGTERM, _sigterm)
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            old[sig] = signal.signal(sig, _sigterm)
     except ValueError:  # not the main thread: leave signals alone
         pass
     try:
         yield
     finally:
         warnings.showwarning = old_show
-        if old_term is not None:
-            signal.signal(signal.SIGTERM, old_term)
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
 
 
 def _say(text: str) -> None:
@@ -208,6 +217,9 @@ def _run(args: list[str]) -> int:
         click.echo("error: interrupted", err=True)
         code = ExitCode.INTERRUPTED
     except Exception as exc:  # a bug, not bad input: still one line, and how to see more
+        if _INTERRUPTED[0]:  # the interrupt, surfacing as another error (see _INTERRUPTED)
+            click.echo("error: interrupted", err=True)
+            return ExitCode.INTERRUPTED
         if debug:
             raise
         _say(f"internal error: {type(exc).__name__}: {exc} "

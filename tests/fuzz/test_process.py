@@ -34,6 +34,39 @@ def test_sigterm_exits_130_and_leaves_no_half_output(tmp_path: Path) -> None:
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # restored after the command
 
 
+def test_an_interrupt_swallowed_by_a_c_callback_still_exits_130(tmp_path: Path,
+                                                                 monkeypatch) -> None:
+    # numba compiling a kernel on a first run calls back from C: a KeyboardInterrupt
+    # raised there is ignored and the compile then fails with a RuntimeError (seen in a
+    # fresh-clone CI run of the SIGTERM test above)
+    import time
+
+    import fricq.cli.simulate_cmds as cmd
+
+    def interrupted_compile(*_a: object, **_k: object) -> None:
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass  # what the C callback does with it
+        msg = "no compiled object yet for <Library 'simulate_kernel'>"
+        raise RuntimeError(msg)
+
+    monkeypatch.setattr(cmd, "simulate_to_file", interrupted_compile)
+    code, err, _ = cli_run("simulate", "--duration", "5", "-o", tmp_path / "sim.csv")
+    assert code == 130, err
+    assert err.strip().splitlines()[-1] == "error: interrupted"
+    assert list(tmp_path.iterdir()) == []
+    # the next command starts without the flag: a real error is reported as such
+    def broken(*_a: object, **_k: object) -> None:
+        msg = "a bug"
+        raise RuntimeError(msg)
+
+    monkeypatch.setattr(cmd, "simulate_to_file", broken)
+    code, err, _ = cli_run("simulate", "--duration", "5", "-o", tmp_path / "sim.csv")
+    assert code == 2 and "internal error: RuntimeError: a bug" in err
+
+
 def test_warnings_are_one_line(tmp_path: Path) -> None:
     p = tmp_path / "nan.csv"
     rows = [f"{k * 0.001!r},0.1,{k * 1e-4!r}" for k in range(1000)]
