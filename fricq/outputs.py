@@ -38,6 +38,7 @@ from fricq.errors import ExitCode, FricqError
 __all__ = [
     "OutputError",
     "atomic_path",
+    "request_stop",
     "check_output",
     "escape_control",
     "named_twice",
@@ -252,6 +253,22 @@ def _special(p: Path) -> bool:
     return not stat.S_ISREG(mode) and not stat.S_ISDIR(mode)
 
 
+#: True once the process was asked to stop (SIGTERM, Ctrl-C: :func:`request_stop`).
+_STOP: list[bool] = [False]
+
+
+def request_stop(stop: bool = True) -> None:
+    """Mark the process as stopping (`stop`), or not: from then on no output is committed.
+
+    The command line calls this from its SIGTERM / Ctrl-C handler before it raises
+    ``KeyboardInterrupt``. That exception can be swallowed where the signal happens to land
+    (a C callback while numba compiles, a garbage-collector callback) and the command would
+    then run on and write its outputs; :func:`atomic_path` raises ``KeyboardInterrupt``
+    instead of committing, so an interrupted command leaves no new output either way.
+    """
+    _STOP[0] = stop
+
+
 @contextmanager
 def atomic_path(path: PathLike, *, inputs: Iterable[PathLike] = ()) -> Iterator[Path]:
     """Yield a temporary path next to `path`; when the block ends cleanly it replaces `path`.
@@ -283,6 +300,8 @@ def atomic_path(path: PathLike, *, inputs: Iterable[PathLike] = ()) -> Iterator[
     tmp = Path(tmp_name)
     try:
         yield tmp
+        if _STOP[0]:  # asked to stop, and the KeyboardInterrupt for it was swallowed
+            raise KeyboardInterrupt
         _keep_mode(p, tmp)
         os.replace(tmp, p)
     except OSError as err:

@@ -26,7 +26,7 @@ import click
 
 from fricq import __version__
 from fricq.errors import ExitCode, FricqError
-from fricq.outputs import escape_control, protect_inputs
+from fricq.outputs import escape_control, protect_inputs, request_stop
 
 __all__ = ["COMMANDS", "SECTIONS", "LazyGroup", "cli", "main"]
 
@@ -137,13 +137,15 @@ def _one_line_warning(message: Warning | str, category: type[Warning], filename:
 
 
 #: Set when SIGTERM or Ctrl-C arrived during the command. A KeyboardInterrupt raised inside
-#: a C callback is swallowed there (numba compiling a kernel on a first run), and the
-#: command then fails with some other exception: that is still the interrupt, exit 130.
+#: a C or garbage-collector callback is swallowed there (numba compiling a kernel on a
+#: first run), and the command then fails with another exception or runs on: that is still
+#: the interrupt, exit 130, and no output is committed after it (fricq.outputs.request_stop).
 _INTERRUPTED: list[bool] = [False]
 
 
 def _sigterm(signum: int, frame: Any) -> None:
     _INTERRUPTED[0] = True
+    request_stop()
     raise KeyboardInterrupt  # ends like Ctrl-C: outputs are not half written, exit 130
 
 
@@ -153,6 +155,7 @@ def _process_setup() -> Iterator[None]:
     old_show = warnings.showwarning
     warnings.showwarning = _one_line_warning
     _INTERRUPTED[0] = False
+    request_stop(False)
     old: dict[int, Any] = {}
     try:
         for sig in (signal.SIGTERM, signal.SIGINT):
@@ -165,6 +168,7 @@ def _process_setup() -> Iterator[None]:
         warnings.showwarning = old_show
         for sig, handler in old.items():
             signal.signal(sig, handler)
+        request_stop(False)
 
 
 def _say(text: str) -> None:
@@ -227,4 +231,7 @@ def _run(args: list[str]) -> int:
         code = ExitCode.INPUT_FAILED
     else:
         code = int(rv) if isinstance(rv, int) else ExitCode.OK
+        if _INTERRUPTED[0]:  # it ran on after a swallowed interrupt: no output committed since
+            click.echo("error: interrupted", err=True)
+            code = ExitCode.INTERRUPTED
     return int(code)

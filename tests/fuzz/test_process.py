@@ -57,6 +57,23 @@ def test_an_interrupt_swallowed_by_a_c_callback_still_exits_130(tmp_path: Path,
     assert code == 130, err
     assert err.strip().splitlines()[-1] == "error: interrupted"
     assert list(tmp_path.iterdir()) == []
+    # swallowed where the command then runs on (a garbage-collector callback): it still
+    # ends interrupted, and the outputs it would write after the signal are not committed
+    real = cmd.simulate_to_file
+
+    def runs_on(*a: object, **k: object) -> object:
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+        return real(*a, **k)
+
+    monkeypatch.setattr(cmd, "simulate_to_file", runs_on)
+    code, err, _ = cli_run("simulate", "--duration", "5", "-o", tmp_path / "sim.csv")
+    assert code == 130, err
+    assert err.strip().splitlines()[-1] == "error: interrupted"
+    assert list(tmp_path.iterdir()) == []
     # the next command starts without the flag: a real error is reported as such
     def broken(*_a: object, **_k: object) -> None:
         msg = "a bug"
