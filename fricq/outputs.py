@@ -39,6 +39,7 @@ __all__ = [
     "OutputError",
     "atomic_path",
     "request_stop",
+    "stop_requested",
     "check_output",
     "escape_control",
     "named_twice",
@@ -269,6 +270,11 @@ def request_stop(stop: bool = True) -> None:
     _STOP[0] = stop
 
 
+def stop_requested() -> bool:
+    """True when :func:`request_stop` marked the process as stopping."""
+    return _STOP[0]
+
+
 @contextmanager
 def atomic_path(path: PathLike, *, inputs: Iterable[PathLike] = ()) -> Iterator[Path]:
     """Yield a temporary path next to `path`; when the block ends cleanly it replaces `path`.
@@ -300,7 +306,7 @@ def atomic_path(path: PathLike, *, inputs: Iterable[PathLike] = ()) -> Iterator[
     tmp = Path(tmp_name)
     try:
         yield tmp
-        if _STOP[0]:  # asked to stop, and the KeyboardInterrupt for it was swallowed
+        if stop_requested():  # asked to stop, and the KeyboardInterrupt for it was swallowed
             raise KeyboardInterrupt
         _keep_mode(p, tmp)
         os.replace(tmp, p)

@@ -26,7 +26,7 @@ import click
 
 from fricq import __version__
 from fricq.errors import ExitCode, FricqError
-from fricq.outputs import escape_control, protect_inputs, request_stop
+from fricq.outputs import escape_control, protect_inputs, request_stop, stop_requested
 
 __all__ = ["COMMANDS", "SECTIONS", "LazyGroup", "cli", "main"]
 
@@ -136,15 +136,11 @@ def _one_line_warning(message: Warning | str, category: type[Warning], filename:
     click.echo(f"warning: {escape_control(text)}", err=True)
 
 
-#: Set when SIGTERM or Ctrl-C arrived during the command. A KeyboardInterrupt raised inside
-#: a C or garbage-collector callback is swallowed there (numba compiling a kernel on a
-#: first run), and the command then fails with another exception or runs on: that is still
-#: the interrupt, exit 130, and no output is committed after it (fricq.outputs.request_stop).
-_INTERRUPTED: list[bool] = [False]
-
-
 def _sigterm(signum: int, frame: Any) -> None:
-    _INTERRUPTED[0] = True
+    # A KeyboardInterrupt raised inside a C or garbage-collector callback is swallowed there
+    # (numba compiling a kernel on a first run) and the command then fails with another
+    # exception or runs on: the stop mark keeps it the interrupt (exit 130) and keeps every
+    # later output uncommitted (fricq.outputs.request_stop).
     request_stop()
     raise KeyboardInterrupt  # ends like Ctrl-C: outputs are not half written, exit 130
 
@@ -154,7 +150,6 @@ def _process_setup() -> Iterator[None]:
     """One-line warnings and SIGTERM -> exit 130 while a command runs; restored after."""
     old_show = warnings.showwarning
     warnings.showwarning = _one_line_warning
-    _INTERRUPTED[0] = False
     request_stop(False)
     old: dict[int, Any] = {}
     try:
@@ -221,7 +216,7 @@ def _run(args: list[str]) -> int:
         click.echo("error: interrupted", err=True)
         code = ExitCode.INTERRUPTED
     except Exception as exc:  # a bug, not bad input: still one line, and how to see more
-        if _INTERRUPTED[0]:  # the interrupt, surfacing as another error (see _INTERRUPTED)
+        if stop_requested():  # the interrupt, surfacing as another error (see _sigterm)
             click.echo("error: interrupted", err=True)
             return ExitCode.INTERRUPTED
         if debug:
@@ -231,7 +226,7 @@ def _run(args: list[str]) -> int:
         code = ExitCode.INPUT_FAILED
     else:
         code = int(rv) if isinstance(rv, int) else ExitCode.OK
-        if _INTERRUPTED[0]:  # it ran on after a swallowed interrupt: no output committed since
+        if stop_requested():  # it ran on after a swallowed interrupt: no output committed since
             click.echo("error: interrupted", err=True)
             code = ExitCode.INTERRUPTED
     return int(code)
