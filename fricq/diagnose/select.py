@@ -368,17 +368,8 @@ def _folds(sel: np.ndarray) -> np.ndarray:
 
 def _fold_sse(X: FloatArray, y: FloatArray, rows: np.ndarray, eq: Equations,
               equation: str = "cart") -> FloatArray:
-    folds, starts, width = eq.layout(equation)
-    out = np.zeros(N_FOLDS)
-    for f in range(N_FOLDS):
-        test = rows & (folds == f)
-        if not np.any(test):
-            continue
-        t0, t1 = starts[test].min(), starts[test].max()
-        train = rows & ((starts < t0 - width) | (starts > t1 + width))
-        beta = lsq(X[train], y[train])
-        out[f] = float(np.sum((y[test] - X[test] @ beta) ** 2))
-    return out
+    """Held-out SSE per fold [N^2] of the least-squares fit of `y` on `X`."""
+    return _fold_sse_multi(X, y[:, None], rows, eq, equation)[:, 0]
 
 
 def _n_eff(resid: FloatArray) -> float:
