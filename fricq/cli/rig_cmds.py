@@ -38,7 +38,7 @@ def rig_group() -> None:
 @rig_option
 def show(rig_path: Path | None) -> int:
     """Print the rig's kind and the resolved rig (defaults filled in) as TOML."""
-    from fricq.physics.cartpole import closed_loop_poles
+    from fricq.physics.poles import closed_loop_poles  # no NumPy: rig show starts fast
     from fricq.report.text import format_rig
 
     rig = load_rig(rig_path)

@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from fricq._typing import FloatArray
 from fricq.errors import RigError
+from fricq.physics import poles as _poles
 from fricq.rig import Mechanics
 
 __all__ = [
@@ -64,10 +65,13 @@ def linearise(mech: Mechanics) -> tuple[FloatArray, FloatArray]:
 
 def closed_loop_poles(mech: Mechanics, K: Sequence[float] | FloatArray
                       ) -> npt.NDArray[np.complex128]:
-    """Eigenvalues [1/s] of ``A - B K`` for the linearised rig under ``u = -K X``."""
-    A, B = linearise(mech)
-    poles = np.linalg.eigvals(A - B @ np.asarray(K, dtype=float).reshape(1, 4))
-    return np.asarray(poles, dtype=np.complex128)
+    """Eigenvalues [1/s] of ``A - B K`` for the linearised rig under ``u = -K X``.
+
+    Computed without NumPy by :func:`fricq.physics.poles.closed_loop_poles` (the roots of
+    the characteristic quartic); returned as an array, sorted by real then imaginary part.
+    """
+    return np.asarray(_poles.closed_loop_poles(mech, [float(k) for k in np.ravel(K)]),
+                      dtype=np.complex128)
 
 
 def place_gains(mech: Mechanics, poles: Sequence[complex]) -> FloatArray:

@@ -4,30 +4,26 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numpy as np
-import numpy.typing as npt
-
 from fricq.rig import Rig, dump_rig
 
 __all__ = ["format_gains", "format_optional", "format_rig"]
 
 
-def format_rig(rig: Rig, poles: Sequence[complex] | npt.NDArray[np.complex128]) -> str:
+def format_rig(rig: Rig, poles: Sequence[complex]) -> str:
     """The resolved rig as TOML, with the closed-loop poles as a comment."""
     head = f"# rig: {rig.source}\n# closed-loop poles of the linearised rig [1/s]: "
     return head + _poles(poles) + "\n" + dump_rig(rig)
 
 
-def format_gains(K: Sequence[float] | npt.NDArray[np.float64],
-                 poles: Sequence[complex] | npt.NDArray[np.complex128]) -> str:
+def format_gains(K: Sequence[float], poles: Sequence[complex]) -> str:
     """Designed gains as a ``[controller]`` TOML snippet with the resulting poles."""
     ks = ", ".join(f"{k:.6g}" for k in K)
     return f"# closed-loop poles [1/s]: {_poles(poles)}\n[controller]\nK = [{ks}]\n"
 
 
-def _poles(poles: Sequence[complex] | npt.NDArray[np.complex128]) -> str:
+def _poles(poles: Sequence[complex]) -> str:
     out = []
-    for p in sorted(np.asarray(poles, dtype=complex), key=lambda z: (z.real, z.imag)):
+    for p in sorted((complex(z) for z in poles), key=lambda z: (z.real, z.imag)):
         out.append(f"{p.real:.4g}" if abs(p.imag) < 1e-9 else f"{p.real:.4g}{p.imag:+.4g}j")
     return ", ".join(out)
 

@@ -42,6 +42,14 @@ def test_help_and_rig_show_import_neither_matplotlib_nor_numba():
         assert not loaded & set(HEAVY), (args, loaded & set(HEAVY))
 
 
+def test_rig_show_imports_no_numpy():
+    # its poles come from fricq.physics.poles; numpy alone is most of the 0.3 s budget
+    loaded = _modules_after("import contextlib, io\nfrom fricq.cli import main\n"
+                            "with contextlib.redirect_stdout(io.StringIO()):\n"
+                            "    main(['rig', 'show'])")
+    assert "numpy" not in loaded
+
+
 def test_python_dash_m_fricq_runs_the_command():
     out = subprocess.run([sys.executable, "-m", "fricq", "--version"], capture_output=True,
                          text=True, cwd=ROOT, env=_env())
