@@ -29,11 +29,11 @@ Unknown keys, unknown combinations and impossible values are rejected with a
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
+from fricq._files import read_toml_file
 from fricq.errors import RigError
 
 __all__ = [
@@ -582,25 +582,7 @@ def load_rig(path: str | Path | None) -> Rig:
     if path is None:
         return Rig()
     p = Path(path)
-    try:
-        if p.exists() and not p.is_file():
-            msg = "not a regular file (a rig file is a TOML text file)"
-            raise RigError(msg, source=str(p))
-        raw = p.read_bytes()
-    except OSError as err:
-        msg = f"cannot read rig file ({err.strerror})"
-        raise RigError(msg, source=str(p)) from err
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as err:
-        msg = (f"not UTF-8 text (byte 0x{raw[err.start]:02x} at offset {err.start}); a rig "
-               "file is TOML in UTF-8")
-        raise RigError(msg, source=str(p)) from err
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        msg = f"not valid TOML ({err})"
-        raise RigError(msg, source=str(p)) from err
+    data = read_toml_file(p, "rig")
     return rig_from_dict(data, source=str(p))
 
 

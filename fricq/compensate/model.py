@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-import tomllib
 import warnings
 from pathlib import Path
 from typing import Any
 
+from fricq._files import read_text_file, read_toml_file
 from fricq.errors import DataWarning, RigError
 from fricq.rig import FrictionParams, rig_from_dict
 
@@ -93,30 +93,18 @@ def read_model_file(path: str | Path) -> Any:
         without ``[friction]``.
     """
     p = Path(path)
-    source = str(p)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as err:
-        msg = f"cannot read model file ({err.strerror})"
-        raise RigError(msg, source=source) from err
-    except UnicodeDecodeError as err:
-        msg = f"not UTF-8 text (byte {err.start})"
-        raise RigError(msg, source=source) from err
     if p.suffix.lower() == ".toml":
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as err:
-            msg = f"not valid TOML ({err})"
-            raise RigError(msg, source=source) from err
+        data = read_toml_file(p, "model")
         if "friction" not in data:
             msg = "rig file has no [friction] table"
-            raise RigError(msg, source=source)
+            raise RigError(msg, source=str(p))
         return data
+    text = read_text_file(p, "model")
     try:
         return json.loads(text)
     except json.JSONDecodeError as err:
         msg = f"not valid JSON ({err.msg}, line {err.lineno})"
-        raise RigError(msg, source=source) from err
+        raise RigError(msg, source=str(p)) from err
 
 
 def load_model(path: str | Path) -> FrictionParams:

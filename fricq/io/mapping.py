@@ -20,12 +20,11 @@ from __future__ import annotations
 
 import math
 import re
-import stat
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from fricq._files import read_toml_file
 from fricq.errors import RigError
 from fricq.io.recording import SIGNALS
 from fricq.units import UNITS
@@ -204,30 +203,7 @@ def load_mapping(path: str | Path) -> Mapping:
         If the file is missing, is not TOML, or has an unknown table, key, signal or unit.
     """
     p = Path(path)
-    try:
-        st = p.stat()
-    except OSError:
-        st = None  # reported by the read below
-    if st is not None and not stat.S_ISREG(st.st_mode):
-        msg = "not a regular file (a mapping is a small TOML file)"
-        raise RigError(msg, source=str(p))
-    if st is not None and st.st_size > _MAX_MAPPING_BYTES:
-        msg = f"{st.st_size} bytes: too large for a mapping file (at most 1 MiB)"
-        raise RigError(msg, source=str(p))
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError as err:
-        msg = "mapping file not found"
-        raise RigError(msg, source=str(p)) from err
-    except (OSError, UnicodeDecodeError) as err:
-        msg = f"cannot read mapping file ({err})"
-        raise RigError(msg, source=str(p)) from err
-    except tomllib.TOMLDecodeError as err:
-        msg = f"not valid TOML ({err})"
-        raise RigError(msg, source=str(p)) from err
-    except RecursionError as err:  # tomllib recurses on nested arrays
-        msg = "not valid TOML (nested too deeply)"
-        raise RigError(msg, source=str(p)) from err
+    data = read_toml_file(p, "mapping", max_bytes=_MAX_MAPPING_BYTES)
     return parse_mapping(data, source=str(p))
 
 

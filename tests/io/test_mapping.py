@@ -87,7 +87,7 @@ def test_load_mapping_reports_invalid_toml_and_missing_files(tmp_path: Path) -> 
     p.write_text("[signals\n")
     with pytest.raises(RigError, match="not valid TOML"):
         load_mapping(p)
-    with pytest.raises(RigError, match="mapping file not found"):
+    with pytest.raises(RigError, match=r"cannot read mapping file \(No such file"):
         load_mapping(tmp_path / "none.toml")
 
 
