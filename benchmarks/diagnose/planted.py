@@ -77,6 +77,7 @@ from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
 from fricq.diagnose.rigs import drive_gain, plant_mechanics, plant_weak_data
 from fricq.diagnose.select import build_equations, lsq
+from fricq.errors import FricqError
 from fricq.identify import identify
 from fricq.io import read_log
 from fricq.io.recording import Recording
@@ -85,19 +86,54 @@ from fricq.rig import Rig, load_rig
 ROOT = Path(__file__).resolve().parents[2]
 FIX = ROOT / "fixtures" / "realdata"
 OUT = Path(__file__).with_name("results_planted.json")
+#: The 16 BAM runs in ``<repo>/../shared/realdata`` (or two levels up, from a worktree;
+#: read-only; the fixture holds two of them).
+BAM_RAW = next((p / "shared" / "realdata" / "rhoban-bam-xl330" / "raw"
+                for p in (ROOT.parent, ROOT.parent.parent)
+                if (p / "shared" / "realdata").is_dir()), FIX / "bam")
+#: The XL330 firmware's P law in duty per rad for its register gain ``kp``:
+#: ``kp (4096 / 2 pi) / (256 * 885)`` (fixtures/realdata/bam/rig.toml).
+BAM_KP_PER_REGISTER = (4096 / (2 * np.pi)) / (256 * 885)
+#: BAM trajectories planted into: every run with the motor driving (``lift_and_drop``
+#: switches the torque off, so its logged duty is not the applied command).
+BAM_TRAJECTORIES = ("sin_sin", "up_and_down", "sin_time_square")
 
-#: Records: name -> (log, mapping, rig file, calibrate J and mgl on the untouched record)
-RECORDS = {
+
+def _bam_records() -> dict[str, tuple[Path, Path, Path, bool, float | None]]:
+    """BAM runs with the motor on: the 12 of ``../shared`` or, without it, the fixture's 2."""
+    logs = sorted(BAM_RAW.glob("*.json")) if BAM_RAW.is_dir() else []
+    if not logs:
+        logs = sorted((FIX / "bam").glob("*.json"))
+    out = {}
+    for log in logs:
+        meta = json.loads(log.read_text())
+        if meta.get("trajectory") not in BAM_TRAJECTORIES:
+            continue
+        name = f"bam-{meta['kp']}-{meta['trajectory']}"
+        out[name] = (log, FIX / "bam" / "map.toml", FIX / "bam" / "rig.toml", True,
+                     float(meta["kp"]) * BAM_KP_PER_REGISTER)
+    return out
+
+
+#: Records: name -> (log, mapping, rig file, calibrate J and mgl on the untouched record,
+#: the controller's kp to state instead of the rig file's, or None)
+RECORDS: dict[str, tuple[Path, Path, Path, bool, float | None]] = {
     "emps": (ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat", FIX / "emps" / "map.toml",
-             FIX / "emps" / "rig.toml", False),
-    "bam": (FIX / "bam" / "2026-01-15_10h29m37.json", FIX / "bam" / "map.toml",
-            FIX / "bam" / "rig.toml", True),
+             FIX / "emps" / "rig.toml", False, None),
+    **_bam_records(),
     "dfki": (FIX / "dfki" / "sysid_data_measured.csv", FIX / "dfki" / "map.toml",
-             FIX / "dfki" / "rig.toml", False),
+             FIX / "dfki" / "rig.toml", False, None),
 }
-#: Relative magnitudes (see the module docstring) and the cogging pitch per record.
-FORCE_LEVELS = {"emps": (0.5, 1.0), "bam": (0.5, 1.0, 2.0), "dfki": (0.5, 1.0, 2.0)}
-SCALES = {"emps": (0.9, 0.8), "bam": (0.9, 0.8, 0.7), "dfki": (0.9, 0.8, 0.7)}
+
+
+def family(name: str) -> str:
+    """``emps``, ``bam`` or ``dfki``: the magnitudes and pitch of a record's set."""
+    return name.split("-")[0]
+
+
+#: Relative magnitudes (see the module docstring) and the cogging pitch per set.
+FORCE_LEVELS = {"emps": (0.5, 1.0), "bam": (1.0, 2.0), "dfki": (0.5, 1.0, 2.0)}
+SCALES = {"emps": (0.9, 0.8), "bam": (0.9, 0.8), "dfki": (0.9, 0.8, 0.7)}
 DELAYS = {"emps": (0.003, 0.006), "bam": (2, 3), "dfki": (2, 3)}  # EMPS in s; else samples
 PITCH = {"emps": 0.02, "bam": 0.04, "dfki": 0.04}
 #: The parameter scored per effect.
@@ -136,9 +172,10 @@ def calibrated(rec: Recording, rig: Rig, given: frozenset[str]
     J, mgl = float(c[-2]), float(c[-1])
     rep = identify(rec, zero, methods=("karnopp_ls",),
                    options={"karnopp_ls": {"estimate_mass": True, "gravity": True}})
-    p = rep.methods["karnopp_ls"].params
+    p = rep.methods["karnopp_ls"].params  # empty where identify finds no model
     return (replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl)),
-            {"J": J, "mgl": mgl, "identify_J": float(p["M"]), "identify_mgl": float(p["mgl"])})
+            {"J": J, "mgl": mgl, "identify_J": float(p.get("M", np.nan)),
+             "identify_mgl": float(p.get("mgl", np.nan))})
 
 
 def smoothed(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
@@ -167,7 +204,7 @@ def plant(rec: Recording, rig: Rig, effect: str, level: float, fc: float, name: 
         fe = -dF * np.sign(v) * ((x >= lo) & (x <= hi))
         truth = {"delta_F": dF, "x_lo": lo, "x_hi": hi}
     elif effect == "cogging":
-        pitch = PITCH[name]
+        pitch = PITCH[family(name)]
         amp = level * fc * np.sqrt(2.0)
         fe, truth = -amp * np.sin(2 * np.pi * x / pitch + 0.3), {"amplitude": amp,
                                                                  "pitch": pitch}
@@ -175,7 +212,7 @@ def plant(rec: Recording, rig: Rig, effect: str, level: float, fc: float, name: 
         dM = level * fc / float(np.sqrt(np.mean(a**2)))
         fe, truth = -dM * a, {"delta_M": dM}
     elif effect == "actuator_delay":
-        d = level if name == "emps" else level * float(np.median(np.diff(t)))
+        d = level if family(name) == "emps" else level * float(np.median(np.diff(t)))
         return (replace(rec, i=np.interp(t + d, t, u), source=f"{rec.source}+delay{d:.4g}"),
                 {"delay": d})
     elif effect == "force_constant_error":
@@ -190,10 +227,10 @@ def cases(name: str) -> list[tuple[str, str, float]]:
     """``(case id, effect, level)`` of one record, the untouched one first."""
     out = [(f"{name}/untouched", "", 0.0)]
     for eff in ("cable_spring", "position_dependent_friction", "cogging", "payload_mass"):
-        out += [(f"{name}/{eff}/{lv:g}", eff, lv) for lv in FORCE_LEVELS[name]]
-    out += [(f"{name}/actuator_delay/{d:g}", "actuator_delay", d) for d in DELAYS[name]]
+        out += [(f"{name}/{eff}/{lv:g}", eff, lv) for lv in FORCE_LEVELS[family(name)]]
+    out += [(f"{name}/actuator_delay/{d:g}", "actuator_delay", d) for d in DELAYS[family(name)]]
     out += [(f"{name}/force_constant_error/{s:g}", "force_constant_error", s)
-            for s in SCALES[name]]
+            for s in SCALES[family(name)]]
     return out
 
 
@@ -252,67 +289,99 @@ def score(effect: str, truth: dict[str, float], s: dict[str, Any],
             "value": value, "truth": truth[key], "error_pct": err, "kept": kept}
 
 
+def _diagnosed(rec: Recording, rig: Rig, n_boot: int, given: frozenset[str]
+               ) -> tuple[dict[str, Any] | None, str, float]:
+    """``(summary, error, seconds)`` of one diagnosis; a record fricq refuses keeps its
+    one-line error (``summary`` None) and is reported, not dropped."""
+    t0 = time.time()
+    try:
+        s, err = summary(diagnose(rec, rig, n_boot=n_boot, given=given).to_dict()), ""
+    except FricqError as e:
+        s, err = None, str(e)
+    return s, err, round(time.time() - t0, 1)
+
+
 def run(names: list[str], n_boot: int, force: bool) -> dict[str, Any]:
     results: dict[str, Any] = json.loads(OUT.read_text()) if OUT.exists() else {}
+
+    def store(cid: str, entry: dict[str, Any]) -> None:
+        results[cid] = entry
+        OUT.write_text(json.dumps(results, indent=1, default=float))
+        s = entry["summary"]
+        what = entry["error"] if s is None else (
+            f"{s['verdict']}, first {s['findings'][0]['effect'] if s['findings'] else '-'}")
+        print(f"{cid}: {what} ({entry['seconds']} s)", file=sys.stderr)
+
     for name in names:
-        log, mapping, rig_path, calib = RECORDS[name]
+        log, mapping, rig_path, calib, kp = RECORDS[name]
         if not log.exists():
             print(f"skip {name}: {log} absent", file=sys.stderr)
             continue
         rec = read_log(log, mapping)
         rig = load_rig(rig_path)
+        if kp is not None:  # the run's own servo gain (the rig file states kp 400's)
+            rig = replace(rig, controller=replace(rig.controller, kp=kp))
         given = stated_keys(rig_path)
         meta: dict[str, Any] = {}
         if calib:
             if force or f"{name}_published/untouched" not in results:
-                t0 = time.time()
-                d = diagnose(rec, rig, n_boot=n_boot, given=given).to_dict()
-                results[f"{name}_published/untouched"] = {
-                    "effect": "", "level": 0.0, "truth": {}, "summary": summary(d),
-                    "seconds": round(time.time() - t0, 1)}
-                OUT.write_text(json.dumps(results, indent=1, default=float))
-            rig, meta = calibrated(rec, rig, given)
+                s, err, sec = _diagnosed(rec, rig, n_boot, given)
+                store(f"{name}_published/untouched",
+                      {"effect": "", "level": 0.0, "truth": {}, "summary": s, "error": err,
+                       "seconds": sec})
+            try:
+                rig, meta = calibrated(rec, rig, given)
+            except FricqError as e:
+                store(f"{name}/untouched", {"effect": "", "level": 0.0, "truth": {},
+                                            "summary": None, "seconds": 0.0,
+                                            "error": f"calibration: {e}"})
+                continue
             given = given | {"rig.J", "rig.mgl"}
         untouched = results.get(f"{name}/untouched", {}).get("summary")
         for cid, effect, level in cases(name):
             if cid in results and not force:
                 continue
             if effect and untouched is None:
-                msg = f"{name}: the untouched record must run first"
-                raise RuntimeError(msg)
+                break  # the untouched record was refused: nothing to plant into
             r, truth = (rec, {}) if not effect else plant(rec, rig, effect, level,
                                                          untouched["fc_weak"], name)
-            t0 = time.time()
-            d = diagnose(r, rig, n_boot=n_boot, given=given).to_dict()
-            s = summary(d)
+            s, err, sec = _diagnosed(r, rig, n_boot, given)
             entry = {"effect": effect, "level": level, "truth": truth, "summary": s,
-                     "seconds": round(time.time() - t0, 1), "n_boot": n_boot,
-                     "rig": {"kind": rig.kind, **meta}}
-            if effect:
+                     "error": err, "seconds": sec, "n_boot": n_boot,
+                     "rig": {"kind": rig.kind, "kp": rig.controller.kp, **meta}}
+            if effect and s is not None:
                 entry["score"] = score(effect, truth, s, untouched)
+            elif effect:
+                entry["score"] = {"named_first": False, "named_first_new": False,
+                                  "first": None, "first_new": None, "value": None,
+                                  "truth": truth[SCORED[effect]], "error_pct": None,
+                                  "kept": False}
             else:
                 untouched = s
-            results[cid] = entry
-            OUT.write_text(json.dumps(results, indent=1, default=float))
-            print(f"{cid}: {s['verdict']}, first "
-                  f"{s['findings'][0]['effect'] if s['findings'] else '-'} "
-                  f"({entry['seconds']} s)", file=sys.stderr)
+            store(cid, entry)
+            if not effect and s is None:
+                break
     return results
 
 
 def table(results: dict[str, Any]) -> str:
-    """The Markdown table of ``docs/realdata.md``."""
+    """The Markdown tables of ``docs/realdata.md``: per record, then per set and effect."""
     rows = ["| record | planted effect | magnitude | verdict | first finding | first new "
             "finding | its parameter | planted | error % | untouched findings kept |",
             "|---|---|---|---|---|---|---|---|---|---|"]
     named = named_new = ok = total = kept = 0
+    per: dict[tuple[str, str], list[int]] = {}
     order = [c for n in RECORDS
              for c in [f"{n}_published/untouched"] + [c for c, _e, _l in cases(n)]]
     for cid in sorted(results, key=lambda c: order.index(c) if c in order else len(order)):
         e = results[cid]
         rec = cid.split("/")[0]
         s = e["summary"]
-        first = s["findings"][0] if s["findings"] else None
+        if s is None and not e["effect"]:
+            rows.append(f"| {rec} | (untouched) | - | refused: {e['error']} | - | - | - | - | "
+                        "- | - |")
+            continue
+        first = s["findings"][0] if s is not None and s["findings"] else None
         if not e["effect"]:
             rows.append(f"| {rec} | (untouched) | - | {s['verdict']} | "
                         f"{first['effect'] if first else '-'} | - | "
@@ -325,11 +394,16 @@ def table(results: dict[str, Any]) -> str:
         within = sc["error_pct"] is not None and abs(sc["error_pct"]) <= 30.0
         ok += bool(sc["named_first_new"] and within)
         kept += sc["kept"]
+        tally = per.setdefault((family(rec), e["effect"]), [0, 0, 0])
+        tally[0] += 1
+        tally[1] += sc["named_first_new"]
+        tally[2] += bool(sc["named_first_new"] and within)
         mag = _magnitude(rec, e)
         first_txt = "-" if first is None else first["effect"] + (
             f" (alt. {', '.join(first['alternatives'])})" if first["alternatives"] else "")
         err = "-" if sc["error_pct"] is None else f"{sc['error_pct']:+.0f}"
-        rows.append(f"| {rec} | {e['effect']} | {mag} | {s['verdict']} | {first_txt} | "
+        verdict = s["verdict"] if s is not None else f"refused: {e['error']}"
+        rows.append(f"| {rec} | {e['effect']} | {mag} | {verdict} | {first_txt} | "
                     f"{sc['first_new'] or '-'} | {_g(sc['value'])} | {_g(sc['truth'])} | {err} | "
                     f"{'yes' if sc['kept'] else 'no'} |")
     if total:
@@ -339,6 +413,11 @@ def table(results: dict[str, Any]) -> str:
                     f"untouched record lacks: {named_new} ({100 * named_new / total:.0f} %), "
                     f"of them with the parameter within 30 %: {ok} "
                     f"({100 * ok / total:.0f} %); untouched findings kept: {kept} of {total}.")
+        rows += ["", "| set | planted effect | records | named first (new) | and within 30 % "
+                 "| target (>= 80 %) |", "|---|---|---|---|---|---|"]
+        for (fam, eff), (n, nn, nk) in per.items():
+            rows.append(f"| {fam} | {eff} | {n} | {nn} ({100 * nn / n:.0f} %) | {nk} "
+                        f"({100 * nk / n:.0f} %) | {'met' if nk >= 0.8 * n else 'not met'} |")
     return "\n".join(rows)
 
 
@@ -361,14 +440,17 @@ def _fmt_params(p: dict[str, float]) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--boot", type=int, default=19)
-    ap.add_argument("--only", choices=sorted(RECORDS), action="append")
+    ap.add_argument("--only", choices=sorted({*RECORDS, *map(family, RECORDS)}),
+                    action="append", help="a record, or a set (emps, bam, dfki)")
     ap.add_argument("--force", action="store_true", help="re-run cases already stored")
     ap.add_argument("--table", action="store_true", help="print the stored table only")
     args = ap.parse_args()
     if args.table:
         results = json.loads(OUT.read_text()) if OUT.exists() else {}
     else:
-        results = run(args.only or list(RECORDS), args.boot, args.force)
+        only = args.only or list(RECORDS)
+        results = run([n for n in RECORDS if n in only or family(n) in only], args.boot,
+                      args.force)
     print(table(results))
     return 0
 

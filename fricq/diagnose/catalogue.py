@@ -206,8 +206,19 @@ def _cogging_design(wd: WeakData, _ctx: Context, pitch: float) -> Design:
 
 # --- actuator path --------------------------------------------------------------------
 
+#: The delay and lag grids reach this far [s] or this many log samples, whichever is
+#: longer: 12 ms alone was 2 samples of a 189 Hz log (BAM), where a delay must exceed 1.5
+#: samples to be told from the command's own timing (gate G1), so nothing could be found.
+DELAY_MAX_S = 0.012
+DELAY_MIN_SAMPLES = 5
+
+
+def _delay_samples(wd: WeakData) -> int:
+    return max(int(round(DELAY_MAX_S / wd.dt)), DELAY_MIN_SAMPLES)
+
+
 def _delay_grid(wd: WeakData, _ctx: Context) -> list[Any]:
-    return list(range(1, int(round(0.012 / wd.dt)) + 1))
+    return list(range(1, _delay_samples(wd) + 1))
 
 
 def _delay_design(_wd: WeakData, ctx: Context, n: int) -> Design:
@@ -216,7 +227,7 @@ def _delay_design(_wd: WeakData, ctx: Context, n: int) -> Design:
 
 def _lag_grid(wd: WeakData, _ctx: Context) -> list[Any]:
     # half-sample steps: a lag is not tied to the sample grid
-    return list(np.arange(1, 2 * int(round(0.012 / wd.dt)) + 1) * 0.5)
+    return list(np.arange(1, 2 * _delay_samples(wd) + 1) * 0.5)
 
 
 def _lag_design(wd: WeakData, ctx: Context, n: float) -> Design:

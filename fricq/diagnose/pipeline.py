@@ -48,6 +48,7 @@ from fricq.diagnose.rigs import (
     plant_mechanics,
     plant_weak_data,
     units,
+    with_known_forces,
     without_rod,
 )
 from fricq.diagnose.select import (
@@ -745,8 +746,10 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
         for ph in (0, 1):
             half = Recording(t=wd.t[ph::2], i=wd.i[ph::2], x=wd.x[ph::2],
                              theta=wd.theta[ph::2], source=base.source)
-            est.append(_current_gain(weak_data(half, hold=0.5 * wd.hold), base.mech,
-                                     base.t_sel))
+            # a joint's half-rate weak form keeps its back-EMF and gravity load (without
+            # them the drive alone explained BAM's swing: the gain read -0.26 for 0.85)
+            hwd = with_known_forces(weak_data(half, hold=0.5 * wd.hold), base.rig)
+            est.append(_current_gain(hwd, base.mech, base.t_sel))
     except (InputError, np.linalg.LinAlgError) as err:
         return {"checked": False, "reason": f"the half-rate log cannot be read ({err})"}
     moved = max(abs(e - est[0]) for e in est[1:])

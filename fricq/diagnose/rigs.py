@@ -48,7 +48,8 @@ from fricq.units import axis_units
 
 __all__ = ["DIAGNOSABLE_KINDS", "PlantWeakData", "check_diagnosable", "drive_command",
            "is_plant", "known_force", "plant_closed_loop", "plant_mechanics",
-           "plant_weak_data", "simulate_plant_effects", "units", "without_rod"]
+           "plant_weak_data", "simulate_plant_effects", "units", "with_known_forces",
+           "without_rod"]
 
 #: Rig kinds (``mechanics/actuator/controller``) the diagnosis handles.
 DIAGNOSABLE_KINDS = ("cart/current/state_feedback",
@@ -162,6 +163,20 @@ def plant_weak_data(rec: Recording, rig: Rig, *, hold: float) -> PlantWeakData:
         As :func:`fricq.diagnose.residuals.weak_data` (too short, hardly moving).
     """
     wd = weak_data(plant_recording(rec, rig), hold=hold)
+    return PlantWeakData(**{f.name: getattr(wd, f.name) for f in fields(WeakData)},
+                         known=np.asarray(known_force(rig, wd.x, wd.v), dtype=np.float64))
+
+
+def with_known_forces(wd: WeakData, rig: Rig) -> WeakData:
+    """`wd` (windows of a log whose current is already the drive command [N or N m]) with
+    `rig`'s known forces of its own smoothed motion; `wd` itself for a cart.
+
+    For a weak form built again from a log already in the plant's form (the half-rate
+    versions of :func:`fricq.diagnose.pipeline.current_sampling`): without the back-EMF
+    and the gravity load the drive command alone would have to explain the motion.
+    """
+    if not is_plant(rig):
+        return wd
     return PlantWeakData(**{f.name: getattr(wd, f.name) for f in fields(WeakData)},
                          known=np.asarray(known_force(rig, wd.x, wd.v), dtype=np.float64))
 
