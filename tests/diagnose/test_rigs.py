@@ -162,3 +162,39 @@ def test_replicate_null_on_a_plant_rig_is_a_usage_error():
     rec, rig = _emps_piece()
     with pytest.raises(UsageError, match="block bootstrap"):
         diagnose(rec, rig, n_boot=2, null="replicates")
+
+
+def test_delay_grid_reaches_a_few_samples_on_a_slow_log():
+    # 12 ms is 2 samples of BAM's 189 Hz log, where a delay must exceed 1.5 samples
+    # (gate G1): the grid reaches 5 samples there, and 12 ms on a 1 kHz log as before
+    from types import SimpleNamespace
+
+    from fricq.diagnose.catalogue import EFFECTS
+
+    slow, fast = SimpleNamespace(dt=1 / 189), SimpleNamespace(dt=1e-3)
+    assert max(EFFECTS["actuator_delay"].grid(slow, None)) == 5
+    assert max(EFFECTS["actuator_delay"].grid(fast, None)) == 12
+    assert max(EFFECTS["actuator_lag"].grid(slow, None)) == pytest.approx(5.0)
+
+
+def test_half_rate_weak_form_of_a_joint_keeps_its_known_forces():
+    from fricq.diagnose.calibrate import infer_sensor_chain
+    from fricq.diagnose.rigs import plant_weak_data, with_known_forces
+
+    rec, rig = _load("bam")
+    wd = plant_weak_data(rec, rig, hold=infer_sensor_chain(rec, rig, frozenset()).hold_weight)
+    again = with_known_forces(wd, rig)
+    # back-EMF and gravity of the same smoothed motion, recomputed from the rig's formulas
+    act, mech = rig.actuator, rig.mechanics
+    assert np.allclose(again.known, -act.kt**2 / act.R * wd.v - mech.mgl * np.sin(wd.x))
+    assert np.allclose(again.known, wd.known)
+
+
+def test_smooth_servo_command_is_not_half_rate_checked():
+    # BAM's duty is the firmware's P law of goal and position: its variance above a
+    # quarter of the 189 Hz log rate is far below 1 %, so nothing can have been aliased
+    # by the decimation from the 1 kHz loop and the gain-type effects stay identifiable
+    res = _diagnosed("bam")
+    cs = res.evidence["current_sampling"]
+    assert cs["checked"] is False, cs
+    assert cs["high_band_share"] < 0.01
