@@ -714,19 +714,6 @@ def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
 #: the current's peaks (on the 200 Hz log of a 1 kHz loop it was "found" on 2 of 3 nulls
 #: once the force constant was refused).
 CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass", "current_saturation")
-#: Largest share of the logged command's variance above a quarter of the log rate (the
-#: band the half-rate logs fold) for which the command counts as smooth: nothing there for
-#: a decimation to have aliased, and the half-rate check is not run (see
-#: :func:`current_sampling`). Aliased chatter spreads evenly up to the Nyquist rate, so
-#: about half of it lies there (plant2's light rig: 99 % of the command above 10 Hz).
-SMOOTH_COMMAND = 0.01
-
-
-def _high_band_share(i: FloatArray, dt: float) -> float:
-    """Share of the variance of `i` above a quarter of the sample rate ``1 / dt`` [-]."""
-    power = np.abs(np.fft.rfft(np.asarray(i, dtype=float) - float(np.mean(i)))) ** 2
-    f = np.fft.rfftfreq(np.size(i), dt)
-    return float(power[f > 0.25 / dt].sum() / max(float(power.sum()), 1e-300))
 
 
 def _current_gain(wd: WeakData, mech: Any, until: float) -> float:
@@ -749,21 +736,11 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     samples); where it moves by more than gate G1's floor (3 %), the gain is not
     identified from this log. A log that holds every command (decimation 1 with the
     control period known) is not tested: halving it would add an aliasing it does not
-    have. Nor is a log whose command is smooth (less than :data:`SMOOTH_COMMAND` of its
-    variance above a quarter of the log rate): a decimation cannot have aliased a chatter
-    that leaves no trace in the band the half-rate logs fold, and halving such a log
-    only coarsens the weak form's quadrature (BAM's 189 Hz log of the servo's 1 kHz P loop:
-    0.06 % there, yet the gain read 0.85 at full and 0.55 at half rate, whatever the
-    velocity smoothing).
+    have.
     """
     ch, wd = base.chain, base.wd
     if ch.decimation <= 1.01 and ch.sources.get("control_period") != "assumed":
         return {"checked": False, "reason": "the log holds every command"}
-    share = _high_band_share(wd.i, wd.dt)
-    if share < SMOOTH_COMMAND:
-        return {"checked": False, "high_band_share": round(share, 5),
-                "reason": (f"the command is smooth ({100 * share:.2g} % of its variance above "
-                           "a quarter of the log rate): nothing there to alias")}
     try:
         est = [_current_gain(wd, base.mech, base.t_sel)]
         for ph in (0, 1):
@@ -777,7 +754,7 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
         return {"checked": False, "reason": f"the half-rate log cannot be read ({err})"}
     moved = max(abs(e - est[0]) for e in est[1:])
     floor = EFFECTS["force_constant_error"].size({"scale": 1.0}, wd, base.eq.ctx)[1]
-    return {"checked": True, "high_band_share": round(share, 5), "scale_log": round(est[0], 4),
+    return {"checked": True, "scale_log": round(est[0], 4),
             "scale_half_rate": [round(e, 4) for e in est[1:]], "moved": round(moved, 4),
             "allowed": floor, "stable": bool(moved <= floor),
             "note": "" if moved <= floor else (
