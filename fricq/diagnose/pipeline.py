@@ -754,13 +754,25 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
         return {"checked": False, "reason": f"the half-rate log cannot be read ({err})"}
     moved = max(abs(e - est[0]) for e in est[1:])
     floor = EFFECTS["force_constant_error"].size({"scale": 1.0}, wd, base.eq.ctx)[1]
-    return {"checked": True, "scale_log": round(est[0], 4),
+    return {"checked": True, "high_band_share": round(_high_band_share(wd.i, wd.dt), 5),
+            "scale_log": round(est[0], 4),
             "scale_half_rate": [round(e, 4) for e in est[1:]], "moved": round(moved, 4),
             "allowed": floor, "stable": bool(moved <= floor),
             "note": "" if moved <= floor else (
-                "the current's gain moves when the log is read at half its rate: the log's "
-                "command samples alias a faster chatter, so neither a force-constant error, "
-                "a payload mass nor a current saturation is identified from it")}
+                "the current's gain moves when the log is read at half its rate: it is not "
+                "stable under the log's own sampling (aliased chatter where the command has "
+                "power near a quarter of the log rate, else a gain the record hardly "
+                "determines), so neither a force-constant error, a payload mass nor a "
+                "current saturation is identified from it")}
+
+
+def _high_band_share(i: FloatArray, dt: float) -> float:
+    """Share of the variance of `i` above a quarter of the sample rate ``1 / dt`` [-]: the
+    band the half-rate logs fold (aliased chatter spreads evenly up to the Nyquist rate,
+    so about half of it lies there). Reported with the check, to tell its two causes."""
+    power = np.abs(np.fft.rfft(np.asarray(i, dtype=float) - float(np.mean(i)))) ** 2
+    f = np.fft.rfftfreq(np.size(i), dt)
+    return float(power[f > 0.25 / dt].sum() / max(float(power.sum()), 1e-300))
 
 
 def _null_max(steps: list[dict[str, CandidateFit]]) -> tuple[float, dict[str, float]]:

@@ -190,11 +190,12 @@ def test_half_rate_weak_form_of_a_joint_keeps_its_known_forces():
     assert np.allclose(again.known, wd.known)
 
 
-def test_smooth_servo_command_is_not_half_rate_checked():
-    # BAM's duty is the firmware's P law of goal and position: its variance above a
-    # quarter of the 189 Hz log rate is far below 1 %, so nothing can have been aliased
-    # by the decimation from the 1 kHz loop and the gain-type effects stay identifiable
-    res = _diagnosed("bam")
-    cs = res.evidence["current_sampling"]
-    assert cs["checked"] is False, cs
-    assert cs["high_band_share"] < 0.01
+def test_half_rate_gain_check_of_a_joint_reads_a_positive_gain():
+    # without the back-EMF and gravity load in the half-rate weak form the drive alone had
+    # to explain BAM's swing and the gain read -0.26 (a drive pushing backwards); with
+    # them it reads about 0.55 against 0.85 at the full rate. The command is smooth
+    # (< 1 % of its variance above a quarter of the log rate), so that move is not
+    # aliasing: the record hardly determines the gain, and the check still refuses it
+    cs = _diagnosed("bam").evidence["current_sampling"]
+    assert cs["checked"] and cs["high_band_share"] < 0.01, cs
+    assert min(cs["scale_half_rate"]) > 0.3, cs
