@@ -334,13 +334,12 @@ def _score_multi(name: str, nls: list[Any], designs: dict[Any, tuple[FloatArray,
         X, Y = designs[nl]
         Ys = Y[:, js]
         coef = lsq(X[rows], Ys[rows])
-        res1 = Ys[rows] - X[rows] @ coef
-        sse = np.sum(res1**2, axis=0)
+        sse = np.sum((Ys[rows] - X[rows] @ coef) ** 2, axis=0)
         f1 = _fold_sse_multi(X, Ys, rows, eq, eff.equation)
         for col, j in enumerate(js):
             gain = 1.0 - float(f1[:, col].sum()) / max(float(f0[:, j].sum()), 1e-300)
             won = int(np.count_nonzero(f1[:, col] < f0[:, j]))
-            n_eff = _n_eff(res1[:, col])
+            n_eff = _n_eff(res0[:, j])
             if eff.equation == "rod":
                 _f, starts, width = eq.layout("rod")
                 n_eff = max(n_eff, float(np.count_nonzero(rows)) * (starts[1] - starts[0])
@@ -374,16 +373,6 @@ def _fold_sse(X: FloatArray, y: FloatArray, rows: np.ndarray, eq: Equations,
 
 
 def _n_eff(resid: FloatArray) -> float:
-    """Effective sample size of the weak residual `resid` for gate G3 (DIAGNOSE.md G3):
-    ``n (1 - rho1) / (1 + rho1)``, at least 10.
-
-    G3 reads it off the *candidate's* residual, the errors of the larger model (as an
-    F-test's denominator is the full model's residual): the baseline's residual holds the
-    very effect under test, a smooth force whose own autocorrelation counted against it
-    (BAM's 6 s record with a planted 1 Fc spring: n_eff 15 on the baseline's residual,
-    28 without the spring, so a 49 % held-out gain on 7 of 8 folds failed G3). Without an
-    effect the two residuals are nearly the same.
-    """
     r = resid - resid.mean()
     rho = float(np.dot(r[1:], r[:-1]) / max(np.dot(r, r), 1e-300))
     rho = min(max(rho, 0.0), 0.999)
@@ -452,8 +441,7 @@ def _score(name: str, nl: Any, X0: FloatArray, y0: FloatArray, X: FloatArray, y:
            ) -> CandidateFit:
     eff = EFFECTS[name]
     coef = lsq(X[rows], y[rows])
-    res1 = y[rows] - X[rows] @ coef
-    sse = float(np.sum(res1**2))
+    sse = float(np.sum((y[rows] - X[rows] @ coef) ** 2))
     # the accepted model's own fit and folds are the same for every candidate of a step:
     # once per step (the entry holds its arrays, so a hit is never a reused id)
     key = ("base_fit", id(X0), id(y0), id(rows), eff.equation)
@@ -469,7 +457,7 @@ def _score(name: str, nl: Any, X0: FloatArray, y0: FloatArray, X: FloatArray, y:
     f1 = _fold_sse(X, y, rows, eq, eff.equation)
     gain = 1.0 - float(f1.sum()) / max(float(f0.sum()), 1e-300)
     won = int(np.count_nonzero(f1 < f0))
-    n_eff = _n_eff(res1)
+    n_eff = _n_eff(base_res)
     if eff.equation == "rod":
         # 1 s windows at a 50 ms stride: lag-1 correlation is ~1 by construction, so count
         # the non-overlapping windows instead
