@@ -261,15 +261,17 @@ def score(effect: str, truth: dict[str, float], s: dict[str, Any],
           untouched: dict[str, Any] | None) -> dict[str, Any]:
     """Named first (or among equal alternatives), parameter error, untouched findings kept.
 
-    ``named_first`` is strict (the first finding); ``named_first_new`` reads the first
-    finding that the untouched record does not already hold (a real rig's own finding may
-    rightly stay first), and the parameter is scored on that one.
+    ``named_first`` is strict (the first finding); ``named_first_new`` also counts the
+    first finding that the untouched record does not already hold (a real rig's own
+    finding may rightly stay first); the parameter is scored on the finding that names it.
     """
     old = {f["effect"] for f in untouched["findings"]} if untouched is not None else set()
     first0 = s["findings"][0] if s["findings"] else None
     strict = bool(first0 and (first0["effect"] == effect or effect in first0["alternatives"]))
     new = [f for f in s["findings"] if f["effect"] not in old]
     first = new[0] if new else None
+    if strict:  # the first finding itself (the untouched record may hold the same effect)
+        first = first0
     named = bool(first and (first["effect"] == effect or effect in first["alternatives"]))
     params = None
     if first is not None and first["effect"] == effect:
