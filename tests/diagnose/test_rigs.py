@@ -199,3 +199,24 @@ def test_half_rate_gain_check_of_a_joint_reads_a_positive_gain():
     cs = _diagnosed("bam").evidence["current_sampling"]
     assert cs["checked"] and cs["high_band_share"] < 0.01, cs
     assert min(cs["scale_half_rate"]) > 0.3, cs
+
+
+def test_planted_spring_on_a_bam_run_is_found_with_its_stiffness():
+    # the benchmark's construction on the fixture run (kp 400): J and mgl calibrated on the
+    # untouched record, a spring of rms torque 2 x its Coulomb level concealed in the duty
+    # through the duty-to-torque gain kt vin / R (the back-EMF is the same on both sides)
+    planted = pytest.importorskip("benchmarks.diagnose.planted")
+    rec, rig = _load("bam")
+    given = planted.stated_keys(FIX / "bam" / "rig.toml")
+    rig, _meta = planted.calibrated(rec, rig, given)
+    given = given | {"rig.J", "rig.mgl"}
+    fc = diagnose(rec, rig, n_boot=0, given=given).baseline["weak_form"]
+    fc = 0.5 * (abs(fc["Fc_pos"]) + abs(fc["Fc_neg"]))
+    rec2, truth = planted.plant(rec, rig, "cable_spring", 2.0, fc, "bam-400")
+    res = diagnose(rec2, rig, n_boot=N_BOOT, given=given)
+    assert res.findings, res.verdict
+    first = res.findings[0]
+    assert first.effect == "cable_spring" or "cable_spring" in first.alternatives
+    p = first.parameters if first.effect == "cable_spring" else \
+        first.alternative_parameters["cable_spring"]
+    assert p["k"] == pytest.approx(truth["k"], rel=0.30)
