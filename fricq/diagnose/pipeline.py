@@ -48,6 +48,7 @@ from fricq.diagnose.rigs import (
     plant_mechanics,
     plant_weak_data,
     units,
+    with_known_forces,
     without_rod,
 )
 from fricq.diagnose.select import (
@@ -745,19 +746,33 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
         for ph in (0, 1):
             half = Recording(t=wd.t[ph::2], i=wd.i[ph::2], x=wd.x[ph::2],
                              theta=wd.theta[ph::2], source=base.source)
-            est.append(_current_gain(weak_data(half, hold=0.5 * wd.hold), base.mech,
-                                     base.t_sel))
+            # a joint's half-rate weak form keeps its back-EMF and gravity load (without
+            # them the drive alone explained BAM's swing: the gain read -0.26 for 0.85)
+            hwd = with_known_forces(weak_data(half, hold=0.5 * wd.hold), base.rig)
+            est.append(_current_gain(hwd, base.mech, base.t_sel))
     except (InputError, np.linalg.LinAlgError) as err:
         return {"checked": False, "reason": f"the half-rate log cannot be read ({err})"}
     moved = max(abs(e - est[0]) for e in est[1:])
     floor = EFFECTS["force_constant_error"].size({"scale": 1.0}, wd, base.eq.ctx)[1]
-    return {"checked": True, "scale_log": round(est[0], 4),
+    return {"checked": True, "high_band_share": round(_high_band_share(wd.i, wd.dt), 5),
+            "scale_log": round(est[0], 4),
             "scale_half_rate": [round(e, 4) for e in est[1:]], "moved": round(moved, 4),
             "allowed": floor, "stable": bool(moved <= floor),
             "note": "" if moved <= floor else (
-                "the current's gain moves when the log is read at half its rate: the log's "
-                "command samples alias a faster chatter, so neither a force-constant error, "
-                "a payload mass nor a current saturation is identified from it")}
+                "the current's gain moves when the log is read at half its rate: it is not "
+                "stable under the log's own sampling (aliased chatter where the command has "
+                "power near a quarter of the log rate, else a gain the record hardly "
+                "determines), so neither a force-constant error, a payload mass nor a "
+                "current saturation is identified from it")}
+
+
+def _high_band_share(i: FloatArray, dt: float) -> float:
+    """Share of the variance of `i` above a quarter of the sample rate ``1 / dt`` [-]: the
+    band the half-rate logs fold (aliased chatter spreads evenly up to the Nyquist rate,
+    so about half of it lies there). Reported with the check, to tell its two causes."""
+    power = np.abs(np.fft.rfft(np.asarray(i, dtype=float) - float(np.mean(i)))) ** 2
+    f = np.fft.rfftfreq(np.size(i), dt)
+    return float(power[f > 0.25 / dt].sum() / max(float(power.sum()), 1e-300))
 
 
 def _null_max(steps: list[dict[str, CandidateFit]]) -> tuple[float, dict[str, float]]:

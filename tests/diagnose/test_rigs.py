@@ -162,3 +162,61 @@ def test_replicate_null_on_a_plant_rig_is_a_usage_error():
     rec, rig = _emps_piece()
     with pytest.raises(UsageError, match="block bootstrap"):
         diagnose(rec, rig, n_boot=2, null="replicates")
+
+
+def test_delay_grid_reaches_a_few_samples_on_a_slow_log():
+    # 12 ms is 2 samples of BAM's 189 Hz log, where a delay must exceed 1.5 samples
+    # (gate G1): the grid reaches 5 samples there, and 12 ms on a 1 kHz log as before
+    from types import SimpleNamespace
+
+    from fricq.diagnose.catalogue import EFFECTS
+
+    slow, fast = SimpleNamespace(dt=1 / 189), SimpleNamespace(dt=1e-3)
+    assert max(EFFECTS["actuator_delay"].grid(slow, None)) == 5
+    assert max(EFFECTS["actuator_delay"].grid(fast, None)) == 12
+    assert max(EFFECTS["actuator_lag"].grid(slow, None)) == pytest.approx(5.0)
+
+
+def test_half_rate_weak_form_of_a_joint_keeps_its_known_forces():
+    from fricq.diagnose.calibrate import infer_sensor_chain
+    from fricq.diagnose.rigs import plant_weak_data, with_known_forces
+
+    rec, rig = _load("bam")
+    wd = plant_weak_data(rec, rig, hold=infer_sensor_chain(rec, rig, frozenset()).hold_weight)
+    again = with_known_forces(wd, rig)
+    # back-EMF and gravity of the same smoothed motion, recomputed from the rig's formulas
+    act, mech = rig.actuator, rig.mechanics
+    assert np.allclose(again.known, -act.kt**2 / act.R * wd.v - mech.mgl * np.sin(wd.x))
+    assert np.allclose(again.known, wd.known)
+
+
+def test_half_rate_gain_check_of_a_joint_reads_a_positive_gain():
+    # without the back-EMF and gravity load in the half-rate weak form the drive alone had
+    # to explain BAM's swing and the gain read -0.26 (a drive pushing backwards); with
+    # them it reads about 0.55 against 0.85 at the full rate. The command is smooth
+    # (< 1 % of its variance above a quarter of the log rate), so that move is not
+    # aliasing: the record hardly determines the gain, and the check still refuses it
+    cs = _diagnosed("bam").evidence["current_sampling"]
+    assert cs["checked"] and cs["high_band_share"] < 0.01, cs
+    assert min(cs["scale_half_rate"]) > 0.3, cs
+
+
+def test_planted_spring_on_a_bam_run_is_found_with_its_stiffness():
+    # the benchmark's construction on the fixture run (kp 400): J and mgl calibrated on the
+    # untouched record, a spring of rms torque 2 x its Coulomb level concealed in the duty
+    # through the duty-to-torque gain kt vin / R (the back-EMF is the same on both sides)
+    planted = pytest.importorskip("benchmarks.diagnose.planted")
+    rec, rig = _load("bam")
+    given = planted.stated_keys(FIX / "bam" / "rig.toml")
+    rig, _meta = planted.calibrated(rec, rig, given)
+    given = given | {"rig.J", "rig.mgl"}
+    fc = diagnose(rec, rig, n_boot=0, given=given).baseline["weak_form"]
+    fc = 0.5 * (abs(fc["Fc_pos"]) + abs(fc["Fc_neg"]))
+    rec2, truth = planted.plant(rec, rig, "cable_spring", 2.0, fc, "bam-400")
+    res = diagnose(rec2, rig, n_boot=N_BOOT, given=given)
+    assert res.findings, res.verdict
+    first = res.findings[0]
+    assert first.effect == "cable_spring" or "cable_spring" in first.alternatives
+    p = first.parameters if first.effect == "cable_spring" else \
+        first.alternative_parameters["cable_spring"]
+    assert p["k"] == pytest.approx(truth["k"], rel=0.30)
