@@ -6,12 +6,11 @@ from pathlib import Path
 
 import click
 
-from fricq import __version__
+from fricq import __version__, _aot
 from fricq.cli._common import map_option, progress_bar, rig_option, write_json
 from fricq.errors import ExitCode
 from fricq.io import read_log
 from fricq.io._bulk_write import write_output
-from fricq.physics.plant import simulate_recording
 from fricq.physics.simulate import RampProfile, simulate, simulate_to_file
 from fricq.rig import Rig, load_rig
 
@@ -22,6 +21,8 @@ _RAMP = RampProfile()
 
 def _simulate_plant(rig: Rig, drive: Path, map_path: Path | None, substeps: int,
                     output: Path) -> int:
+    from fricq.physics.plant import simulate_recording  # numba: only for plant rigs
+
     rec = read_log(drive, map_path)
     sim = simulate_recording(rig, rec, n_sub=substeps)
     out = sim.to_recording(source=str(output))
@@ -104,6 +105,9 @@ def simulate_cmd(rig_path: Path | None, duration: float | None, drive: Path | No
             msg = "must be > 0"
             raise click.BadParameter(msg, param_hint="--log-rate")
         step = max(1, round(1.0 / (log_rate * rig.controller.sample_time)))
+    # later runs load the kernels compiled ahead of time (no numba import): built in the
+    # background on first use, see fricq._aot
+    _aot.request_build()
     with progress_bar("simulating", enabled=not quiet and duration >= 30) as progress:
         result, rec = simulate_to_file(
             rig, output, duration=duration, mode=mode,  # type: ignore[arg-type]

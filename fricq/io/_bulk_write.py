@@ -94,7 +94,7 @@ class CsvStream:
     ``write(cols)`` takes equal-length float64 columns (views are fine; they must not change
     until :meth:`close`) and returns at once unless ``2 * threads`` blocks are already in
     flight; :meth:`close` waits for the last block. Each worker formats a block with its own
-    reused buffers (:class:`fricq.io._fastfloat.RowFormatter`, compiled, GIL released),
+    reused buffers (:class:`fricq.io._rowfmt.RowFormatter`, compiled, GIL released),
     waits for the block before it to be written, and writes its own: the caller's thread
     (``fricq simulate``'s kernel) neither formats nor writes.
 
@@ -126,7 +126,7 @@ class CsvStream:
         try:
             fmt = getattr(self._local, "fmt", None)
             if fmt is None:
-                from fricq.io._fastfloat import RowFormatter
+                from fricq.io._rowfmt import RowFormatter
 
                 fmt = self._local.fmt = RowFormatter()
             text = fmt(np.stack(cols, axis=1))

@@ -34,6 +34,8 @@ from numba import njit
 
 from fricq._jit import light_numba_start
 from fricq._typing import FloatArray
+from fricq.io import _rowfmt
+from fricq.io._rowfmt import RowFormatter, format_float
 
 light_numba_start()  # before the first kernel loads: no scipy.linalg import
 
@@ -44,8 +46,7 @@ OK, FALLBACK, ZERO, INF, NAN = 0, 1, 2, 3, 4
 #: Largest scale ``q`` (the smallest subnormal needs 16 + 324 + 1).
 _Q_MAX = 342
 _M32 = (1 << 32) - 1
-#: Bytes one value can take: sign, 17 digits, point, ``e-324``, separator.
-MAX_FIELD = 26
+MAX_FIELD = _rowfmt.MAX_FIELD
 
 
 def _pow5_table() -> tuple[np.ndarray, np.ndarray]:
@@ -342,18 +343,6 @@ def _digits_kernel(bits: np.ndarray, status: np.ndarray, digits: np.ndarray,
     return n_fb
 
 
-def _repr_digits(v: float) -> tuple[int, int]:
-    """(digits, decimal exponent of the first digit) of ``repr(abs(v))``, finite non-zero."""
-    text = repr(abs(v))
-    mant, _, ex = text.partition("e")
-    whole, _, frac = mant.partition(".")
-    raw = (whole + frac).lstrip("0")
-    point = len(whole) + int(ex or 0)  # the decimal point after this many digits of whole+frac
-    lead = len(whole + frac) - len((whole + frac).lstrip("0"))
-    x = point - lead - 1
-    return int(raw.rstrip("0")), x
-
-
 def shortest_digits(values: FloatArray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Shortest round-trip digits of every float64 in `values`.
 
@@ -378,10 +367,7 @@ def shortest_digits(values: FloatArray) -> tuple[np.ndarray, np.ndarray, np.ndar
 def _digits_into(a: np.ndarray, status: np.ndarray, digits: np.ndarray,
                  exp10: np.ndarray) -> None:
     """:func:`_digits_kernel` on the 1-D float64 `a`, the flagged values from ``repr``."""
-    if _digits_kernel(a.view(np.uint64), status, digits, exp10):
-        for j in np.flatnonzero(status == FALLBACK).tolist():
-            d, x = _repr_digits(float(a[j]))
-            digits[j], exp10[j], status[j] = d, x, OK | (len(str(d)) << 3)
+    _rowfmt.digits_into(a, status, digits, exp10, _digits_kernel)
 
 
 _PAIRS = np.frombuffer("".join(f"{k:02d}" for k in range(100)).encode(), dtype=np.uint8).copy()
@@ -485,61 +471,11 @@ def _write_rows(bits: np.ndarray, status: np.ndarray, digits: np.ndarray,
     return pos
 
 
-class RowFormatter:
-    """Formats blocks of rows into buffers it keeps and reuses (one per thread).
-
-    Calling it with a float64 array of shape (n_rows, n_cols) returns the CSV text, one
-    line per row, as a view that stays valid until the next call.
-    """
-
-    def __init__(self) -> None:
-        self._n = -1
-        self._buf = np.empty(0, dtype=np.uint8)
-
-    def _arrays(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        if n > self._n:  # grow (page faults of fresh memory cost as much as the formatting)
-            self._n = n
-            self._status = np.empty(n, dtype=np.uint8)
-            self._digits = np.empty(n, dtype=np.int64)
-            self._exp10 = np.empty(n, dtype=np.int16)
-            self._buf = np.empty(n * MAX_FIELD, dtype=np.uint8)
-        return self._status[:n], self._digits[:n], self._exp10[:n], self._buf
-
-    def __call__(self, rows: np.ndarray) -> memoryview:
-        a = np.ascontiguousarray(rows, dtype=np.float64)
-        n_cols = a.shape[1] if a.ndim == 2 else 1
-        flat = a.reshape(-1)
-        status, digits, exp10, buf = self._arrays(flat.size)
-        _digits_into(flat, status, digits, exp10)
-        n = _write_rows(flat.view(np.uint64), status, digits, exp10, n_cols, buf)
-        return memoryview(buf[:n])  # type: ignore[arg-type]
-
-
 def format_block(block: np.ndarray) -> memoryview:
     """CSV text of a float64 array of shape (n_cols, n_rows): one line per row, values
     comma-separated, each in its shortest round-trip form.
 
     The compiled parts release the GIL, so threads can format blocks side by side.
     """
-    return RowFormatter()(np.asarray(block, dtype=np.float64).T)
-
-
-def format_float(v: float) -> str:
-    """One float as :func:`format_block` writes it (Python; for tests and one-off values)."""
-    if v != v:
-        return "nan"
-    sign = "-" if np.signbit(v) else ""
-    if v == 0.0:
-        return sign + "0"
-    if v in (float("inf"), float("-inf")):
-        return sign + "inf"
-    d, x = _repr_digits(v)
-    ds = str(d)
-    if -6 <= x <= 9:
-        if x < 0:
-            return f"{sign}0.{'0' * (-x - 1)}{ds}"
-        whole = ds[: x + 1].ljust(x + 1, "0")
-        rest = ds[x + 1 :]
-        return f"{sign}{whole}.{rest}" if rest else sign + whole
-    mant = ds[0] + ("." + ds[1:] if len(ds) > 1 else "")
-    return f"{sign}{mant}e{'-' if x < 0 else '+'}{abs(x)}"
+    fmt = RowFormatter((_digits_kernel, _write_rows))  # this module's (numba) kernels
+    return fmt(np.asarray(block, dtype=np.float64).T)

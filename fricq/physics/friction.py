@@ -29,7 +29,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from fricq._typing import FloatArray
-from fricq.physics import _kernels as _k
 from fricq.rig import FRICTION_MODELS, FrictionParams
 
 __all__ = [
@@ -100,16 +99,22 @@ class FrictionModel:
         """
         v = np.ascontiguousarray(v, dtype=np.float64).ravel()
         f = np.ascontiguousarray(np.broadcast_to(f_req, v.shape), dtype=np.float64)
+        from fricq.physics import _kernels as _k  # numba: only when a force is computed
+
         return _k.friction_curve(self.code, self.vector(), v, f)
 
     def sliding(self, v: FloatArray) -> FloatArray:
         """Force-velocity curve while sliding [N]; ``v`` [m/s] must be non-zero."""
         v = np.ascontiguousarray(v, dtype=np.float64).ravel()
+        from fricq.physics import _kernels as _k
+
         p = self.vector()
         return np.array([_k.sliding_force(self.code, p, float(vk)) for vk in v])
 
     def static_limit(self, direction: float) -> float:
         """Break-away force [N] for a push in the sign of `direction`."""
+        from fricq.physics import _kernels as _k
+
         return float(_k.static_limit(self.code, self.vector(), float(direction)))
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import ModuleType
 from typing import Any, Literal
 
 import numpy as np
@@ -24,7 +25,7 @@ from fricq import __version__
 from fricq._typing import FloatArray
 from fricq.errors import RigError
 from fricq.io.recording import Recording
-from fricq.physics import _kernels as _k
+from fricq.physics import _layout as _lay
 from fricq.physics.friction import friction_model, friction_vector
 from fricq.rig import MAX_TICKS, FrictionParams, Mechanics, Rig
 
@@ -40,7 +41,7 @@ __all__ = [
 ]
 
 Mode = Literal["closed", "open", "ramp"]
-_MODES = {"closed": _k.MODE_CLOSED, "open": _k.MODE_OPEN, "ramp": _k.MODE_RAMP}
+_MODES = {"closed": _lay.MODE_CLOSED, "open": _lay.MODE_OPEN, "ramp": _lay.MODE_RAMP}
 #: Ticks per kernel call when a progress or chunk callback is given.
 _CHUNK_TICKS = 20_000
 
@@ -292,8 +293,9 @@ def simulate(
     mech = mechanics_vector(rig.mechanics)
     sens = _sensor_vector(rig)
     rampv = ramp.vector()
-    st = np.zeros(_k.N_STATE)
-    _k.init_state(_initial_state(rig, mode, x0), sens, rampv, rig.mechanics.has_rod, st)
+    st = np.zeros(_lay.N_STATE)
+    init_state, simulate_kernel = _run_kernels()
+    init_state(_initial_state(rig, mode, x0), sens, rampv, rig.mechanics.has_rod, st)
     cmd = _open_command(rig, n, i_open) if mode == "open" else np.zeros(n)
     t_start = float(np.asarray(i_open[0])[0]) if mode == "open" and i_open else 0.0
     rng = np.random.default_rng(seed)
@@ -301,18 +303,21 @@ def simulate(
              else np.zeros(n))
     if compensator is not None:
         comp_code, cp, cs = compensator.kernel_args()
+        if not _all_float64(cp, cs):  # the compiled extension takes float64 arrays only
+            init_state, simulate_kernel = _kern().init_state, _kern().simulate_kernel
     else:
         comp_code, cp, cs = 0, np.zeros(1), np.zeros(1)
-    out = np.empty((_k.N_OUT, n))
+    K = np.asarray(rig.controller.K, dtype=float)
+    out = np.empty((_lay.N_OUT, n))
     t = t_start + np.arange(n, dtype=np.float64) * T
     logged = _logged(t, out, rig.mechanics.has_rod)
     chunk = n if progress is None and on_chunk is None else _CHUNK_TICKS
     for k0 in range(0, n, chunk):
         k1 = min(n, k0 + chunk)
-        _k.simulate_kernel(mech, model.code, model.vector(), sens,
-                           np.asarray(rig.controller.K, dtype=float), T, n_sub, k1 - k0, st,
-                           _MODES[mode], cmd[k0:k1], rampv, rig.controller.current_limit,
-                           noise[k0:k1], comp_code, cp, cs, out[:, k0:k1])
+        simulate_kernel(mech, int(model.code), model.vector(), sens, K, float(T), int(n_sub),
+                        k1 - k0, st, _MODES[mode], cmd[k0:k1], rampv,
+                        float(rig.controller.current_limit), noise[k0:k1], int(comp_code), cp,
+                        cs, out[:, k0:k1])
         if on_chunk is not None:
             on_chunk(k0, {k: v[k0:k1] for k, v in logged.items()})
         if progress is not None:
@@ -322,17 +327,40 @@ def simulate(
     if mode == "ramp":
         info["ramp"] = {k: getattr(ramp, k) for k in ramp.__slots__}
     return SimulationResult(
-        t=t, i=out[_k.OUT_I], x=out[_k.OUT_X], theta=out[_k.OUT_TH], xdot=out[_k.OUT_XD],
-        thetadot=out[_k.OUT_THD], x_true=out[_k.OUT_XT], theta_true=out[_k.OUT_THT],
-        v_true=out[_k.OUT_VT], omega_true=out[_k.OUT_OMT], friction=out[_k.OUT_F],
-        u_c=out[_k.OUT_UC], u_f=out[_k.OUT_UF], rig=rig, mode=mode, info=info,
+        t=t, i=out[_lay.OUT_I], x=out[_lay.OUT_X], theta=out[_lay.OUT_TH], xdot=out[_lay.OUT_XD],
+        thetadot=out[_lay.OUT_THD], x_true=out[_lay.OUT_XT], theta_true=out[_lay.OUT_THT],
+        v_true=out[_lay.OUT_VT], omega_true=out[_lay.OUT_OMT], friction=out[_lay.OUT_F],
+        u_c=out[_lay.OUT_UC], u_f=out[_lay.OUT_UF], rig=rig, mode=mode, info=info,
     )
+
+
+def _kern() -> ModuleType:
+    """The numba kernels (importing them imports numba)."""
+    from fricq.physics import _kernels
+
+    return _kernels
+
+
+def _run_kernels() -> tuple[Callable[..., None], Callable[..., None]]:
+    """``init_state`` and ``simulate_kernel``: the ahead-of-time compiled ones of
+    :mod:`fricq._aot` when built (bit-identical, no numba import), else numba's."""
+    from fricq import _aot
+
+    ext = _aot.module()
+    if ext is not None:
+        return ext.init_state, ext.simulate_kernel
+    return _kern().init_state, _kern().simulate_kernel
+
+
+def _all_float64(*arrays: Any) -> bool:
+    return all(isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 1
+               for a in arrays)
 
 
 def _logged(t: FloatArray, out: FloatArray, has_rod: bool) -> dict[str, FloatArray]:
     """The logged channels of the kernel output, in the order of a recording's columns."""
-    sig = {"t": t, "i": out[_k.OUT_I], "x": out[_k.OUT_X], "theta": out[_k.OUT_TH],
-           "xdot": out[_k.OUT_XD], "thetadot": out[_k.OUT_THD]}
+    sig = {"t": t, "i": out[_lay.OUT_I], "x": out[_lay.OUT_X], "theta": out[_lay.OUT_TH],
+           "xdot": out[_lay.OUT_XD], "thetadot": out[_lay.OUT_THD]}
     if not has_rod:
         del sig["theta"], sig["thetadot"]
     return sig
@@ -381,7 +409,7 @@ def simulate_to_file(
         rec = _decimated(result.to_recording(source=str(p)), step)
         write_output(rec, p, inputs=inputs)
         return result, rec
-    names = list(_logged(np.empty(0), np.empty((_k.N_OUT, 0)), rig.mechanics.has_rod))
+    names = list(_logged(np.empty(0), np.empty((_lay.N_OUT, 0)), rig.mechanics.has_rod))
     with open_csv_stream(p, names, inputs=inputs) as stream:
 
         def write(k0: int, sig: dict[str, FloatArray]) -> None:
@@ -450,25 +478,25 @@ def simulate_batch(
     code = friction_model(frictions[0]).code
     fps = np.stack([friction_vector(f) for f in frictions])
     mechs = np.stack([mechanics_vector(m) for m in (mechanics or [rig.mechanics] * n_sets)])
-    states = np.zeros((n_sets, _k.N_STATE))
+    states = np.zeros((n_sets, _lay.N_STATE))
     for j in range(n_sets):
-        _k.init_state(_initial_state(rig, mode, None if x0 is None else x0[j]), sens, rampv,
-                      bool(mechs[j, _k.R_MROD] > 0), states[j])
+        _kern().init_state(_initial_state(rig, mode, None if x0 is None else x0[j]), sens, rampv,
+                      bool(mechs[j, _lay.R_MROD] > 0), states[j])
     cmd = _open_command(rig, n, i_open) if mode == "open" else np.zeros(n)
     cmds = np.ascontiguousarray(np.broadcast_to(cmd, (n_sets, n)))
     rng = np.random.default_rng(seed)
     sigma = rig.sensors.current_noise
     noise = rng.normal(0.0, sigma, (n_sets, n)) if sigma > 0 else np.zeros((n_sets, n))
-    out = np.empty((n_sets, _k.N_OUT, n))
-    _k.simulate_batch_kernel(mechs, code, fps, sens, np.asarray(rig.controller.K, float),
+    out = np.empty((n_sets, _lay.N_OUT, n))
+    _kern().simulate_batch_kernel(mechs, code, fps, sens, np.asarray(rig.controller.K, float),
                              rig.controller.sample_time, n_sub, n, states, _MODES[mode],
                              cmds, rampv, rig.controller.current_limit, noise, out)
     t0 = float(np.asarray(i_open[0])[0]) if mode == "open" and i_open else 0.0
     return BatchResult(
         t=t0 + np.arange(n, dtype=np.float64) * rig.controller.sample_time,
-        i=out[:, _k.OUT_I],
-        x=out[:, _k.OUT_X], theta=out[:, _k.OUT_TH], xdot=out[:, _k.OUT_XD],
-        thetadot=out[:, _k.OUT_THD], x_true=out[:, _k.OUT_XT], v_true=out[:, _k.OUT_VT],
+        i=out[:, _lay.OUT_I],
+        x=out[:, _lay.OUT_X], theta=out[:, _lay.OUT_TH], xdot=out[:, _lay.OUT_XD],
+        thetadot=out[:, _lay.OUT_THD], x_true=out[:, _lay.OUT_XT], v_true=out[:, _lay.OUT_VT],
     )
 
 
@@ -510,6 +538,6 @@ def simulate_cart_velocity(
     out = np.empty(push.size)
     resets = (np.full(push.size, np.nan) if v_reset is None
               else np.ascontiguousarray(v_reset, dtype=np.float64))
-    _k.cart_velocity_kernel(model.code, model.vector(), push, m_eff, float(dt), int(n_sub),
+    _kern().cart_velocity_kernel(model.code, model.vector(), push, m_eff, float(dt), int(n_sub),
                             float(v0), resets, out)
     return out
