@@ -28,8 +28,10 @@ print("ok")
 
 
 def test_kernels_start_without_scipy_linalg_and_blas_still_works() -> None:
+    # FRICQ_AOT=0: the numba path (the compiled extension of fricq._aot imports no numba)
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "FRICQ_AOT": "0"}
     run = subprocess.run([sys.executable, "-c", _PROBE], cwd=ROOT, capture_output=True,
-                         text=True, env={**os.environ, "PYTHONPATH": str(ROOT)},
+                         text=True, env=env,
                          timeout=600, check=False)
     assert run.returncode == 0, run.stderr[-2000:]
     assert run.stdout.strip().endswith("ok")
