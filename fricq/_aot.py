@@ -11,9 +11,9 @@ JIT path (tests/physics/test_aot.py checks that); the JIT path stays the fallbac
 the extension is missing, stale or cannot be built.
 
 Cache: ``$FRICQ_CACHE_DIR/aot`` if set, else ``$XDG_CACHE_HOME/fricq/aot``, else
-``~/.cache/fricq/aot``. The file name carries a hash of the kernel sources, of this
-module, of numba, NumPy, Python and the machine, so an edit of a kernel or an upgrade makes
-a new file (the old one is simply unused). Clear it with ``rm -rf ~/.cache/fricq/aot``.
+``~/.cache/fricq/aot``. The file name carries a checksum of the kernel sources, of the
+build recipe (``_RECIPE``), of numba, NumPy, Python and the machine, so an edit of a
+kernel or an upgrade makes a new file (the old one is simply unused). Clear it with ``rm -rf ~/.cache/fricq/aot``.
 Set ``FRICQ_AOT=0`` to ignore it (and never build it).
 
 Building: ``python -m fricq._aot build`` (in the foreground, about 30 s), or
@@ -28,17 +28,14 @@ a failed build leaves ``<name>.failed`` with the error and is not retried until 
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import importlib.machinery
 import importlib.util
 import os
-import platform
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
-import traceback
+import zlib
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -47,11 +44,10 @@ import numpy as np
 
 __all__ = ["build", "cache_dir", "extension_path", "module", "request_build"]
 
-#: Bump when the exported set or the build recipe changes.
+#: Bump when the exported set or the build recipe below changes (part of the cache key).
 _RECIPE = 1
 _ROOT = Path(__file__).parent
-_SOURCES = (_ROOT / "physics" / "_kernels.py", _ROOT / "io" / "_fastfloat.py",
-            Path(__file__))
+_SOURCES = (_ROOT / "physics" / "_kernels.py", _ROOT / "io" / "_fastfloat.py")
 #: A lock older than this [s] belongs to a build that died.
 _STALE_LOCK = 900.0
 
@@ -83,15 +79,18 @@ def _enabled() -> bool:
 
 
 def _key() -> str:
-    """Hash of everything the compiled code depends on (without importing numba)."""
-    h = hashlib.sha256()
-    for src in _SOURCES:
-        h.update(src.read_bytes())
+    """Checksum of everything the compiled code depends on (without importing numba).
+
+    zlib's CRC-32 and Adler-32 (64 bits together), not hashlib: its import alone costs
+    more than the rest of this module, and the key guards against edits, not attacks.
+    """
+    parts = [src.read_bytes() for src in _SOURCES]
     spec = importlib.util.find_spec("numba")
     version = Path(spec.origin).parent / "_version.py" if spec and spec.origin else None
-    h.update(version.read_bytes() if version and version.is_file() else b"no numba")
-    h.update(f"{_RECIPE}|{np.__version__}|{sys.version}|{platform.machine()}".encode())
-    return h.hexdigest()[:20]
+    parts.append(version.read_bytes() if version and version.is_file() else b"no numba")
+    parts.append(f"{_RECIPE}|{np.__version__}|{sys.version}|{os.uname().machine}".encode())
+    data = b"\0".join(parts)
+    return f"{zlib.crc32(data):08x}{zlib.adler32(data):08x}"
 
 
 def _name() -> str:
@@ -223,6 +222,8 @@ def request_build() -> bool:
         env = dict(os.environ)
         root = str(_ROOT.parent)  # the fricq being run, also from a source tree
         env["PYTHONPATH"] = os.pathsep.join([root, *filter(None, [env.get("PYTHONPATH")])])
+        import subprocess
+
         subprocess.Popen(  # noqa: S603 (our own interpreter and module)
             [sys.executable, "-m", "fricq._aot", "build", "--background"],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -244,6 +245,8 @@ def _main(argv: list[str]) -> int:
         path = build()
     except Exception:
         if background:
+            import traceback
+
             with contextlib.suppress(OSError):
                 _failed_path().write_text(traceback.format_exc())
             return 1
