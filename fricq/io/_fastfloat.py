@@ -218,6 +218,8 @@ def _digits_kernel(bits: np.ndarray, status: np.ndarray, digits: np.ndarray,
     u32 = np.uint64(32)
     m32 = np.uint64(0xFFFFFFFF)
     q_max = _POW5.shape[0] - 1
+    u0, u5, u9, u10 = np.uint64(0), np.uint64(5), np.uint64(9), np.uint64(10)
+    u1000, u9999, u10000 = np.uint64(1000), np.uint64(9999), np.uint64(10000)
     n_fb = 0
     for j in range(bits.size):
         u = bits[j]
@@ -285,60 +287,63 @@ def _digits_kernel(bits: np.ndarray, status: np.ndarray, digits: np.ndarray,
             status[j] = FALLBACK
             n_fb += 1
             continue
-        lo = lo_i if (lo_exact and even) else lo_i + 1
-        hi = hi_i if (not hi_exact or even) else hi_i - 1
+        # unsigned from here (every quantity is >= 0 and < 2**63): numba's signed ``//``
+        # keeps Python's floor rounding with extra instructions, an unsigned division by a
+        # constant is a multiply and a shift
+        lo = np.uint64(lo_i) if (lo_exact and even) else np.uint64(lo_i + 1)
+        hi = np.uint64(hi_i) if (not hi_exact or even) else np.uint64(hi_i - 1)
         # drop decimal digits while a multiple of the next power of ten stays in [lo, hi];
         # keep what was dropped from v 10**q: its last digit, and whether any below was not 0
-        d = int(v_q)  # int (a Python annotation for mypy; numba compiles int64 either way)
-        last = 0
+        d = np.uint64(v_q)
+        last = u0
         sticky = False
         r = 0
         while True:  # four at a time (short numbers), then one at a time
-            lo4 = (lo + 9999) // 10000
-            hi4 = hi // 10000
+            lo4 = (lo + u9999) // u10000
+            hi4 = hi // u10000
             if lo4 > hi4:
                 break
             lo, hi = lo4, hi4
-            t = d // 1000
-            sticky = sticky or last != 0 or (d - t * 1000) != 0
-            last = t % 10
-            d = t // 10
+            t = d // u1000
+            sticky = sticky or last != u0 or (d - t * u1000) != u0
+            last = t % u10
+            d = t // u10
             r += 4
         while True:
-            lo1 = (lo + 9) // 10
-            hi1 = hi // 10
+            lo1 = (lo + u9) // u10
+            hi1 = hi // u10
             if lo1 > hi1:
                 break
             lo, hi = lo1, hi1
-            sticky = sticky or last != 0
-            t = d // 10
-            last = d - 10 * t
+            sticky = sticky or last != u0
+            t = d // u10
+            last = d - u10 * t
             d = t
             r += 1
         if r == 0:
             up = v_cmp > 0
             tie = v_cmp == 0
         else:
-            up = last > 5 or (last == 5 and (sticky or not v_exact))
-            tie = last == 5 and not sticky and v_exact
+            up = last > u5 or (last == u5 and (sticky or not v_exact))
+            tie = last == u5 and not sticky and v_exact
         if tie or lo > hi:  # an exact tie: repr decides; lo > hi cannot happen
             status[j] = FALLBACK
             n_fb += 1
             continue
         n = (17 if v_q < 100000000000000000 else 18) - r
         if up:
-            d += 1
-        d = min(max(d, lo), hi)  # type: ignore[assignment]
-        if d >= _POW10I[n]:
+            d += one
+        d = min(max(d, lo), hi)
+        if d >= _POW10[n]:
             n += 1
-        elif d < _POW10I[n - 1]:
+        elif d < _POW10[n - 1]:
             n -= 1
-        while d % 10 == 0:  # none left (a multiple of ten would have been dropped): safety
-            d //= 10
+        while d % u10 == u0:  # none left (a multiple of ten would have been dropped): safety
+            d //= u10
             r += 1
             n -= 1
         status[j] = OK | (n << 3)
-        digits[j] = d
+        digits[j] = np.int64(d)
         exp10[j] = n - 1 + r - q
     return n_fb
 
@@ -382,6 +387,8 @@ def _write_rows(bits: np.ndarray, status: np.ndarray, digits: np.ndarray,
     x < 10 (``0.00001``, ``1234567``, ``12.5``), else ``d.ddde+x`` / ``d.ddde-x``; ``-0``,
     ``inf``, ``-inf``, ``nan``. One loop, written out (helper calls cost more than the work).
     """
+    u1, u2, u10, u48 = np.uint64(1), np.uint64(2), np.uint64(10), np.uint64(48)
+    u100, u10000 = np.uint64(100), np.uint64(10000)
     pos = 0
     col = 0
     for j in range(bits.size):
@@ -417,19 +424,31 @@ def _write_rows(bits: np.ndarray, status: np.ndarray, digits: np.ndarray,
                 else:
                     start = pos + 1
                 end = start + n
-                d = digits[j]
-                while d >= 100:
-                    t = d // 100
-                    r = 2 * (d - t * 100)
-                    end -= 2
-                    buf[end] = _PAIRS[r]
-                    buf[end + 1] = _PAIRS[r + 1]
+                # right to left, four digits a step then two (unsigned: see _digits_kernel)
+                d = np.uint64(digits[j])
+                while d >= u10000:
+                    t = d // u10000
+                    r4 = d - t * u10000
+                    r2 = r4 // u100
+                    r1 = r4 - r2 * u100
+                    end -= 4
+                    buf[end] = _PAIRS[u2 * r2]
+                    buf[end + 1] = _PAIRS[u2 * r2 + u1]
+                    buf[end + 2] = _PAIRS[u2 * r1]
+                    buf[end + 3] = _PAIRS[u2 * r1 + u1]
                     d = t
-                if d >= 10:
-                    buf[end - 2] = _PAIRS[2 * d]
-                    buf[end - 1] = _PAIRS[2 * d + 1]
+                if d >= u100:
+                    t = d // u100
+                    r1 = d - t * u100
+                    end -= 2
+                    buf[end] = _PAIRS[u2 * r1]
+                    buf[end + 1] = _PAIRS[u2 * r1 + u1]
+                    d = t
+                if d >= u10:
+                    buf[end - 2] = _PAIRS[u2 * d]
+                    buf[end - 1] = _PAIRS[u2 * d + u1]
                 else:
-                    buf[end - 1] = 48 + d
+                    buf[end - 1] = u48 + d
                 if plain and x < 0:
                     pos += n
                 elif plain and n <= x + 1:
