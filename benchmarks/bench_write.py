@@ -9,7 +9,9 @@ then times, best of ``--repeat``:
   comparison; each file is read back and compared bit for bit (and the default CSV byte for
   byte with pyarrow's);
 * ``fricq simulate --duration 600 -o run.EXT`` end to end in a fresh process (start-up,
-  kernel, writing), as the real-time factor 600 s / wall time, and where the time goes in a
+  kernel, writing), as the real-time factor 600 s / wall time, for CSV both with the kernels
+  compiled ahead of time (:mod:`fricq._aot`, the default once built; built first here if
+  missing) and on numba's JIT (``FRICQ_AOT=0``), run in turn; and where the time goes in a
   fresh process (the CSV is written while the simulation runs, so "simulate + write" is
   compared with the kernel alone). Target: >= 300x for CSV.
 
@@ -24,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -48,7 +51,7 @@ simulate_to_file(rig, sys.argv[2], duration=float(sys.argv[1]))
 t3 = time.perf_counter()
 simulate(rig, duration=float(sys.argv[1]))
 t4 = time.perf_counter()
-print(json.dumps({"import the command": t1 - t0, "numba start-up + kernel cache load": t2 - t1,
+print(json.dumps({"import the command": t1 - t0, "kernel load (AOT, or numba start-up)": t2 - t1,
                   "simulate + write": t3 - t2, "(kernel alone, not in total)": t4 - t3}))
 import gc
 gc.freeze()  # as fricq.cli.main does before the process exits
@@ -66,6 +69,26 @@ def _phases(duration: float, out: Path) -> dict[str, float]:
     wall -= alone
     return {"interpreter start + exit": wall - sum(phases.values()), **phases, "total": wall,
             "(kernel alone)": alone}
+
+
+def _run_timed(cmd: list[str], env: dict[str, str]) -> tuple[float, float]:
+    """Wall and CPU (user + sys) seconds of one run of `cmd`."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, env=env, capture_output=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def _ensure_aot() -> None:
+    """Build the ahead-of-time kernels (fricq._aot) first, as a second run would find them."""
+    from fricq import _aot
+
+    if os.environ.get("FRICQ_AOT", "1") != "0" and _aot.module() is None:
+        t0 = time.perf_counter()
+        print(f"  building the ahead-of-time kernels: {_aot.build()} "
+              f"({time.perf_counter() - t0:.0f} s)", flush=True)
 
 
 def _same(a: object, b: object) -> bool:
@@ -115,22 +138,28 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {label}: {secs:.2f} s, read back identical: {same}", flush=True)
         same_text = (d / "a.csv").read_bytes() == (d / "a2.csv").read_bytes()
         print(f"  default CSV byte-identical to pyarrow's: {same_text}", flush=True)
-        cli: list[tuple[str, float]] = []
+        cli: list[tuple[str, float, float]] = []
         where: dict[str, dict[str, float]] = {}
         if not args.no_cli:
-            env = dict(os.environ)
+            _ensure_aot()
+            # (label, extension, extra environment); the variants run in turn in each
+            # repeat, so a change of the machine load hits them alike
+            variants = [("csv", "csv", {}), ("csv, FRICQ_AOT=0 (numba JIT)", "csv",
+                                             {"FRICQ_AOT": "0"}),
+                        ("parquet", "parquet", {}), ("mcap", "mcap", {})]
+            runs: dict[str, list[tuple[float, float]]] = {v[0]: [] for v in variants}
+            for _ in range(args.repeat):
+                for label, ext, extra in variants:
+                    cmd = [sys.executable, "-c", "import sys; from fricq.cli import main;"
+                           " sys.exit(main())", "simulate", "--duration", f"{args.duration:g}",
+                           "-o", str(d / f"sim.{ext}"), "--quiet"]
+                    runs[label].append(_run_timed(cmd, {**os.environ, **extra}))
+            for label, _ext, _extra in variants:
+                wall, cpu = min(runs[label])
+                cli.append((label, wall, cpu))
+                print(f"  fricq simulate -o sim.{label}: {wall:.2f} s wall, {cpu:.2f} s CPU",
+                      flush=True)
             for ext in ("csv", "parquet", "mcap"):
-                out = d / f"sim.{ext}"
-                cmd = [sys.executable, "-c", "import sys; from fricq.cli import main;"
-                       " sys.exit(main())", "simulate", "--duration", f"{args.duration:g}",
-                       "-o", str(out), "--quiet"]
-                best = float("inf")
-                for _ in range(args.repeat):
-                    t0 = time.perf_counter()
-                    subprocess.run(cmd, check=True, env=env, capture_output=True)
-                    best = min(best, time.perf_counter() - t0)
-                cli.append((ext, best))
-                print(f"  fricq simulate -o sim.{ext}: {best:.2f} s", flush=True)
                 phases = where[ext] = _phases(args.duration, d / f"phases.{ext}")
                 print("    where it goes: " + ", ".join(f"{k} {v:.2f} s"
                                                        for k, v in phases.items()), flush=True)
@@ -144,12 +173,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"| {label} | {secs:.2f} | {n / secs:,.0f} | {args.duration / secs:.0f}x |"
               f" {'yes' if same else 'NO'} |")
     if cli:
-        print("\n| fricq simulate end to end | wall [s] | real-time factor | target |")
-        print("|---|---|---|---|")
-        for ext, secs in cli:
+        print("\n| fricq simulate end to end | wall [s] | CPU [s] | real-time factor | target |")
+        print("|---|---|---|---|---|")
+        for label, secs, cpu in cli:
             rtf = args.duration / secs
-            verdict = ("met" if rtf >= 300 else "MISSED") if ext == "csv" else "-"
-            print(f"| -o sim.{ext} | {secs:.2f} | {rtf:.0f}x | >= 300x: {verdict} |")
+            verdict = ("met" if rtf >= 300 else "MISSED") if label.startswith("csv") else "-"
+            print(f"| -o sim.{label} | {secs:.2f} | {cpu:.2f} | {rtf:.0f}x | >= 300x: {verdict} |")
+        walls = {label: (secs, cpu) for label, secs, cpu in cli}
+        jit, aot = walls["csv, FRICQ_AOT=0 (numba JIT)"], walls["csv"]
+        print(f"\nCSV, compiled ahead of time vs numba JIT, same run: wall x{jit[0] / aot[0]:.2f},"
+              f" CPU x{jit[1] / aot[1]:.2f} faster")
         keys = list(next(iter(where.values())))
         print("\n| where the time goes [s] (fresh process) | "
               + " | ".join(f"-o sim.{e}" for e in where) + " |")

@@ -13,8 +13,8 @@ the extension is missing, stale or cannot be built.
 Cache: ``$FRICQ_CACHE_DIR/aot`` if set, else ``$XDG_CACHE_HOME/fricq/aot``, else
 ``~/.cache/fricq/aot``. The file name carries a checksum of the kernel sources, of the
 build recipe (``_RECIPE``), of numba, NumPy, Python and the machine, so an edit of a
-kernel or an upgrade makes a new file (the old one is simply unused). Clear it with ``rm -rf ~/.cache/fricq/aot``.
-Set ``FRICQ_AOT=0`` to ignore it (and never build it).
+kernel or an upgrade makes a new file (the old one is simply unused). Clear it with
+``rm -rf ~/.cache/fricq/aot``. Set ``FRICQ_AOT=0`` to ignore it (and never build it).
 
 Building: ``python -m fricq._aot build`` (in the foreground, about 30 s), or
 :func:`request_build`, which ``fricq simulate`` calls: when the extension is missing it
@@ -28,6 +28,7 @@ a failed build leaves ``<name>.failed`` with the error and is not retried until 
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib.machinery
 import importlib.util
 import os
@@ -37,7 +38,7 @@ import tempfile
 import time
 import zlib
 from pathlib import Path
-from types import ModuleType
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -51,17 +52,77 @@ _SOURCES = (_ROOT / "physics" / "_kernels.py", _ROOT / "io" / "_fastfloat.py")
 #: A lock older than this [s] belongs to a build that died.
 _STALE_LOCK = 900.0
 
-# The exported kernels: (name in the extension, module, function, numba signature).
+# The exported kernels: (name in the extension, module, function, numba signature, argument
+# kinds for the checks of :class:`_Checked`: arrays by dtype (f8, u8, i8, u1, i2), "!" when
+# written to, "/2" when 2-D; scalars int, float or bool).
 _A = "f8[:]"
 _EXPORTS = (
     ("simulate_kernel", "fricq.physics._kernels", "simulate_kernel",
      f"void({_A}, i8, {_A}, {_A}, {_A}, f8, i8, i8, {_A}, i8, {_A}, {_A}, f8, {_A}, i8, "
-     f"{_A}, {_A}, f8[:, :])"),
-    ("init_state", "fricq.physics._kernels", "init_state", f"void({_A}, {_A}, {_A}, b1, {_A})"),
-    ("digits_kernel", "fricq.io._fastfloat", "_digits_kernel", "i8(u8[:], u1[:], i8[:], i2[:])"),
+     f"{_A}, {_A}, f8[:, :])",
+     "f8 int f8 f8 f8 float int int f8! int f8 f8 float f8 int f8 f8! f8!/2"),
+    ("init_state", "fricq.physics._kernels", "init_state", f"void({_A}, {_A}, {_A}, b1, {_A})",
+     "f8 f8 f8 bool f8!"),
+    ("digits_kernel", "fricq.io._fastfloat", "_digits_kernel", "i8(u8[:], u1[:], i8[:], i2[:])",
+     "u8 u1! i8! i2!"),
     ("write_rows", "fricq.io._fastfloat", "_write_rows",
-     "i8(u8[:], u1[:], i8[:], i2[:], i8, u1[:])"),
+     "i8(u8[:], u1[:], i8[:], i2[:], i8, u1[:])", "u8 u1 i8 i2 int u1!"),
 )
+_DTYPES = {"f8": np.dtype(np.float64), "u8": np.dtype(np.uint64), "i8": np.dtype(np.int64),
+           "u1": np.dtype(np.uint8), "i2": np.dtype(np.int16)}
+
+
+class _Checked:
+    """A compiled kernel that checks its arguments, as numba's dispatcher would by typing
+    them: an AOT function reads the memory of whatever it is given (an int64 array as
+    doubles; a list segfaults). Arguments it was not compiled for go to the JIT kernel,
+    which behaves exactly as before; scalars are converted (``int`` only from integers)."""
+
+    __slots__ = ("_fn", "_jit", "_kinds")
+
+    def __init__(self, fn: Any, jit: tuple[str, str], kinds: str) -> None:
+        self._fn = fn
+        self._jit = jit
+        self._kinds = []
+        for k in kinds.split():
+            if k in ("int", "float", "bool"):
+                self._kinds.append((k, None, 0, False))
+            else:
+                code, _, nd = k.partition("/")
+                self._kinds.append(("array", _DTYPES[code[:2]], int(nd or 1), "!" in code))
+
+    def _ok(self, args: tuple[Any, ...]) -> tuple[Any, ...] | None:
+        if len(args) != len(self._kinds):
+            return None
+        conv = []
+        for a, (kind, dtype, nd, out) in zip(args, self._kinds, strict=True):
+            if kind == "array":
+                if not (isinstance(a, np.ndarray) and a.dtype == dtype and a.ndim == nd
+                        and a.dtype.isnative and (a.flags.writeable or not out)):
+                    return None
+                conv.append(a)
+            elif kind == "int":
+                if isinstance(a, (bool, np.bool_)) or not isinstance(a, (int, np.integer)):
+                    return None
+                conv.append(int(a))
+            elif kind == "float":
+                if not isinstance(a, (int, float, np.integer, np.floating)):
+                    return None
+                conv.append(float(a))
+            else:
+                if not isinstance(a, (bool, np.bool_)):
+                    return None
+                conv.append(bool(a))
+        return tuple(conv)
+
+    def __call__(self, *args: Any) -> Any:
+        checked = self._ok(args)
+        if checked is None:
+            import importlib
+
+            mod, name = self._jit
+            return getattr(importlib.import_module(mod), name)(*args)
+        return self._fn(*checked)
 
 
 def cache_dir() -> Path:
@@ -78,6 +139,7 @@ def _enabled() -> bool:
     return os.environ.get("FRICQ_AOT", "1").strip().lower() not in ("0", "no", "false", "off")
 
 
+@functools.lru_cache(maxsize=1)
 def _key() -> str:
     """Checksum of everything the compiled code depends on (without importing numba).
 
@@ -103,12 +165,14 @@ def extension_path() -> Path:
     return cache_dir() / f"{_name()}{suffix}"
 
 
-_LOADED: dict[str, ModuleType | None] = {}
+_LOADED: dict[str, Any] = {}
 
 
-def module() -> ModuleType | None:
-    """The compiled extension of the current sources, or None (missing, disabled, broken).
+def module() -> Any:
+    """The compiled kernels of the current sources, or None (missing, disabled, broken).
 
+    An object with one attribute per exported kernel (``simulate_kernel``, ``init_state``,
+    ``digits_kernel``, ``write_rows``), each checking its arguments (:class:`_Checked`).
     Never builds and never imports numba; the answer is kept for the process.
     """
     if not _enabled():
@@ -120,19 +184,20 @@ def module() -> ModuleType | None:
     key = str(path)
     if key in _LOADED:
         return _LOADED[key]
-    mod: ModuleType | None = None
+    kernels = None
     if path.is_file():
         try:
             spec = importlib.util.spec_from_file_location(path.name.split(".")[0], path)
             if spec is not None and spec.loader is not None:
                 mod = importlib.util.module_from_spec(spec)
                 spec.loader.exec_module(mod)
-                if not all(hasattr(mod, name) for name, *_ in _EXPORTS):
-                    mod = None
-        except (ImportError, OSError):
-            mod = None
-    _LOADED[key] = mod
-    return mod
+                kernels = SimpleNamespace(**{
+                    name: _Checked(getattr(mod, name), (mod_name, func), kinds)
+                    for name, mod_name, func, _sig, kinds in _EXPORTS})
+        except (ImportError, OSError, AttributeError):
+            kernels = None
+    _LOADED[key] = kernels
+    return kernels
 
 
 def _flags_class() -> Any:
@@ -172,7 +237,7 @@ def build() -> Path:
         cc = CC(_name())
         cc.output_dir = str(tmp)
         cc.verbose = False
-        for name, mod_name, func, sig in _EXPORTS:
+        for name, mod_name, func, sig, _kinds in _EXPORTS:
             dispatcher = getattr(importlib.import_module(mod_name), func)
             cc.export(name, sig)(dispatcher.py_func)
         cc.compile()

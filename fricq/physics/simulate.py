@@ -303,8 +303,6 @@ def simulate(
              else np.zeros(n))
     if compensator is not None:
         comp_code, cp, cs = compensator.kernel_args()
-        if not _all_float64(cp, cs):  # the compiled extension takes float64 arrays only
-            init_state, simulate_kernel = _kern().init_state, _kern().simulate_kernel
     else:
         comp_code, cp, cs = 0, np.zeros(1), np.zeros(1)
     K = np.asarray(rig.controller.K, dtype=float)
@@ -343,18 +341,14 @@ def _kern() -> ModuleType:
 
 def _run_kernels() -> tuple[Callable[..., None], Callable[..., None]]:
     """``init_state`` and ``simulate_kernel``: the ahead-of-time compiled ones of
-    :mod:`fricq._aot` when built (bit-identical, no numba import), else numba's."""
+    :mod:`fricq._aot` when built (bit-identical, no numba import; arguments they were not
+    compiled for go to numba's), else numba's."""
     from fricq import _aot
 
     ext = _aot.module()
     if ext is not None:
         return ext.init_state, ext.simulate_kernel
     return _kern().init_state, _kern().simulate_kernel
-
-
-def _all_float64(*arrays: Any) -> bool:
-    return all(isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 1
-               for a in arrays)
 
 
 def _logged(t: FloatArray, out: FloatArray, has_rod: bool) -> dict[str, FloatArray]:

@@ -171,3 +171,18 @@ def test_switched_off_and_locked_builds(tmp_path, monkeypatch) -> None:
     _aot.extension_path().with_suffix(".failed").write_text("no compiler")
     assert _aot.request_build() is False  # an earlier build failed: not retried
     assert not list((tmp_path / "aot").glob("fricq_aot_*.so"))
+
+
+def test_arguments_it_was_not_compiled_for_go_to_the_jit(ext) -> None:
+    # an AOT function would read an int64 array's memory as doubles (and crash on a list)
+    x0 = np.array([0, 1, 0, 0, 0])  # int64
+    sens = np.array([0, 0, 0])
+    got, want = np.zeros(_layout.N_STATE), np.zeros(_layout.N_STATE)
+    ext.init_state(x0, sens, np.ones(5), True, got)
+    _kernels.init_state(x0, sens, np.ones(5), True, want)
+    assert _same(got, want) and got[_layout.ST_TH] == 1.0
+    ext.init_state([0.0, 2.0, 0.0, 0.0, 0.0], np.zeros(3), np.ones(5), True, got)
+    assert got[_layout.ST_TH] == 2.0
+    values = np.array([0.1, 2.5, -3.0])
+    fmt = _rowfmt.RowFormatter((ext.digits_kernel, ext.write_rows))
+    assert bytes(fmt(values[None, :])) == b"0.1,2.5,-3\n"
