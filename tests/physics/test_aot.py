@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -44,7 +45,17 @@ def ext():
     if mod is None:
         if shutil.which("cc") is None and shutil.which("gcc") is None:
             pytest.skip("no C compiler")
-        _aot.build()
+        lock = _aot.extension_path().with_suffix(".building")
+        deadline = time.monotonic() + 180.0
+        while lock.exists() and time.monotonic() < deadline:  # a CLI test started a build
+            time.sleep(1.0)
+        _aot._LOADED.clear()
+        if _aot.module() is None:
+            try:
+                _aot.build()
+            except OSError as exc:
+                pytest.skip(f"cannot write the cache ({exc})")
+        _aot._LOADED.clear()
         mod = _aot.module()
     assert mod is not None
     return mod
