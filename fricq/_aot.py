@@ -35,6 +35,7 @@ import os
 import shutil
 import sys
 import tempfile
+import threading
 import time
 import zlib
 from pathlib import Path
@@ -166,6 +167,7 @@ def extension_path() -> Path:
 
 
 _LOADED: dict[str, Any] = {}
+_LOAD_LOCK = threading.Lock()
 
 
 def module() -> Any:
@@ -184,6 +186,13 @@ def module() -> Any:
     key = str(path)
     if key in _LOADED:
         return _LOADED[key]
+    with _LOAD_LOCK:  # the CSV writer's threads may ask first, at once
+        if key not in _LOADED:
+            _LOADED[key] = _load(path)
+    return _LOADED[key]
+
+
+def _load(path: Path) -> Any:
     kernels = None
     if path.is_file():
         try:
@@ -196,7 +205,6 @@ def module() -> Any:
                     for name, mod_name, func, _sig, kinds in _EXPORTS})
         except (ImportError, OSError, AttributeError):
             kernels = None
-    _LOADED[key] = kernels
     return kernels
 
 
