@@ -53,6 +53,8 @@ def ext():
         if _aot.module() is None:
             try:
                 _aot.build()
+            except ImportError as exc:  # numba.pycc needs setuptools
+                pytest.skip(f"numba.pycc cannot run here ({exc})")
             except OSError as exc:
                 pytest.skip(f"cannot write the cache ({exc})")
         _aot._LOADED.clear()
