@@ -473,18 +473,19 @@ def simulate_batch(
     fps = np.stack([friction_vector(f) for f in frictions])
     mechs = np.stack([mechanics_vector(m) for m in (mechanics or [rig.mechanics] * n_sets)])
     states = np.zeros((n_sets, _lay.N_STATE))
+    kern = _kern()  # numba: the batch kernel runs its sets in parallel threads (prange)
     for j in range(n_sets):
-        _kern().init_state(_initial_state(rig, mode, None if x0 is None else x0[j]), sens, rampv,
-                      bool(mechs[j, _lay.R_MROD] > 0), states[j])
+        kern.init_state(_initial_state(rig, mode, None if x0 is None else x0[j]), sens, rampv,
+                        bool(mechs[j, _lay.R_MROD] > 0), states[j])
     cmd = _open_command(rig, n, i_open) if mode == "open" else np.zeros(n)
     cmds = np.ascontiguousarray(np.broadcast_to(cmd, (n_sets, n)))
     rng = np.random.default_rng(seed)
     sigma = rig.sensors.current_noise
     noise = rng.normal(0.0, sigma, (n_sets, n)) if sigma > 0 else np.zeros((n_sets, n))
     out = np.empty((n_sets, _lay.N_OUT, n))
-    _kern().simulate_batch_kernel(mechs, code, fps, sens, np.asarray(rig.controller.K, float),
-                             rig.controller.sample_time, n_sub, n, states, _MODES[mode],
-                             cmds, rampv, rig.controller.current_limit, noise, out)
+    kern.simulate_batch_kernel(mechs, code, fps, sens, np.asarray(rig.controller.K, float),
+                               rig.controller.sample_time, n_sub, n, states, _MODES[mode],
+                               cmds, rampv, rig.controller.current_limit, noise, out)
     t0 = float(np.asarray(i_open[0])[0]) if mode == "open" and i_open else 0.0
     return BatchResult(
         t=t0 + np.arange(n, dtype=np.float64) * rig.controller.sample_time,
@@ -532,6 +533,6 @@ def simulate_cart_velocity(
     out = np.empty(push.size)
     resets = (np.full(push.size, np.nan) if v_reset is None
               else np.ascontiguousarray(v_reset, dtype=np.float64))
-    _kern().cart_velocity_kernel(model.code, model.vector(), push, m_eff, float(dt), int(n_sub),
-                            float(v0), resets, out)
+    _kern().cart_velocity_kernel(model.code, model.vector(), push, m_eff, float(dt),
+                                 int(n_sub), float(v0), resets, out)
     return out
