@@ -69,8 +69,9 @@ _EXPORTS = (
     ("write_rows", "fricq.io._fastfloat", "_write_rows",
      "i8(u8[:], u1[:], i8[:], i2[:], i8, u1[:])", "u8 u1 i8 i2 int u1!"),
 )
-_DTYPES = {"f8": np.dtype(np.float64), "u8": np.dtype(np.uint64), "i8": np.dtype(np.int64),
-           "u1": np.dtype(np.uint8), "i2": np.dtype(np.int16)}
+_DTYPES: dict[str, np.dtype[Any]] = {
+    "f8": np.dtype(np.float64), "u8": np.dtype(np.uint64), "i8": np.dtype(np.int64),
+    "u1": np.dtype(np.uint8), "i2": np.dtype(np.int16)}
 
 
 class _Checked:
@@ -84,7 +85,7 @@ class _Checked:
     def __init__(self, fn: Any, jit: tuple[str, str], kinds: str) -> None:
         self._fn = fn
         self._jit = jit
-        self._kinds = []
+        self._kinds: list[tuple[str, np.dtype[Any] | None, int, bool]] = []
         for k in kinds.split():
             if k in ("int", "float", "bool"):
                 self._kinds.append((k, None, 0, False))
@@ -95,7 +96,7 @@ class _Checked:
     def _ok(self, args: tuple[Any, ...]) -> tuple[Any, ...] | None:
         if len(args) != len(self._kinds):
             return None
-        conv = []
+        conv: list[Any] = []
         for a, (kind, dtype, nd, out) in zip(args, self._kinds, strict=True):
             if kind == "array":
                 if not (isinstance(a, np.ndarray) and a.dtype == dtype and a.ndim == nd
@@ -215,9 +216,9 @@ def _flags_class() -> Any:
     class _KernelFlags(Flags):  # type: ignore[misc]
         def __init__(self, *args: Any, **kwargs: Any) -> None:
             super().__init__(*args, **kwargs)
-            self.error_model = "numpy"
+            self.error_model = "numpy"  # type: ignore[assignment]
             # the CSV writer formats in threads while the kernel runs
-            self.release_gil = True
+            self.release_gil = True  # type: ignore[assignment]
 
     return _KernelFlags
 
@@ -239,7 +240,7 @@ def build() -> Path:
     final = extension_path()
     final.parent.mkdir(parents=True, exist_ok=True)
     # the build recipe of numba.pycc uses default compiler flags: use the kernels' own
-    pycc_compiler.Flags = _flags_class()  # type: ignore[attr-defined]
+    pycc_compiler.Flags = _flags_class()  # type: ignore[misc]
     tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=final.parent))
     try:
         cc = CC(_name())

@@ -324,8 +324,8 @@ def _digits_kernel(bits: np.ndarray, status: np.ndarray, digits: np.ndarray,
             up = v_cmp > 0
             tie = v_cmp == 0
         else:
-            up = last > u5 or (last == u5 and (sticky or not v_exact))
-            tie = last == u5 and not sticky and v_exact
+            up = bool(last > u5 or (last == u5 and (sticky or not v_exact)))
+            tie = bool(last == u5 and not sticky and v_exact)
         if tie or lo > hi:  # an exact tie: repr decides; lo > hi cannot happen
             status[j] = FALLBACK
             n_fb += 1
