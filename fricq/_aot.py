@@ -152,7 +152,8 @@ def _key() -> str:
     spec = importlib.util.find_spec("numba")
     version = Path(spec.origin).parent / "_version.py" if spec and spec.origin else None
     parts.append(version.read_bytes() if version and version.is_file() else b"no numba")
-    parts.append(f"{_RECIPE}|{np.__version__}|{sys.version}|{os.uname().machine}".encode())
+    machine = os.uname().machine if hasattr(os, "uname") else sys.platform
+    parts.append(f"{_RECIPE}|{np.__version__}|{sys.version}|{machine}".encode())
     data = b"\0".join(parts)
     return f"{zlib.crc32(data):08x}{zlib.adler32(data):08x}"
 
@@ -312,7 +313,7 @@ def _main(argv: list[str]) -> int:
         print("usage: python -m fricq._aot build", file=sys.stderr)
         return 2
     background = "--background" in argv
-    if background:
+    if background and hasattr(os, "nice"):
         with contextlib.suppress(OSError):
             os.nice(10)  # a background build must not slow the user's commands
     try:
