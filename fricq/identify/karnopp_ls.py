@@ -13,7 +13,7 @@ autocorrelated, so the textbook least-squares errors would be too small).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -28,7 +28,12 @@ from fricq.io.recording import Recording
 from fricq.physics.cartpole import rod_terms
 from fricq.rig import Rig
 
-__all__ = ["KarnoppLS", "KarnoppFit"]
+__all__ = ["GUARD_MIN_KEPT", "KarnoppFit", "KarnoppLS"]
+
+#: The turn guard is applied only when it keeps at least this fraction of the samples
+#: (measured: it leaves out 43-46 % of the bundled seed-rig limit cycle, 75-82 % of the
+#: BAM servo and DFKI pendulum records, where the rest is too few or one-sided).
+GUARD_MIN_KEPT = 1.0 / 3.0
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -86,6 +91,8 @@ class KarnoppLS:
     guard_turns : bool
         Leave out the samples whose filter window spans a reversal or a stop of the raw
         encoder (:mod:`fricq.identify._turns`): their smeared velocity is no sliding speed.
+        Not applied (a warning says so) when it would keep fewer than
+        :data:`GUARD_MIN_KEPT` of the samples or the regression fails without them.
     select : {"ise", "mse"}
         How the sweep picks the threshold of the estimate. ``"ise"`` (default): least
         integral squared error of the whole Karnopp model over every sample, the same
@@ -141,14 +148,30 @@ class KarnoppLS:
         if self.gravity:
             shared.append(np.sin(p.x))
             names.append("mgl")
-        keep = (p.t >= p.t[0] + self.edge_s) & (p.t <= p.t[-1] - self.edge_s)
+        inner = (p.t >= p.t[0] + self.edge_s) & (p.t <= p.t[-1] - self.edge_s)
         near = self._near_turns(rec, p) if self.guard_turns else np.zeros(p.t.size, bool)
-        keep &= ~near
-        sh = np.column_stack(shared)[keep] if shared else None
         m_eff = (mech.M + m_rod) * p.a
-        sweep = sweep_thresholds(y[keep], p.v[keep], shared=sh, shared_names=tuple(names),
-                                 n_thresholds=self.n_thresholds, Z=self.Z,
-                                 stick_residual=m_eff[keep], fixed=self.dv)
+        all_shared = np.column_stack(shared) if shared else None
+        guard_note = ""
+        if np.count_nonzero(inner & ~near) < GUARD_MIN_KEPT * np.count_nonzero(inner):
+            # a record that turns or pauses every few filter windows (a swinging pendulum,
+            # a slow servo logged near its analysis rate) is mostly turns: leaving them out
+            # leaves a small, one-sided sample, not the clean sliding the guard is for
+            guard_note = (f"the turn guard would leave out {np.mean(near[inner]):.0%} of "
+                          "the samples; it was not applied")
+            near = np.zeros(p.t.size, bool)
+        keep = inner & ~near
+        try:
+            sweep = self._sweep(y, p, keep, all_shared, names, m_eff)
+        except MethodError as err:
+            if not np.any(near):
+                raise
+            guard_note = (f"the regression failed on the samples away from the turns "
+                          f"({err.message}); the turn guard was not applied")
+            near = np.zeros(p.t.size, bool)
+            keep = inner
+            sweep = self._sweep(y, p, keep, all_shared, names, m_eff)
+        sh = all_shared[keep] if all_shared is not None else None
         if self.select == "ise":
             sweep = sweep.with_selection(sweep.band)
         elif self.select != "mse":
@@ -158,7 +181,16 @@ class KarnoppLS:
         result = self._result(sweep, y[keep], p.v[keep], sh, used, p)
         result.diagnostics.update({"rate_hz": p.fs, "rate_rule": rule,
                                    "n_near_turns": int(np.count_nonzero(near))})
+        if guard_note:
+            result = replace(result, warnings=(*result.warnings, guard_note))
         return KarnoppFit(result=result, sweep=sweep, prepared=p, delta=y, used=keep)
+
+    def _sweep(self, y: FloatArray, p: Prepared, keep: BoolArray, shared: FloatArray | None,
+               names: list[str], m_eff: FloatArray) -> Sweep:
+        sh = shared[keep] if shared is not None else None
+        return sweep_thresholds(y[keep], p.v[keep], shared=sh, shared_names=tuple(names),
+                                n_thresholds=self.n_thresholds, Z=self.Z,
+                                stick_residual=m_eff[keep], fixed=self.dv)
 
     def _near_turns(self, rec: Recording, p: Prepared) -> BoolArray:
         """Analysis samples whose filter window spans a reversal or a stop of the raw
