@@ -73,10 +73,13 @@ def regression_model(model: FrictionParams) -> FrictionParams:
     return coulomb(model.Fc_pos, model.Fc_neg, model.Fv_pos, model.Fv_neg)
 
 
-def fricq_model(rec: Recording, rig: Rig, options: dict[str, Any]
+def fricq_model(rec: Recording, rig: Rig, options: dict[str, Any], *, refine: str = "none"
                 ) -> tuple[FrictionParams, dict[str, float]]:
-    """fricq's Karnopp model and the regression's extra estimates (M, mgl) on `rec`."""
-    rep = identify(rec, rig, methods=("karnopp_ls",), options={"karnopp_ls": options})
+    """fricq's Karnopp model and the regression's extra estimates (M, mgl) on `rec`
+    (``refine="kstep"``: refined by the k-step prediction error on `rec`, as
+    ``fricq identify --refine kstep``)."""
+    rep = identify(rec, rig, methods=("karnopp_ls",), options={"karnopp_ls": options},
+                   refine=refine, refine_horizon_s=KSTEP_S)
     if rep.model is None:
         msg = f"identify failed on {rec.source}: {rep.methods['karnopp_ls'].reason}"
         raise SystemExit(msg)
@@ -96,6 +99,27 @@ def mean_measures(rows: list[dict[str, float]]) -> dict[str, float]:
     return {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
 
 
+def idim_ls_asym(rec: Recording, gtau: float) -> tuple[float, FrictionParams]:
+    """The publishers' asymmetric IDIM-LS recipe (``Script_IDIM_LS_Asym_Fric.m`` as
+    ``Script_IDIM_LS_CTV.m`` shows its steps) on `rec`: 4th-order 100 Hz Butterworth
+    ``filtfilt`` on ``qm``, central differences, 49 border samples dropped, every column
+    of the observation matrix (``sgn`` included) and the force decimated by 10 (parallel
+    filtering), least squares. Returns ``M`` [kg] and the friction."""
+    from scipy.signal import butter, decimate, filtfilt
+
+    fs = 1.0 / rec.sample_time
+    b, a = butter(4, 2 * 100.0 / fs)
+    q = filtfilt(b, a, rec.x)
+    dq = np.gradient(q, 1.0 / fs)
+    ddq = np.gradient(dq, 1.0 / fs)
+    pos, neg = dq > 0, dq < 0
+    X = np.column_stack([ddq, dq * pos, dq * neg, 1.0 * pos, -1.0 * neg])[49:]
+    Xd = np.column_stack([decimate(c, 10) for c in X.T])
+    yd = decimate(gtau * rec.i[49:], 10)
+    (M, fv_p, fv_n, fc_p, fc_n), *_ = np.linalg.lstsq(Xd, yd, rcond=None)
+    return float(M), coulomb(float(fc_p), float(fc_n), float(fv_p), float(fv_n))
+
+
 def emps() -> list[dict[str, Any]]:
     """EMPS: two folds of the estimation record."""
     rig = load_rig(FIX / "emps" / "rig.toml")
@@ -104,26 +128,43 @@ def emps() -> list[dict[str, Any]]:
         "published IDIM-LS (sym. + offset)": (95.1089, with_offset(20.3935, 203.5034, -3.1648)),
         "published IDIM-LS (asym.)": (95.1540, coulomb(20.1440, 20.6277, 166.7061, 240.4236)),
     }
+    opts = {"fs": 1000.0, "estimate_mass": True}
     rows: dict[str, list[dict[str, float]]] = {}
     fits = []
+
+    def with_mass(M: float) -> Rig:
+        return replace(rig, mechanics=replace(rig.mechanics, M=M))
+
     a, b = halves(rec)
     for fit, held in ((a, b), (b, a)):
-        model, extra = fricq_model(fit, rig, {"fs": 1000.0, "estimate_mass": True})
-        fits.append({"M": extra["M"], **_friction_summary(model)})
-        m_rig = replace(rig, mechanics=replace(rig.mechanics, M=extra["M"]))
+        model, extra = fricq_model(fit, rig, opts)
+        refined, r_extra = fricq_model(fit, rig, opts, refine="kstep")
+        fits.append({"M": extra["M"], **_friction_summary(model),
+                     "refined": {"M": r_extra["M"], **_friction_summary(refined)}})
+        m_rig, r_rig = with_mass(extra["M"]), with_mass(r_extra["M"])
         rows.setdefault("fricq model (Karnopp; M estimated)", []).append(
             measures(held, m_rig, model))
         rows.setdefault("fricq regression (Fc, Fv; M estimated)", []).append(
             measures(held, m_rig, regression_model(model)))
+        rows.setdefault("fricq model, k-step refined (`--refine kstep`)", []).append(
+            measures(held, r_rig, refined))
+        rows.setdefault("fricq regression, k-step refined", []).append(
+            measures(held, r_rig, regression_model(refined)))
         for name, (M, fr) in published.items():
-            p_rig = replace(rig, mechanics=replace(rig.mechanics, M=M))
-            rows.setdefault(name, []).append(measures(held, p_rig, fr))
+            rows.setdefault(name, []).append(measures(held, with_mass(M), fr))
+        M_h, fr_h = idim_ls_asym(fit, rig.mechanics.beta)
+        rows.setdefault("published recipe (IDIM-LS asym.) fitted on the fit half",
+                        []).append(measures(held, with_mass(M_h), fr_h))
     # the publishers fitted the whole record, held-out half included: fricq the same way
-    whole, extra = fricq_model(rec, rig, {"fs": 1000.0, "estimate_mass": True})
-    w_rig = replace(rig, mechanics=replace(rig.mechanics, M=extra["M"]))
+    whole, extra = fricq_model(rec, rig, opts)
+    whole_r, extra_r = fricq_model(rec, rig, opts, refine="kstep")
     for held in (a, b):
         rows.setdefault("fricq regression fitted on the whole record (as published)",
-                        []).append(measures(held, w_rig, regression_model(whole)))
+                        []).append(measures(held, with_mass(extra["M"]),
+                                            regression_model(whole)))
+        rows.setdefault("fricq regression, k-step refined on the whole record (as published)",
+                        []).append(measures(held, with_mass(extra_r["M"]),
+                                            regression_model(whole_r)))
     return [{"set": "EMPS", "model": k, **mean_measures(v), "fits": fits if "fricq" in k
              else None} for k, v in rows.items()]
 
@@ -141,11 +182,14 @@ def dfki() -> list[dict[str, Any]]:
     for fit, held in ((a, b), (b, a)):
         # the published J and mgl: this log does not determine them (docs/realdata.md)
         model, _ = fricq_model(fit, rig, {"edge_s": 0.1})
-        fits.append(_friction_summary(model))
+        refined, _ = fricq_model(fit, rig, {"edge_s": 0.1}, refine="kstep")
+        fits.append({**_friction_summary(model), "refined": _friction_summary(refined)})
         rows.setdefault("fricq model (Karnopp; published J, mgl)", []).append(
             measures(held, rig, model))
         rows.setdefault("fricq regression (Fc, Fv; published J, mgl)", []).append(
             measures(held, rig, regression_model(model)))
+        rows.setdefault("fricq model, k-step refined", []).append(
+            measures(held, rig, refined))
         rows.setdefault("published (sysid_system_identification.txt)", []).append(
             measures(held, rig, pub_fr))
     return [{"set": "DFKI pendulum", "model": k, **mean_measures(v),
@@ -180,10 +224,40 @@ def bam() -> list[dict[str, Any]]:
     runs = _bam_runs()
     fit_runs = [r for _, r in runs if r.meta["run"]["trajectory"] in ("sin_sin", "up_and_down")]
     held_runs = [r for _, r in runs if r.meta["run"]["trajectory"] == "sin_time_square"]
+    pooled = {refine: _bam_pool(base, fit_runs, refine) for refine in ("none", "kstep")}
+    pub = coulomb(0.0069659724474934286, 0.0069659724474934286, 0.010494765451601431,
+                  0.010494765451601431)
+    rows: dict[str, list[dict[str, float]]] = {}
+    for rec in held_runs:
+        rig = bam_rig(base, rec)
+        for refine, (model, J, mgl, n_fits, _) in pooled.items():
+            m_rig = replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl))
+            if refine == "none":
+                rows.setdefault(f"fricq model (Karnopp; J, mgl estimated; median of "
+                                f"{n_fits} runs)", []).append(measures(rec, m_rig, model))
+                rows.setdefault("fricq regression (Fc, Fv; J, mgl estimated)", []).append(
+                    measures(rec, m_rig, regression_model(model)))
+            else:
+                rows.setdefault("fricq model, k-step refined (median of the refined runs)",
+                                []).append(measures(rec, m_rig, model))
+        rows.setdefault("published BAM m1 (commit af22604)", []).append(
+            measures(rec, rig, pub))
+    summary = [{"refine": k, "J": J, "mgl": mgl, **_friction_summary(m), "failed": failed}
+               for k, (m, J, mgl, _, failed) in pooled.items()]
+    return [{"set": "BAM XL330", "model": k, **mean_measures(v),
+             "fits": summary if "fricq" in k else None}
+            for k, v in rows.items()]
+
+
+def _bam_pool(base: Rig, fit_runs: list[Recording], refine: str
+              ) -> tuple[FrictionParams, float, float, int, list[str]]:
+    """The median model of the BAM fit runs: friction, J [kg m^2], mgl [N m], the number
+    of runs fitted and the names of those whose regression failed."""
     fits, failed = [], []
     for r in fit_runs:
         rep = identify(r, bam_rig(base, r), methods=("karnopp_ls",),
-                       options={"karnopp_ls": {"estimate_mass": True, "gravity": True}})
+                       options={"karnopp_ls": {"estimate_mass": True, "gravity": True}},
+                       refine=refine, refine_horizon_s=KSTEP_S)
         if rep.model is None:
             failed.append(Path(r.source).name)
             continue
@@ -196,22 +270,7 @@ def bam() -> list[dict[str, Any]]:
     model = FrictionParams(model="karnopp", Fs_pos=fs["pos"], Fs_neg=fs["neg"], **med)
     J = statistics.median([f[1] for f in fits])
     mgl = statistics.median([f[2] for f in fits])
-    pub = coulomb(0.0069659724474934286, 0.0069659724474934286, 0.010494765451601431,
-                  0.010494765451601431)
-    rows: dict[str, list[dict[str, float]]] = {}
-    for rec in held_runs:
-        rig = bam_rig(base, rec)
-        m_rig = replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl))
-        rows.setdefault(f"fricq model (Karnopp; J, mgl estimated; median of {len(fits)} "
-                        "runs)", []).append(measures(rec, m_rig, model))
-        rows.setdefault("fricq regression (Fc, Fv; J, mgl estimated)", []).append(
-            measures(rec, m_rig, regression_model(model)))
-        rows.setdefault("published BAM m1 (commit af22604)", []).append(
-            measures(rec, rig, pub))
-    summary = {"J": J, "mgl": mgl, **_friction_summary(model), "failed": failed}
-    return [{"set": "BAM XL330", "model": k, **mean_measures(v),
-             "fits": [summary] if "fricq" in k else None}
-            for k, v in rows.items()]
+    return model, J, mgl, len(fits), failed
 
 
 def _friction_summary(fr: FrictionParams) -> dict[str, float]:

@@ -20,6 +20,7 @@ from fricq.identify.fs_search import search_static_friction
 from fricq.identify.karnopp_ls import KarnoppLS
 from fricq.identify.model import Check, FrictionModel, Parameter, assemble_model
 from fricq.identify.ramp import RampMethod, pool_ramp_results
+from fricq.identify.refine import REFINE_MODES, Refinement, refine_kstep
 from fricq.io.recording import Recording
 from fricq.parallel import map_jobs
 from fricq.physics.plant import force_view
@@ -38,9 +39,12 @@ __all__ = [
     "ManyReport",
     "Parameter",
     "Prepared",
+    "REFINE_MODES",
+    "Refinement",
     "identify",
     "identify_many",
     "prepare",
+    "refine_kstep",
 ]
 
 #: Registered methods: name -> options class.
@@ -135,7 +139,8 @@ def _simulatable(results: dict[str, IdentificationResult], answer: FrictionModel
     ls = results.get("karnopp_ls")
     if ls is None or ls.status != "ok":
         return None, ()
-    notes = ["Fc, Fv, DV from karnopp_ls"]
+    notes = (["Fc, Fv from karnopp_ls refined by the k-step prediction error, DV from "
+              "karnopp_ls"] if "refine" in ls.diagnostics else ["Fc, Fv, DV from karnopp_ls"])
     search = ls.diagnostics.get("Fs_search")
     el = results.get("ellipse")
     fs: dict[str, float] = {}
@@ -145,6 +150,13 @@ def _simulatable(results: dict[str, IdentificationResult], answer: FrictionModel
         if par.value is not None and par.value >= fc:
             fs[side] = par.value
             notes.append(f"Fs_{side} from {par.source}")
+        elif search is not None and not search.get(f"Fs_{side}_supported", True):
+            # the search's optimum is not told apart from Fs = Fc by the record's few
+            # break-aways: a static excess it does not show would only add stick
+            lo, hi = search[f"Fs_{side}_interval"]
+            fs[side] = fc
+            notes.append(f"Fs_{side} stand-in: Fc_{side} (the velocity-error search's 95 % "
+                         f"interval {lo:.4g} .. {hi:.4g} includes Fs = Fc)")
         elif search is not None:
             fs[side] = max(search[f"Fs_{side}"], fc)
             notes.append(f"Fs_{side} stand-in: the velocity-error search (undetermined)")
@@ -186,6 +198,8 @@ def identify(
     options: dict[str, dict[str, Any]] | None = None,
     fs_search: bool = True,
     rig_source: str = "seed default",
+    refine: str = "none",
+    refine_horizon_s: float = 0.05,
 ) -> IdentifyReport:
     """Run `methods` on `rec` and assemble the friction model.
 
@@ -207,6 +221,14 @@ def identify(
         excess" from "not observable").
     rig_source : str
         Where `rig` came from (its file, or ``"seed default"``), echoed in the report.
+    refine : {"none", "kstep"}
+        ``"kstep"``: after the regression, refine its ``Fc±, Fv±`` (and ``M``, ``mgl`` when
+        estimated) by the error of `refine_horizon_s`-ahead position predictions on `rec`
+        (:func:`fricq.identify.refine.refine_kstep`); the refined values and their
+        intervals replace the regression's in ``karnopp_ls``, the regression's are kept
+        under ``karnopp_ls.refine.regression``. Plain axes and rotary joints only.
+    refine_horizon_s : float
+        Prediction horizon of the refinement [s].
 
     Returns
     -------
@@ -223,6 +245,8 @@ def identify(
     """
     options = options or {}
     units = axis_units(rig.mechanics.kind)
+    check_choice("refine", refine, REFINE_MODES)
+    logged, logged_rig = rec, rig
     # a voltage drive or a rotary joint: the methods see the applied force on an axis
     rec, rig = force_view(rec, rig)
     for m in methods:
@@ -233,6 +257,8 @@ def identify(
         if fit is not None:
             fits[name] = fit
     ls = results.get("karnopp_ls")
+    if ls is not None and ls.status == "ok" and refine == "kstep":
+        ls = results["karnopp_ls"] = _refined(ls, logged, logged_rig, refine_horizon_s)
     if ls is not None and ls.status == "ok":
         if fs_search and "karnopp_ls" in fits:
             found = search_static_friction(fits["karnopp_ls"].prepared, rig.mechanics,
@@ -250,6 +276,29 @@ def identify(
     model, notes = _simulatable(results, answer)
     return IdentifyReport(source=rec.source, methods=results, answer=answer, model=model,
                           model_notes=notes, rig=rig_source, fits=fits, units=units)
+
+
+def _refined(ls: IdentificationResult, rec: Recording, rig: Rig, horizon_s: float
+             ) -> IdentificationResult:
+    """`ls` with its parameters refined by the k-step prediction error (or, when the
+    refinement cannot run, unchanged with a warning saying why)."""
+    try:
+        ref = refine_kstep(rec, rig, ls.params, horizon_s=horizon_s)
+    except MethodError as err:
+        return replace(ls, warnings=(*ls.warnings, f"not refined: {err.message}"))
+    diag = {**ref.to_dict(), "regression": {n: ls.params[n] for n in ref.free}}
+    warnings = list(ls.warnings)
+    if not ref.converged:
+        warnings.append(f"the k-step refinement stopped after {ref.n_evaluations} "
+                        "simulations without converging")
+    for n, (lo, hi) in ref.intervals.items():
+        if ref.params[n] != 0 and hi - lo > abs(ref.params[n]):
+            warnings.append(f"{n} is poorly identified by the k-step refinement (95 % "
+                            f"interval {lo:.4g} .. {hi:.4g})")
+    return replace(ls, params={**ls.params, **ref.params},
+                   intervals={**ls.intervals, **ref.intervals},
+                   std_errors={**ls.std_errors, **ref.std_errors},
+                   diagnostics={**ls.diagnostics, "refine": diag}, warnings=tuple(warnings))
 
 
 @dataclass(frozen=True, slots=True)

@@ -16,10 +16,12 @@ through the stick phases.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import scipy.optimize
 
+from fricq._typing import BoolArray, FloatArray, IntArray
 from fricq.identify.base import Prepared
 from fricq.physics import rod_terms, simulate_cart_velocity
 from fricq.rig import FrictionParams, Mechanics
@@ -31,8 +33,11 @@ def search_static_friction(
     p: Prepared, mech: Mechanics, params: dict[str, float], *, max_ratio: float = 3.0,
     n_sub: int = 20, slow_fraction: float = 0.02, n_grid: int = 13,
     max_duration_s: float = 60.0,
-) -> dict[str, float]:
-    """Return ``{"Fs_pos", "Fs_neg", "velocity_rmse", "n_sim_calls"}`` (N, m/s).
+) -> dict[str, Any]:
+    """Return ``{"Fs_pos", "Fs_neg", "velocity_rmse", "n_sim_calls"}`` (N, m/s) and per
+    side ``Fs_<side>_interval`` (95 %, N), ``Fs_<side>_supported`` (the interval excludes
+    ``Fs = Fc``: the record shows static friction above the Coulomb level) and
+    ``n_breakaways_<side>`` (the independent pieces the interval counts).
 
     Parameters
     ----------
@@ -79,6 +84,7 @@ def search_static_friction(
                                        v_reset=v_reset)
         return float(np.mean((p.v - v_sim) ** 2))
 
+    profile: dict[str, tuple[FloatArray, FloatArray]] = {}
     for _ in range(2):
         for side in ("pos", "neg"):
             key = f"Fs_{side}"
@@ -89,10 +95,56 @@ def search_static_friction(
             # a grid first: where Fs is too high the cart never breaks free and the cost is
             # flat, which a golden-section search cannot climb out of
             grid = np.linspace(fc[side], max_ratio * fc[side], n_grid)
-            best = int(np.argmin([along(g) for g in grid]))
+            costs = np.array([along(g) for g in grid])
+            best = int(np.argmin(costs))
             lo, hi = grid[max(best - 1, 0)], grid[min(best + 1, n_grid - 1)]
             res = scipy.optimize.minimize_scalar(along, bounds=(lo, hi), method="bounded",
                                                  options={"xatol": 1e-3 * fc[side]})
             fr = replace(fr, **{key: float(res.x)})  # type: ignore[arg-type]
-    return {"Fs_pos": fr.Fs_pos, "Fs_neg": fr.Fs_neg,
-            "velocity_rmse": float(np.sqrt(cost(fr))), "n_sim_calls": calls[0]}
+            profile[side] = (np.append(grid, float(res.x)), np.append(costs, float(res.fun)))
+    out: dict[str, Any] = {"Fs_pos": fr.Fs_pos, "Fs_neg": fr.Fs_neg,
+                           "velocity_rmse": float(np.sqrt(cost(fr))), "n_sim_calls": calls[0]}
+    for side in ("pos", "neg"):
+        n_eff = _breakaways(p.v, slow, starts, side)
+        lo, hi, supported = _profile_interval(*profile[side], n_eff=n_eff, fc=fc[side])
+        out |= {f"Fs_{side}_interval": [lo, hi], f"Fs_{side}_supported": supported,
+                f"n_breakaways_{side}": n_eff}
+    return out
+
+
+#: chi-square(1) 95 % quantile: the likelihood-ratio bound of a one-parameter interval.
+_CHI2_1_95 = 3.841
+
+
+def _breakaways(v: FloatArray, slow: BoolArray, starts: IntArray, side: str) -> int:
+    """Slow phases after which the motion leaves in direction `side`: the independent
+    break-aways (each restart is one) that inform ``Fs`` of that side."""
+    moving = np.flatnonzero(~slow)
+    if moving.size == 0:
+        return 0
+    nxt = np.searchsorted(moving, starts)
+    nxt = nxt[nxt < moving.size]
+    sign = np.sign(v[moving[nxt]])
+    return int(np.count_nonzero(sign > 0 if side == "pos" else sign < 0))
+
+
+def _profile_interval(fs: FloatArray, cost: FloatArray, *, n_eff: int, fc: float
+                      ) -> tuple[float, float, bool]:
+    """95 % interval [N] of ``Fs`` from the cost profile, and whether it excludes ``Fc``.
+
+    The mean squared velocity error is read as a Gaussian likelihood over `n_eff`
+    independent pieces (the break-aways: the errors within one restart segment are one
+    correlated lump): ``Fs`` values with ``n_eff ln(cost / cost_min) <= 3.84`` stay in.
+    The interval reaches to the next grid point outside (the profile is sampled), and to
+    ``Fc`` itself when the profile never leaves the bound on that side.
+    """
+    order = np.argsort(fs)
+    fs, cost = fs[order], cost[order]
+    c_min = float(np.min(cost))
+    if n_eff < 2 or not c_min > 0:
+        return float(fs[0]), float(fs[-1]), False
+    inside = n_eff * np.log(cost / c_min) <= _CHI2_1_95
+    idx = np.flatnonzero(inside)
+    lo, hi = max(int(idx[0]) - 1, 0), min(int(idx[-1]) + 1, fs.size - 1)
+    supported = not bool(inside[0]) and fs[0] <= fc * (1 + 1e-9)
+    return float(fs[lo]) if supported else float(fc), float(fs[hi]), supported

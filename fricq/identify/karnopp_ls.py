@@ -18,22 +18,24 @@ from typing import Any
 
 import numpy as np
 
-from fricq._typing import BoolArray, FloatArray
+from fricq._typing import BoolArray, FloatArray, IntArray
 from fricq.errors import MethodError
 from fricq.identify._rate import choose_rate
 from fricq.identify._regression import Sweep, block_sums, sweep_thresholds
 from fricq.identify._turns import encoder_step, near_turns, turn_zones
-from fricq.identify.base import IdentificationResult, Prepared, boot_interval, prepare
+from fricq.identify.base import (
+    IdentificationResult,
+    Prepared,
+    _resampled,
+    boot_interval,
+    prepare,
+)
 from fricq.io.recording import Recording
 from fricq.physics.cartpole import rod_terms
 from fricq.rig import Rig
+from fricq.signal import fir_lowpass
 
-__all__ = ["GUARD_MIN_KEPT", "KarnoppFit", "KarnoppLS"]
-
-#: The turn guard is applied only when it keeps at least this fraction of the samples
-#: (measured: it leaves out 43-46 % of the bundled seed-rig limit cycle, 75-82 % of the
-#: BAM servo and DFKI pendulum records, where the rest is too few or one-sided).
-GUARD_MIN_KEPT = 1.0 / 3.0
+__all__ = ["KarnoppFit", "KarnoppLS"]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -91,8 +93,13 @@ class KarnoppLS:
     guard_turns : bool
         Leave out the samples whose filter window spans a reversal or a stop of the raw
         encoder (:mod:`fricq.identify._turns`): their smeared velocity is no sliding speed.
-        Not applied (a warning says so) when it would keep fewer than
-        :data:`GUARD_MIN_KEPT` of the samples or the regression fails without them.
+        Not applied (a warning says so) when the regression fails without them (a
+        swinging pendulum or a slow servo logged near its analysis rate is mostly turns).
+    parallel : bool
+        Parallel filtering of the friction regressors: the Coulomb and viscous columns are
+        built sample by sample and low-passed by the same FIR as the force, instead of
+        ``sgn`` and ``v`` of the filtered velocity (which the filtered force does not
+        follow across a reversal). Off: the seed's regression.
     select : {"ise", "mse"}
         How the sweep picks the threshold of the estimate. ``"ise"`` (default): least
         integral squared error of the whole Karnopp model over every sample, the same
@@ -117,6 +124,7 @@ class KarnoppLS:
     dv: float | None = None
     select: str = "ise"
     guard_turns: bool = True
+    parallel: bool = True
     name: str = field(default="karnopp_ls", init=False)
 
     def identify(self, rec: Recording, rig: Rig) -> IdentificationResult:
@@ -153,13 +161,6 @@ class KarnoppLS:
         m_eff = (mech.M + m_rod) * p.a
         all_shared = np.column_stack(shared) if shared else None
         guard_note = ""
-        if np.count_nonzero(inner & ~near) < GUARD_MIN_KEPT * np.count_nonzero(inner):
-            # a record that turns or pauses every few filter windows (a swinging pendulum,
-            # a slow servo logged near its analysis rate) is mostly turns: leaving them out
-            # leaves a small, one-sided sample, not the clean sliding the guard is for
-            guard_note = (f"the turn guard would leave out {np.mean(near[inner]):.0%} of "
-                          "the samples; it was not applied")
-            near = np.zeros(p.t.size, bool)
         keep = inner & ~near
         try:
             sweep = self._sweep(y, p, keep, all_shared, names, m_eff)
@@ -172,25 +173,59 @@ class KarnoppLS:
             keep = inner
             sweep = self._sweep(y, p, keep, all_shared, names, m_eff)
         sh = all_shared[keep] if all_shared is not None else None
-        if self.select == "ise":
-            sweep = sweep.with_selection(sweep.band)
-        elif self.select != "mse":
-            msg_0 = f"select must be 'ise' or 'mse', got {self.select!r}"
-            raise MethodError(msg_0)
         used = _used_mask(p.v[keep], sweep)
-        result = self._result(sweep, y[keep], p.v[keep], sh, used, p)
+        design = None
+        parallel = self._parallel(rec, rate)
+        if parallel is not None:
+            # the sweep chose the samples and DV; the estimate is the least squares of the
+            # force on the shared and the parallel-filtered friction columns
+            design = parallel[keep] if sh is None else np.column_stack([sh, parallel[keep]])
+            sweep = _refit(sweep, design, y[keep], used)
+        result = self._result(sweep, y[keep], p.v[keep], sh, used, p, design)
         result.diagnostics.update({"rate_hz": p.fs, "rate_rule": rule,
-                                   "n_near_turns": int(np.count_nonzero(near))})
+                                   "n_near_turns": int(np.count_nonzero(near)),
+                                   "parallel_filtering": parallel is not None})
         if guard_note:
             result = replace(result, warnings=(*result.warnings, guard_note))
         return KarnoppFit(result=result, sweep=sweep, prepared=p, delta=y, used=keep)
 
     def _sweep(self, y: FloatArray, p: Prepared, keep: BoolArray, shared: FloatArray | None,
                names: list[str], m_eff: FloatArray) -> Sweep:
+        """The threshold sweep on the samples in `keep`, its estimate selected."""
+        if self.select not in ("ise", "mse"):
+            msg = f"select must be 'ise' or 'mse', got {self.select!r}"
+            raise MethodError(msg)
         sh = shared[keep] if shared is not None else None
-        return sweep_thresholds(y[keep], p.v[keep], shared=sh, shared_names=tuple(names),
-                                n_thresholds=self.n_thresholds, Z=self.Z,
-                                stick_residual=m_eff[keep], fixed=self.dv)
+        sweep = sweep_thresholds(y[keep], p.v[keep], shared=sh, shared_names=tuple(names),
+                                 n_thresholds=self.n_thresholds, Z=self.Z,
+                                 stick_residual=m_eff[keep], fixed=self.dv)
+        return sweep.with_selection(sweep.band) if self.select == "ise" else sweep
+
+    def _parallel(self, rec: Recording, rate: float) -> FloatArray | None:
+        """The friction columns ``Fc_pos, Fv_pos, Fc_neg, Fv_neg`` (``[1, v]`` per
+        direction) built sample by sample on the analysis grid, then low-passed by the FIR
+        like the force (parallel filtering), shape (n, 4) [1, m/s]; None without a filter
+        or with ``parallel`` off.
+
+        The FIR low-passes the force; its friction part is then the *filtered*
+        ``Fc sgn(v) + Fv v``, not that law of the filtered velocity: across a reversal the
+        filtered force passes smoothly between ``-Fc`` and ``+Fc`` while ``sgn`` of the
+        filtered velocity jumps (parallel filtering, Gautier 1997; the EMPS reference
+        decimates its sign column with the force). The other columns (acceleration, the
+        rod's terms) are linear in the filtered signals or slow, and stay as they are.
+        Stuck phases, where the friction is the holding force that no column follows, are
+        left out by the turn guard (a quantised encoder) and the threshold; zeroing them
+        on both sides before the filter was tried and lost accuracy on the independent
+        plant's undecimated logs.
+        """
+        if not self.parallel or self.fir_order <= 0:
+            return None
+        _, g = _resampled(rec, float(rate))  # the grid prepare() filtered (cached)
+        v = g["v"]
+        pos, neg = v > 0, v < 0
+        cols = np.column_stack([pos * 1.0, v * pos, -1.0 * neg, v * neg])
+        filt = fir_lowpass(cols, order=self.fir_order, cutoff=self.fir_cutoff, axis=0)
+        return np.ascontiguousarray(filt, dtype=np.float64)
 
     def _near_turns(self, rec: Recording, p: Prepared) -> BoolArray:
         """Analysis samples whose filter window spans a reversal or a stop of the raw
@@ -203,7 +238,8 @@ class KarnoppLS:
         return near_turns(p.t, zones, half_s=half)
 
     def _result(self, sweep: Sweep, y: FloatArray, v: FloatArray, sh: FloatArray | None,
-                used: BoolArray, p: Prepared) -> IdentificationResult:
+                used: BoolArray, p: Prepared, design: FloatArray | None = None
+                ) -> IdentificationResult:
         names, values = self._public(sweep.names, sweep.estimate)
         est = dict(zip(names, values.tolist(), strict=True))
         warnings: list[str] = []
@@ -212,7 +248,7 @@ class KarnoppLS:
                 if est[f"{kind}_{side}"] < 0:
                     warnings.append(f"{kind}_{side} came out negative "
                                     f"({est[f'{kind}_{side}']:.4g}): not a friction magnitude")
-        intervals, se, cond, bias = self._bootstrap(sweep, y, v, sh, used, p, est)
+        intervals, se, cond, bias = self._bootstrap(sweep, y, v, sh, used, p, est, design)
         for k, b in bias.items():
             warnings.append(f"{k}: the bootstrap replicates sit to one side of the estimate "
                             f"(median {b:+.3g} from it): the interval is their spread about "
@@ -255,13 +291,17 @@ class KarnoppLS:
         return (*names, "offset"), np.concatenate([out, off[..., None]], axis=-1)
 
     def _bootstrap(self, sweep: Sweep, y: FloatArray, v: FloatArray, sh: FloatArray | None,
-                   used: BoolArray, p: Prepared, est: dict[str, float]
+                   used: BoolArray, p: Prepared, est: dict[str, float],
+                   design: FloatArray | None = None
                    ) -> tuple[dict[str, tuple[float, float]], dict[str, float], float,
                               dict[str, float]]:
         n_per_block = max(1, int(round(self.block_s * p.fs)))
         blocks = np.arange(v.size) // n_per_block
         n_blocks = int(blocks[-1]) + 1
-        A_b, g_b = block_sums(y, v, sh, used, blocks, n_blocks)
+        if design is None:
+            A_b, g_b = block_sums(y, v, sh, used, blocks, n_blocks)
+        else:
+            A_b, g_b = _design_block_sums(design, y, used, blocks, n_blocks)
         A = A_b.sum(axis=0)
         scale = np.sqrt(np.maximum(np.diag(A), 1e-300))
         cond = float(np.linalg.cond(A / np.outer(scale, scale)))
@@ -298,7 +338,7 @@ def plateau_start(sweep: Sweep, se: dict[str, float], *, rel_tol: float = 0.01) 
     for d, side in enumerate(("pos", "neg")):
         j = sweep.names.index(f"Fc_{side}")
         sel = sweep.selected[d]
-        ref = sweep.estimate[j]
+        ref = sweep.estimates[sel, j]  # the sweep's own (a parallel refit moves estimate)
         tol = max(2.0 * se.get(f"Fc_{side}", 0.0), rel_tol * abs(ref))
         off = ~(np.abs(sweep.estimates[: sel + 1, j] - ref) <= tol)
         # the plateau begins after the last threshold that is off it
@@ -318,3 +358,23 @@ def describe(fit: KarnoppFit) -> dict[str, Any]:
     s = fit.sweep
     return {"thresholds": s.thresholds, "estimates": s.estimates, "names": s.names,
             "mse": s.mse, "ise": s.ise}
+
+
+def _refit(sweep: Sweep, design: FloatArray, y: FloatArray, used: BoolArray) -> Sweep:
+    """`sweep` with its estimate replaced by least squares on `design` over `used`."""
+    X, b = design[used], y[used]
+    scale = np.sqrt(np.maximum(np.sum(X * X, axis=0), 1e-300))
+    sol, *_ = np.linalg.lstsq(X / scale, b, rcond=None)
+    return replace(sweep, estimate=np.asarray(sol / scale, dtype=np.float64))
+
+
+def _design_block_sums(design: FloatArray, y: FloatArray, used: BoolArray,
+                       blocks: IntArray, n_blocks: int) -> tuple[FloatArray, FloatArray]:
+    """Per-block ``sum phi phi^T`` and ``sum phi y`` of the rows of `design` in `used`."""
+    X, b, k = design[used], y[used], blocks[used]
+    p = X.shape[1]
+    A = np.zeros((n_blocks, p, p))
+    np.add.at(A, k, X[:, :, None] * X[:, None, :])
+    g = np.zeros((n_blocks, p))
+    np.add.at(g, k, X * b[:, None])
+    return A, g

@@ -289,11 +289,12 @@ def measured_velocity(rec: Recording) -> FloatArray:
 
 def k_step_prediction(
     rig: Rig, rec: Recording, k: int, *, friction: FrictionParams | None = None,
-    n_sub: int = 8,
+    n_sub: int = 8, stride: int | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """`k`-sample-ahead predictions of the position from measured states.
 
-    From every `k`-th sample ``j`` the plant starts at the measured position and velocity
+    From every `stride`-th sample ``j`` (default: every `k`-th, windows that do not
+    overlap) the plant starts at the measured position and velocity
     (:func:`measured_velocity`) and is driven by the logged command (open loop, whatever
     the rig's controller: this measures the plant model, not the loop) until the time of
     sample ``j + k``.
@@ -312,7 +313,7 @@ def k_step_prediction(
     code, fp = model.code, model.vector()
     T = rig.controller.sample_time
     v = measured_velocity(rec)
-    starts = np.arange(0, rec.t.size - k, k)
+    starts = np.arange(0, rec.t.size - k, max(1, int(stride or k)))
     meas, pred = np.empty(starts.size), np.empty(starts.size)
     for m, j in enumerate(starts):
         t0, t1 = float(rec.t[j]), float(rec.t[j + k])

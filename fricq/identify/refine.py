@@ -1,0 +1,237 @@
+"""Output-error refinement of the regression by its k-step prediction error.
+
+The Karnopp regression (:mod:`fricq.identify.karnopp_ls`) is an equation-error fit: it
+minimises the force residual of differentiated, filtered positions, sample by sample. When
+the friction is not exactly Coulomb + viscous (a real axis), a model that fits the force
+best is not the one that predicts the motion best: the force residual weighs every sample
+alike, the motion integrates the force error over the window it acts in. The standard step
+after an inverse-model least squares (Janot, Gautier et al.: DIDIM, IDIM-OEM) is to refine
+the parameters by the output error of a simulation, started from the regression.
+
+Here the output is the position ``k`` samples ahead (:func:`fricq.physics.plant.
+k_step_prediction`): from every ``k``-th sample the plant starts at the measured state and
+is driven by the logged command (multiple shooting, so the loop's stiffness and one
+mistimed stop cannot drown the rest). ``Fc±``, ``Fv±`` (and the inertia and gravity load
+when the regression estimated them) minimise the RMS of those errors over the recording
+given; ``DV`` stays the regression's. The intervals are cluster-robust sandwich intervals
+over blocks of windows (neighbouring windows share the model error, so the textbook
+Gauss-Newton errors would be too small).
+
+Measured (``docs/identify.md``, ``docs/realdata.md``): on the EMPS record, fitted on one
+half and scored on the other, the 50 ms prediction error drops from 14.4 to 13.8 um.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+import scipy.optimize
+from scipy import stats
+
+from fricq._typing import FloatArray
+from fricq.errors import MethodError
+from fricq.io.recording import Recording
+from fricq.physics.plant import k_step_prediction
+from fricq.rig import FrictionParams, Rig
+
+__all__ = ["REFINE_MODES", "Refinement", "refine_kstep"]
+
+#: ``identify(refine=...)`` choices: no refinement, or the k-step output error.
+REFINE_MODES = ("none", "kstep")
+
+# Friction and inertia first, then the extra gravity load; the order of the report.
+_FRICTION = ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg")
+
+
+@dataclass(frozen=True, slots=True)
+class Refinement:
+    """The regression's parameters refined by the k-step prediction error.
+
+    Attributes
+    ----------
+    params : dict of str to float
+        Refined ``Fc±`` [N or N m], ``Fv±`` [N s/m or N m s/rad], and ``M`` [kg or kg m^2]
+        and ``mgl`` [N m] when they were free; the regression's other values unchanged.
+    intervals : dict of str to (float, float)
+        95 % cluster-robust intervals of the free parameters, same units.
+    std_errors : dict of str to float
+        Their standard errors.
+    free : tuple of str
+        The refined parameters.
+    horizon_s : float
+        Prediction horizon [s] (``k`` samples of the recording).
+    k : int
+        Samples per window.
+    n_windows : int
+        Predictions the fit used.
+    rmse_before, rmse_after : float
+        RMS prediction error [m or rad] of the regression and of the refinement on the
+        recording given (in-sample: the held-out score is the caller's).
+    n_evaluations : int
+        k-step simulations of the whole recording the optimiser ran.
+    converged : bool
+        The optimiser stopped on its tolerances, not its evaluation budget.
+    """
+
+    params: dict[str, float]
+    intervals: dict[str, tuple[float, float]]
+    std_errors: dict[str, float]
+    free: tuple[str, ...]
+    horizon_s: float
+    k: int
+    n_windows: int
+    rmse_before: float
+    rmse_after: float
+    n_evaluations: int
+    converged: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready diagnostics (``identify``'s ``karnopp_ls.refine``)."""
+        return {"method": "kstep", "horizon_s": self.horizon_s, "k": self.k,
+                "n_windows": self.n_windows, "free": list(self.free),
+                "kstep_rmse_before": self.rmse_before, "kstep_rmse_after": self.rmse_after,
+                "n_evaluations": self.n_evaluations, "converged": self.converged}
+
+
+def _model_rig(rig: Rig, theta: Mapping[str, float], base_mgl: float) -> Rig:
+    mech = rig.mechanics
+    if "M" in theta:
+        field = "J" if mech.kind == "rotary" else "M"
+        mech = replace(mech, **{field: theta["M"]})  # type: ignore[arg-type]
+    if "mgl" in theta:
+        mech = replace(mech, mgl=base_mgl + theta["mgl"])
+    return replace(rig, mechanics=mech)
+
+
+def _friction(theta: Mapping[str, float], dv: float) -> FrictionParams:
+    fc_p, fc_n = theta["Fc_pos"], theta["Fc_neg"]
+    # Coulomb + viscous, the regression's form: static friction is not refined here
+    return FrictionParams(model="coulomb", Fc_pos=fc_p, Fc_neg=fc_n, Fs_pos=fc_p,
+                          Fs_neg=fc_n, Fv_pos=theta["Fv_pos"], Fv_neg=theta["Fv_neg"], DV=dv)
+
+
+def refine_kstep(rec: Recording, rig: Rig, params: Mapping[str, float], *,
+                 horizon_s: float = 0.05, block_s: float = 2.0, max_evaluations: int = 400,
+                 n_sub: int = 8, overlap: int = 1) -> Refinement:
+    """Refine ``Fc±, Fv±`` (and ``M``, ``mgl`` if present) by the k-step prediction error.
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording the regression was fitted on, as logged (command in the rig's input
+        unit), not the force view.
+    rig : Rig
+        A plain-axis or rotary rig (its drive, gravity load and controller period).
+    params : mapping
+        The regression's estimates: ``Fc_pos, Fc_neg, Fv_pos, Fv_neg, DV`` [SI], and
+        ``M`` (the axis mass or joint inertia) and ``mgl`` (gravity load beyond the rig's)
+        when estimated; those present are refined, the rest kept.
+    horizon_s : float
+        Prediction horizon [s].
+    block_s : float
+        Length [s] of the blocks of windows the intervals treat as independent.
+    max_evaluations : int
+        Budget of k-step simulations of the recording.
+    n_sub : int
+        Integration sub-steps per controller period.
+    overlap : int
+        Windows started per horizon (1: every ``k``-th sample, the windows of
+        :func:`fricq.validate.validate`'s score; more use more of the record).
+
+    Raises
+    ------
+    MethodError
+        On a cart rig (the plant with a rod under state feedback has no k-step model
+        here), a recording shorter than three windows, or a failed simulation.
+    """
+    if rig.mechanics.kind == "cart":
+        msg = ("the k-step refinement needs a plain axis or a rotary joint (a cart with a "
+               "rod has no k-step plant model)")
+        raise MethodError(msg, source=rec.source)
+    k = max(1, int(round(horizon_s / rec.sample_time)))
+    if rec.t.size < 3 * k + 1:
+        msg = (f"the k-step refinement needs at least 3 windows of {horizon_s:g} s "
+               f"({rec.duration:.3g} s given)")
+        raise MethodError(msg, source=rec.source)
+    stride = max(1, k // max(1, overlap))
+    free = tuple(n for n in (*_FRICTION, "M", "mgl") if n in params)
+    theta0 = np.array([float(params[n]) for n in free])
+    dv = float(params.get("DV", 0.0))
+    base_mgl = rig.mechanics.mgl
+
+    def residual(theta: FloatArray) -> FloatArray:
+        th = dict(zip(free, theta.tolist(), strict=True))
+        meas, pred = k_step_prediction(_model_rig(rig, th, base_mgl), rec, k,
+                                       friction=_friction(th, dv), n_sub=n_sub,
+                                       stride=stride)
+        r = pred - meas
+        # a diverged window (a far-off trial inertia) is a large error, not a crash
+        return np.where(np.isfinite(r), r, 1e3 * float(np.ptp(rec.x)) + 1.0)
+
+    lower = np.array([1e-9 * max(abs(v), 1.0) if n == "M" else (-np.inf if n == "mgl"
+                      else 0.0) for n, v in zip(free, theta0, strict=True)])
+    start = np.maximum(theta0, lower + 1e-12)
+    scale = np.maximum(np.abs(start), 1e-6)
+    try:
+        r0 = residual(start)
+        # the optimiser's tolerances are absolute on the gradient: errors of a few um
+        # would stop it at the start, so it sees them relative to the regression's
+        unit = max(float(np.sqrt(np.mean(r0 ** 2))), 1e-300)
+        sol = scipy.optimize.least_squares(lambda th: residual(th) / unit, start,
+                                           bounds=(lower, np.inf), x_scale=scale,
+                                           diff_step=1e-3, max_nfev=max_evaluations)
+    except MethodError as err:
+        msg = f"the k-step refinement failed: {err.message}"
+        raise MethodError(msg, source=rec.source) from err
+    theta = np.asarray(sol.x, dtype=float)
+    r = np.asarray(sol.fun, dtype=float) * unit
+    jac = np.asarray(sol.jac, dtype=float) * unit
+    se = _sandwich_se(jac, r, rec, stride, block_s)
+    n_blocks = _n_blocks(rec, stride, block_s, r.size)
+    q = float(stats.t.ppf(0.975, max(n_blocks - 1, 1)))
+    out = {n: float(v) for n, v in params.items()}
+    intervals, errors = {}, {}
+    for j, n in enumerate(free):
+        out[n] = float(theta[j])
+        if np.isfinite(se[j]):
+            errors[n] = float(se[j])
+            intervals[n] = (float(theta[j] - q * se[j]), float(theta[j] + q * se[j]))
+    return Refinement(params=out, intervals=intervals, std_errors=errors, free=free,
+                      horizon_s=k * rec.sample_time, k=k, n_windows=int(r.size),
+                      rmse_before=float(np.sqrt(np.mean(r0 ** 2))),
+                      rmse_after=float(np.sqrt(np.mean(r ** 2))),
+                      n_evaluations=int(sol.nfev), converged=bool(sol.status > 0))
+
+
+def _block_index(rec: Recording, stride: int, block_s: float, n: int) -> np.ndarray:
+    """Block of each window (windows start every `stride` samples)."""
+    per_block = max(1, int(round(block_s / (stride * rec.sample_time))))
+    return np.arange(n) // per_block
+
+
+def _n_blocks(rec: Recording, stride: int, block_s: float, n: int) -> int:
+    return int(_block_index(rec, stride, block_s, n)[-1]) + 1
+
+
+def _sandwich_se(jac: FloatArray, r: FloatArray, rec: Recording, stride: int,
+                 block_s: float) -> FloatArray:
+    """Cluster-robust standard errors of least squares at its optimum: ``H^-1 B H^-1``
+    with ``H = J^T J`` and ``B`` the sum over blocks of ``g_b g_b^T``, ``g_b = J_b^T r_b``
+    (small-sample factor ``G / (G - 1)``); NaN where ``H`` is singular."""
+    blocks = _block_index(rec, stride, block_s, r.size)
+    n_b = int(blocks[-1]) + 1
+    p = jac.shape[1]
+    if n_b < 3:
+        return np.full(p, np.nan)
+    g = np.zeros((n_b, p))
+    np.add.at(g, blocks, jac * r[:, None])
+    H = jac.T @ jac
+    try:
+        Hi = np.linalg.inv(H)
+    except np.linalg.LinAlgError:
+        return np.full(p, np.nan)
+    cov = Hi @ (g.T @ g) @ Hi * n_b / (n_b - 1)
+    return np.sqrt(np.maximum(np.diag(cov), 0.0))
