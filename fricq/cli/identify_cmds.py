@@ -17,7 +17,7 @@ from fricq.cli._common import (
     write_text,
 )
 from fricq.errors import ExitCode, UsageError
-from fricq.identify import DEFAULT_METHODS, METHODS, identify_many
+from fricq.identify import DEFAULT_METHODS, METHODS, REFINE_MODES, identify_many
 from fricq.report.identify_text import format_identify, markdown_view
 from fricq.rig import load_rig
 
@@ -81,6 +81,18 @@ def _segment(text: str | None) -> tuple[float, float] | None:
               help="Fixed velocity threshold [m/s] for the regression (0: every moving sample).")
 @click.option("--select", type=click.Choice(["ise", "mse"]), default="ise", show_default=True,
               help="How the threshold sweep chooses (see docs/identify.md).")
+@click.option("--parallel-filter/--no-parallel-filter", "parallel", default=True,
+              show_default=True,
+              help="Low-pass the regression's Coulomb and viscous columns with the force's "
+                   "filter (parallel filtering; off: the seed's regression).")
+@click.option("--refine", type=click.Choice(list(REFINE_MODES)), default="none",
+              show_default=True,
+              help="'kstep': refine the regression's Fc, Fv (and M, mgl) by the error of "
+                   "position predictions --refine-horizon ahead (plain axis or rotary "
+                   "joint; docs/identify.md).")
+@click.option("--refine-horizon", "refine_horizon_s", default=0.05, show_default=True,
+              type=click.FloatRange(min=0.0, min_open=True),
+              help="Prediction horizon [s] of --refine kstep.")
 @click.option("--segment", default=None, help="Ellipse segment T0:T1 [s] (default: automatic).")
 @click.option("--jobs", type=click.IntRange(min=1), default=1, show_default=True,
               help="Logs identified in parallel (one process each).")
@@ -90,7 +102,8 @@ def _segment(text: str | None) -> tuple[float, float] | None:
 def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path | None,
                  method_text: str, rate_text: str, fs: float | None, fir_order: int,
                  fir_cutoff: float, estimate_mass: bool, offset: bool, gravity: bool,
-                 dv: float | None, select: str, segment: str | None, jobs: int,
+                 dv: float | None, select: str, parallel: bool, refine: str,
+                 refine_horizon_s: float, segment: str | None, jobs: int,
                  json_path: str | None, plots_dir: Path | None,
                  report_path: Path | None) -> int:
     """Quantify static, Coulomb and viscous friction per direction from closed-loop logs."""
@@ -100,12 +113,12 @@ def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path |
     options: dict[str, dict[str, Any]] = {
         "karnopp_ls": {"fs": rate, "fir_order": fir_order, "fir_cutoff": fir_cutoff,
                        "estimate_mass": estimate_mass, "offset": offset, "gravity": gravity,
-                       "dv": dv, "select": select},
+                       "dv": dv, "select": select, "parallel": parallel},
         "ellipse": {"fs": 100.0 if rate is None else rate, "segment": _segment(segment)},
     }
     many = identify_many(logs, rig, map_path=map_path, methods=methods, options=options,
                          rig_source=str(rig_path) if rig_path is not None else "seed default",
-                         jobs=jobs)
+                         jobs=jobs, refine=refine, refine_horizon_s=refine_horizon_s)
     _render(many, rig.mechanics.beta, json_path, plots_dir, report_path)
     return ExitCode.OK
 

@@ -286,7 +286,8 @@ def _refined(ls: IdentificationResult, rec: Recording, rig: Rig, horizon_s: floa
         ref = refine_kstep(rec, rig, ls.params, horizon_s=horizon_s)
     except MethodError as err:
         return replace(ls, warnings=(*ls.warnings, f"not refined: {err.message}"))
-    diag = {**ref.to_dict(), "regression": {n: ls.params[n] for n in ref.free}}
+    diag = {**ref.to_dict(), "regression": {n: ls.params[n] for n in ref.free},
+            "position_unit": axis_units(rig.mechanics.kind).position}
     warnings = list(ls.warnings)
     if not ref.converged:
         warnings.append(f"the k-step refinement stopped after {ref.n_evaluations} "
@@ -342,6 +343,8 @@ def identify_many(
     options: dict[str, dict[str, Any]] | None = None,
     rig_source: str = "seed default",
     jobs: int = 1,
+    refine: str = "none",
+    refine_horizon_s: float = 0.05,
 ) -> ManyReport:
     """Read and identify every log, pooling their ramp tests.
 
@@ -353,7 +356,7 @@ def identify_many(
         The rig that wrote them.
     map_path : path, optional
         Mapping TOML for the logs' columns and units.
-    methods, options, rig_source
+    methods, options, rig_source, refine, refine_horizon_s
         As for :func:`identify`.
     jobs : int
         Logs identified at once, each in its own process (1: in this process).
@@ -367,7 +370,9 @@ def identify_many(
     """
     for m in methods:
         check_choice("method", m, METHODS)
-    kwargs = {"methods": tuple(methods), "options": options, "rig_source": rig_source}
+    check_choice("refine", refine, REFINE_MODES)
+    kwargs = {"methods": tuple(methods), "options": options, "rig_source": rig_source,
+              "refine": refine, "refine_horizon_s": refine_horizon_s}
     args = [(p, map_path, rig, kwargs) for p in logs]
     reports = tuple(map_jobs(_one, args, jobs=max(1, min(jobs, len(args)))))
     ramps = [r.methods["ramp"] for r in reports if "ramp" in r.methods]

@@ -87,6 +87,14 @@ def _method_block(name: str, res: dict[str, Any]) -> list[str]:
     if isinstance(res.get("rate_hz"), float):
         lines += _wrap(f"analysis rate {res['rate_hz']:.4g} Hz: {res.get('rate_rule', '')}",
                        "      ")
+    ref = res.get("refine")
+    if isinstance(ref, dict):
+        unit = ref.get("position_unit", "m")
+        was = ", ".join(f"{k} {v:.4g}" for k, v in ref.get("regression", {}).items())
+        lines += _wrap(f"refined by the {ref['horizon_s']:.3g} s prediction error over "
+                       f"{ref['n_windows']} windows: RMS {ref['kstep_rmse_before']:.4g} -> "
+                       f"{ref['kstep_rmse_after']:.4g} {unit} on this log (the regression "
+                       f"gave {was})", "      ")
     for w in res.get("warnings", []):
         lines += _wrap(f"warning: {w}", "      ")
     return lines
