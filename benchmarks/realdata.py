@@ -289,8 +289,8 @@ def table(rows: list[dict[str, Any]]) -> str:
     lines = [head]
     for r in rows:
         f, u = _unit(r["set"])
-        lines.append(f"| {r['set']} | {r['model']} | {r['rmse'] * f:.3g} {u} | "
-                     f"{r['fit']:.3f} | {r['kstep'] * f:.3g} {u} |")
+        lines.append(f"| {r['set']} | {r['model']} | {r['rmse'] * f:.4g} {u} | "
+                     f"{r['fit']:.3f} | {r['kstep'] * f:.4g} {u} |")
     return "\n".join(lines)
 
 
