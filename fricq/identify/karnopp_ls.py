@@ -175,7 +175,7 @@ class KarnoppLS:
         sh = all_shared[keep] if all_shared is not None else None
         used = _used_mask(p.v[keep], sweep)
         design = None
-        parallel = self._parallel(rec, rate)
+        parallel = self._parallel(rec, rate, p.v)
         if parallel is not None:
             # the sweep chose the samples and DV; the estimate is the least squares of the
             # force on the shared and the parallel-filtered friction columns
@@ -201,7 +201,8 @@ class KarnoppLS:
                                  stick_residual=m_eff[keep], fixed=self.dv)
         return sweep.with_selection(sweep.band) if self.select == "ise" else sweep
 
-    def _parallel(self, rec: Recording, rate: float) -> FloatArray | None:
+    def _parallel(self, rec: Recording, rate: float, p_v: FloatArray
+                  ) -> FloatArray | None:
         """The friction columns ``Fc_pos, Fv_pos, Fc_neg, Fv_neg`` (``[1, v]`` per
         direction) built sample by sample on the analysis grid, then low-passed by the FIR
         like the force (parallel filtering), shape (n, 4) [1, m/s]; None without a filter
@@ -222,10 +223,17 @@ class KarnoppLS:
             return None
         _, g = _resampled(rec, float(rate))  # the grid prepare() filtered (cached)
         v = g["v"]
-        pos, neg = v > 0, v < 0
-        cols = np.column_stack([pos * 1.0, v * pos, -1.0 * neg, v * neg])
-        filt = fir_lowpass(cols, order=self.fir_order, cutoff=self.fir_cutoff, axis=0)
-        return np.ascontiguousarray(filt, dtype=np.float64)
+        pos, still = v > 0, v == 0
+        # the filter is linear and passes a constant unchanged, so the negative side
+        # follows from the positive one: 1[v<0] = 1 - 1[v>0] - 1[v=0], v 1[v<0] = v - v 1[v>0]
+        # (and FIR(v) is the prepared velocity): two or three filtered columns, not four
+        cols = [pos * 1.0, v * pos] + ([still * 1.0] if np.any(still) else [])
+        filt = fir_lowpass(np.column_stack(cols), order=self.fir_order,
+                           cutoff=self.fir_cutoff, axis=0)
+        f_still = filt[:, 2] if filt.shape[1] > 2 else 0.0
+        f_pos, f_vpos = filt[:, 0], filt[:, 1]
+        out = np.column_stack([f_pos, f_vpos, -(1.0 - f_pos - f_still), p_v - f_vpos])
+        return np.ascontiguousarray(out, dtype=np.float64)
 
     def _near_turns(self, rec: Recording, p: Prepared) -> BoolArray:
         """Analysis samples whose filter window spans a reversal or a stop of the raw
@@ -374,7 +382,13 @@ def _design_block_sums(design: FloatArray, y: FloatArray, used: BoolArray,
     X, b, k = design[used], y[used], blocks[used]
     p = X.shape[1]
     A = np.zeros((n_blocks, p, p))
-    np.add.at(A, k, X[:, :, None] * X[:, None, :])
     g = np.zeros((n_blocks, p))
-    np.add.at(g, k, X * b[:, None])
+    order = np.argsort(k, kind="stable")  # the blocks are time blocks: already sorted
+    X, b, k = X[order], b[order], k[order]
+    edges = np.searchsorted(k, np.arange(n_blocks + 1))
+    for j in range(n_blocks):  # one small product per block, no (n, p, p) temporary
+        lo, hi = edges[j], edges[j + 1]
+        if hi > lo:
+            A[j] = X[lo:hi].T @ X[lo:hi]
+            g[j] = X[lo:hi].T @ b[lo:hi]
     return A, g
