@@ -6,7 +6,11 @@ the re-created run, RMS error of the 50 ms predictions from measured states), th
 :func:`fricq.validate.validate`. Prints the table of ``docs/realdata.md``.
 
 - EMPS (Janot et al. 2019): only the estimation record is stored, so the record is split
-  into halves, fit on one and validated on the other (both ways). PD loop on ``qg``.
+  into halves, fit on one and validated on the other (both ways). PD loop on ``qg``. Beside
+  the published models: their IDIM-LS recipe re-run on the fit half (:func:`idim_ls_asym`).
+
+Every set also gets fricq's model refined by the 50 ms prediction error on its fit part
+(``identify(refine="kstep")``, ``fricq identify --refine kstep``).
 - DFKI simple pendulum: the system-identification run split into halves, both ways; the
   logged torque is replayed open loop.
 - Rhoban BAM XL330: fit on the ``sin_sin`` and ``up_and_down`` runs (4 servo gains each),
@@ -15,7 +19,7 @@ the re-created run, RMS error of the 50 ms predictions from measured states), th
   which the logs show only as a flag, so they are left out of both sides.
 
 Run: ``PYTHONPATH=. python benchmarks/realdata.py [--json out.json]`` (needs
-``../shared/realdata``; about a minute).
+``../shared/realdata``; 20-30 s).
 """
 
 from __future__ import annotations
