@@ -111,3 +111,19 @@ def test_dfki_gravity_run_shows_another_arm_than_the_published_text():
     (mcx, _), *_ = np.linalg.lstsq(A, rec.i, rcond=None)
     assert mcx == pytest.approx(0.338, rel=0.02)
     assert abs(mcx - 0.1022) > 0.2
+
+
+def test_dfki_regression_runs_when_the_turn_guard_would_leave_too_few_samples():
+    """The DFKI swing is mostly turns (79 % of the analysis samples lie within a filter
+    window of a reversal or a pause of its 0.0029 rad encoder): the guarded regression has
+    too few samples in one direction, so the guard is dropped with a warning (before, every
+    fold failed and benchmarks/realdata.py stopped)."""
+    rec = read_log(FIX / "dfki" / "sysid_data_measured.csv", FIX / "dfki" / "map.toml")
+    rig = load_rig(FIX / "dfki" / "rig.toml")
+    first = rec.select(rec.t < rec.t[0] + 0.5 * rec.duration)
+    rep = identify(first, rig, methods=("karnopp_ls",), fs_search=False,
+                   options={"karnopp_ls": {"edge_s": 0.1, "n_boot": 0}})
+    res = rep.methods["karnopp_ls"]
+    assert res.status == "ok", res.reason
+    assert any("turn guard was not applied" in w for w in res.warnings)
+    assert res.diagnostics["n_near_turns"] == 0
