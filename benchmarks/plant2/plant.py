@@ -222,7 +222,7 @@ def _run(rp: np.ndarray, K: np.ndarray, cp: np.ndarray, ev: np.ndarray, n: int,
     # backlash: a motor-side mass (a fifth of the cart) behind a gap of `gap`
     mm = 0.2 * Mc
     xm, vm = x, 0.0
-    k_gap = 2.0e4
+    k_gap = 1.0e6
     c_gap = 2.0 * math.sqrt(k_gap * mm)
     n_hist = int(delay / h) + 2
     hist = np.zeros(n_hist)

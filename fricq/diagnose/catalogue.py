@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 from scipy.signal import lfilter
 
 from fricq._typing import FloatArray
@@ -55,7 +56,7 @@ class Context:
 Design = tuple[list[FloatArray], FloatArray | None]
 
 #: Effects whose column is projected on phi'' (an inertia term).
-DDPHI = ("payload_mass",)
+DDPHI = ("payload_mass", "backlash")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -258,6 +259,88 @@ def _pivot_size(p: dict[str, float], wd: WeakData, _ctx: Context) -> tuple[float
     return float(np.sqrt(np.mean(tau**2))), 5e-4, "N m rms"
 
 
+
+# --- backlash ---------------------------------------------------------------------------
+
+@njit(cache=True, nogil=True)
+def _gap_current(i: FloatArray, beta: float, width: float, m_b: float, dt: float
+                 ) -> FloatArray:  # pragma: no cover - compiled
+    """The current that reaches the cart through a dead zone `width` [m] [A].
+
+    Engaged on side ``s`` the drive ``beta i`` pushes the cart; when it turns against
+    ``s`` the motor side (mass `m_b` [kg]) separates and flies on its own,
+    ``m_b vm' = beta i``. Its momentum relative to the cart is ``u = m_b (vm - v)``
+    and its place in the gap ``z = m_b d`` in ``[-m_b width/2, m_b width/2]``; at
+    either wall it engages again and ``u`` reaches the cart as one impulse (rigid,
+    inelastic). With the engaged inertia ``m_b`` in the
+    weak form (a column on phi''), ``int phi F_push = int phi beta i_gap`` holds exactly
+    for a rigid contact: ``F_push = beta i - d(m_b vm)/dt``. Left out: the cart's own
+    acceleration while the gap is crossed (``u' = beta i - m_b a``; relative size
+    ``m_b a / beta i``). Taken in with the baseline friction as ``a`` it made the
+    profile worse on plant2 (no gap found on the heavy rig), for a reason not found.
+    """
+    out = np.empty_like(i)
+    half = 0.5 * m_b * width
+    side = 1.0 if i[0] >= 0.0 else -1.0
+    free = False
+    u = 0.0
+    z = side * half
+    for k in range(i.size):
+        f = beta * i[k]
+        if not free:
+            if f * side >= 0.0:
+                out[k] = i[k]
+                continue
+            free = True
+            u = 0.0
+            z = side * half
+        u += f * dt
+        z += u * dt
+        out[k] = 0.0
+        if z >= half and u > 0.0:
+            out[k] = u / (beta * dt)
+            free, side, z = False, 1.0, half
+        elif z <= -half and u < 0.0:
+            out[k] = u / (beta * dt)
+            free, side, z = False, -1.0, -half
+    return out
+
+
+def _backlash_grid(wd: WeakData, _ctx: Context) -> list[Any]:
+    # the gap [m], from a quarter count to the range's 1 mm; the motor-side mass is
+    # fitted beside it (fricq.diagnose.select._fit_backlash)
+    q = max(count_of(wd), 1e-7)
+    return list(np.geomspace(0.25 * q, max(1e-3, 2.0 * q), 31))
+
+
+def _backlash_design(wd: WeakData, ctx: Context, nl: tuple[float, float]) -> Design:
+    # nl = (width, m_b). Engaged, the motor side moves with the cart: an inertia m_b
+    # beyond the rig's M where the rig file's mass is the cart's alone (a column on
+    # phi''; ~0 when it already holds the motor side, and then the width is not
+    # identified: G6). Profiled by multiple shooting (select._fit_backlash); this is the
+    # accepted model's weak form.
+    width, m_b = nl
+    cur = _gap_current(np.ascontiguousarray(ctx.current, dtype=np.float64),
+                       float(ctx.mech.beta), float(width), max(float(m_b), 0.0),
+                       float(wd.dt))
+    return [wd.x], cur
+
+
+def _backlash_params(c: FloatArray, nl: Any, _wd: WeakData, _ctx: Context
+                     ) -> dict[str, float]:
+    return {"width": float(nl[0]), "motor_mass": float(c[0]) if c.size else 0.0}
+
+
+def _backlash_size(p: dict[str, float], wd: WeakData, ctx: Context
+                   ) -> tuple[float, float, str]:
+    # G6: the width is the profiled moment over the motor-side mass, so that mass must be
+    # there (at least 3 % of the rig's, the payload_mass floor); G1: a gap of at least one
+    # count of the cart encoder (the k-step cost that profiles it resolves counts)
+    if p["motor_mass"] < 0.03 * (ctx.mech.M + ctx.mech.m):
+        return -1.0, 0.0, "m"
+    return p["width"], count_of(wd), "m"
+
+
 def _lin(name: str, scale: float = 1.0, offset: float = 0.0
          ) -> Callable[[FloatArray, Any, WeakData, Context], dict[str, float]]:
     def params(c: FloatArray, _nl: Any, _wd: WeakData, _ctx: Context) -> dict[str, float]:
@@ -366,12 +449,16 @@ _ENTRIES = (
            lambda c, p, wd, ctx: {"amplitude": float(np.hypot(c[0], c[1])),
                                   "pitch": float(p)},
            _abs_size("amplitude", _floor_force, "N"), ("position_dependent_friction",)),
-    Effect("backlash", "cart", ("width",), {"width": (0, 1e-3)},
-           "backlash at the pinion", "no force while the gap of `width` is crossed",
-           "residual spikes locked to reversals of the command",
+    Effect("backlash", "cart", ("width", "motor_mass"),
+           {"width": (0, 1e-3), "motor_mass": (0, 10)},
+           "backlash at the pinion: a dead zone between the motor side and the cart",
+           "no drive force on the cart while the motor side crosses the gap of `width`; "
+           "the impulse it gathered meanwhile arrives at the impact",
+           "residual spikes locked to reversals of the drive force, and a motor-side "
+           "mass that moves with the cart while engaged",
            "a second encoder on the motor side",
-           _none, lambda wd, ctx, nl: ([], None), lambda c, nl, wd, ctx: {},
-           lambda p, wd, ctx: (0.0, 1.0, "-"), ("presliding",), detectable=False),
+           _backlash_grid, _backlash_design, _backlash_params, _backlash_size,
+           ("presliding",)),
 )
 
 #: Registry: name -> Effect (public contract, SI parameters).

@@ -566,7 +566,8 @@ def _bootstrap_fits(base: _Baseline, eq: Equations, n_boot: int, seed: int, cach
     done = {f.effect for f in eq.accepted}
     out: list[dict[str, CandidateFit]] = [{} for _ in range(n_boot)]
     for name, eff in EFFECTS.items():
-        if not eff.detectable or name in done or name in SHOOTING or name == "presliding":
+        if (not eff.detectable or name in done or name in SHOOTING
+                or name in ("presliding", "backlash")):
             continue
         fits = fit_candidate_multi(name, wd, eq, Y if eff.equation == "cart" else Yr, cache)
         for b, f in enumerate(fits):
@@ -648,7 +649,7 @@ def _spans(t: FloatArray, mask: np.ndarray, n: int = 3) -> list[list[float]]:
 
 def _where(fit: CandidateFit, wd: WeakData, eq: Equations) -> dict[str, Any]:
     eff = EFFECTS[fit.effect]
-    if fit.effect in SHOOTING or fit.effect == "current_saturation":
+    if fit.effect in SHOOTING or fit.effect in ("current_saturation", "backlash"):
         cur = eff.design(wd, eq.ctx, fit.nl)[1]
         assert cur is not None  # an input-path effect always gives its current
         contrib = np.abs(wd.project(wd.i - cur))
@@ -818,6 +819,11 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
             out[name] = {"sigma0_max": round(eq.ctx.Fc / max(count_of(wd), 1e-12), 1),
                          "unit": "N/m", "basis": "effect-size floor (G1): Fc/sigma0 >= "
                          "one encoder count", "note": "detectable at or below this value"}
+            continue
+        if name == "backlash":
+            out[name] = {"width": round(count_of(wd), 9), "unit": "m",
+                         "basis": "one encoder count (G1); needs a motor-side mass of 3 % "
+                         "of the rig's beyond its M (G6)"}
             continue
         if name in ("rail_tilt", "current_saturation") or eff.equation == "rod":
             X0, y0, rows = (eq.cart_X, eq.cart_y, eq.cart_rows) if eff.equation == "cart" \

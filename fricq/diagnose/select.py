@@ -503,8 +503,9 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
             continue
         if fit.effect == "force_constant_error":
             kw["beta_scale"] = 1.0 - float(c[j])
-        elif fit.effect == "payload_mass":
-            kw["delta_M"] = float(c[j])
+        elif fit.effect in ("payload_mass", "backlash"):
+            # backlash: its motor-side mass (its current is already eq.ctx.current)
+            kw["delta_M"] = kw.get("delta_M", 0.0) + float(c[j])
         elif fit.effect == "presliding":
             kw["sigma0"] = float(fit.nl)
         else:
@@ -628,6 +629,62 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
                         ci_low=_segment_ci_low(held, base))
 
 
+def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
+                  Fs: tuple[float, float]) -> CandidateFit:
+    """Backlash: a dead zone between a motor-side mass ``m_b`` and the cart.
+
+    The log holds the cart alone. Engaged, the motor side moves with the cart, an inertia
+    ``m_b`` beyond the rig's M where the rig file's mass is the cart's: fitted in the weak
+    form (a column on phi''), and without it the width is not identified (G6). Crossing
+    the gap the cart gets no drive force, for a few milliseconds at every reversal of the
+    drive (:func:`fricq.diagnose.catalogue._gap_current`): the 100 ms weak-form windows
+    average that away, the 60 ms multiple-shooting prediction of the position sees it
+    (the cart coasts). So the width is profiled by multiple shooting on slide segments,
+    like a delay, against the motor-side mass alone; the gap is identified when it wins
+    there held out (every fold's own pick: gain >= MIN_CV_GAIN, >= MIN_FOLDS_WON folds
+    won, and the lower 5 % bound of the segment bootstrap above 0). The candidate is
+    scored in the weak form like its nested alternative ``payload_mass`` (the mass
+    column: what the weak form resolves of it).
+    """
+    eff = EFFECTS["backlash"]
+    X0, y0, rows = eq.cart_X, eq.cart_y, eq.cart_rows
+    X = np.column_stack([X0, wd.project(wd.x, "ddphi")])
+    m_b = float(lsq(X[rows], y0[rows])[-1])
+    grid = eff.grid(wd, eq.ctx)
+    fit = _score("backlash", (grid[0], m_b), X0, y0, X, y0, rows, eq, wd, 2)
+    horizon = max(10, int(round(SHOOT_S / wd.dt)))
+    starts = slide_segments(wd, horizon, t0=0.0, t1=select_until)
+    if starts.size < 2 * N_FOLDS or fit.size < 0:
+        return replace(fit, identified=False)
+    base_model = cart_model(eq, wd, Fs=Fs)
+    solid_model = replace(base_model, delta_M=base_model.delta_M + m_b)
+    raw = _segment_costs(wd, eq, base_model, starts, horizon, q, np.inf)
+    cap = max(SHOOT_CAP, 12.0 * float(np.median(raw)))  # as for delay and lag
+    solid = _segment_costs(wd, eq, solid_model, starts, horizon, q, cap)
+    costs = np.array([
+        _segment_costs(wd, eq, replace(solid_model,
+                                       current=eff.design(wd, eq.ctx, (w, m_b))[1]),
+                       starts, horizon, q, cap) for w in grid])
+    folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // starts.size)
+    test_new, test_solid = np.zeros(N_FOLDS), np.zeros(N_FOLDS)
+    held = np.empty(starts.size)  # each segment's cost under its fold's held-out pick
+    for f in range(N_FOLDS):
+        train, test = folds != f, folds == f
+        pick = int(np.argmin(costs[:, train].sum(axis=1)))
+        test_new[f], test_solid[f] = costs[pick, test].sum(), solid[test].sum()
+        held[test] = costs[pick, test]
+    best = int(np.argmin(costs.sum(axis=1)))
+    gap_gain = 1.0 - float(test_new.sum()) / max(float(test_solid.sum()), 1e-300)
+    gap_won = int(np.count_nonzero(test_new < test_solid))
+    gap_ci = _segment_ci_low(held, solid)
+    nl = (grid[best], m_b)
+    params = eff.params(fit.coef, nl, wd, eq.ctx)
+    size, floor, unit = eff.size(params, wd, eq.ctx)
+    return replace(fit, nl=nl, params=params, size=size, floor=floor, unit=unit,
+                   at_edge=best in (0, len(grid) - 1),
+                   identified=bool(gap_gain >= MIN_CV_GAIN and gap_won >= MIN_FOLDS_WON
+                                   and gap_ci > 0.0))
+
 def _segment_ci_low(new: FloatArray, old: FloatArray, n_boot: int = 200) -> float:
     """Lower 5 % bound of ``1 - sum(new) / sum(old)`` over a moving-block bootstrap of
     the segments (blocks of :data:`SEGMENT_BLOCK`): the shooting candidates' calibration
@@ -665,7 +722,7 @@ def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     for name, eff in EFFECTS.items():
         if not eff.detectable or name in done:
             continue
-        shooting = name in SHOOTING or name == "presliding"
+        shooting = name in SHOOTING or name in ("presliding", "backlash")
         if weak_only and shooting:
             continue
         out[name] = (fit_one(name, wd, eq, select_until=select_until, q=q, Fs=Fs)
@@ -675,7 +732,10 @@ def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
 
 def fit_one(name: str, wd: WeakData, eq: Equations, *, select_until: float, q: float,
             Fs: tuple[float, float] = (0.0, 0.0)) -> CandidateFit:
-    """Fit one effect on top of `eq` (weak form; multiple shooting for delay, lag, presliding)."""
+    """Fit one effect on top of `eq` (weak form; multiple shooting for delay, lag,
+    presliding and backlash)."""
+    if name == "backlash":
+        return _fit_backlash(wd, eq, select_until=select_until, q=q, Fs=Fs)
     if name in SHOOTING or name == "presliding":
         return _fit_shooting(name, wd, eq, select_until=select_until, q=q, Fs=Fs)
     return _fit_candidate(name, wd, eq)
