@@ -36,6 +36,7 @@ if str(ROOT) not in sys.path:
 from benchmarks.plant2 import CASES, COMBOS, write  # noqa: E402
 from fricq.cli.diagnose_cmds import _stated_keys  # noqa: E402
 from fricq.diagnose import diagnose  # noqa: E402
+from fricq.errors import FricqError  # noqa: E402
 from fricq.io import read_log  # noqa: E402
 from fricq.rig import load_rig  # noqa: E402
 
@@ -71,7 +72,16 @@ def run_one(combo: str, case_name: str, seed: int, duration: float, n_boot: int,
     truth = json.loads(truth_path.read_text())
     rec, rig = read_log(csv), load_rig(rig_path)
     t0 = time.perf_counter()
-    res = diagnose(rec, rig, n_boot=n_boot, seed=seed, given=_stated_keys(rig_path)).to_dict()
+    try:
+        res = diagnose(rec, rig, n_boot=n_boot, seed=seed,
+                       given=_stated_keys(rig_path)).to_dict()
+    except FricqError as err:
+        # what the CLI would refuse (exit 2), e.g. a pivot torque that stops the limit
+        # cycle: a row that scores nothing, not the end of the table
+        return {"combo": combo, "case": case_name, "seed": seed, "duration": duration,
+                "n_boot": n_boot, "verdict": "refused", "reason": str(err),
+                "seconds": round(time.perf_counter() - t0, 1), "findings": [],
+                "ok": False, "within": False}
     seconds = time.perf_counter() - t0
     ev = res["evidence"]
     f = res["findings"]

@@ -136,7 +136,16 @@ def _floor_force(ctx: Context) -> float:
 # --- friction effects -----------------------------------------------------------------
 
 def _stribeck_design(wd: WeakData, _ctx: Context, vs: float) -> Design:
-    return [np.exp(-(wd.v / vs) ** 2) * np.sign(wd.v)], None
+    # the speed from the shorter smoother (fricq.diagnose.residuals.SG_FAST_S)
+    v = wd.v if wd.v_fast is None else wd.v_fast
+    return [np.exp(-(v / vs) ** 2) * np.sign(v)], None
+
+
+def _stribeck_grid(_wd: WeakData, _ctx: Context) -> list[Any]:
+    # 6 % steps: delta_F and vs lie on a ridge (the rows sample the hump's tail, |v| >
+    # v_min), where one 26 % step of the former 13-point grid moved delta_F by a factor
+    # of ~2 (plant2 heavy rig: 45-51 % off at the neighbouring grid value)
+    return list(np.geomspace(0.005, 0.08, 49))
 
 
 def _patch(x: FloatArray, lo: float, hi: float) -> FloatArray:
@@ -366,7 +375,7 @@ _ENTRIES = (
            "F += delta_F exp(-(v/vs)^2) sgn(v)",
            "a hump in the cart residual at low |v|, odd in v, just after breakaway",
            "slow constant-velocity sweeps below and above vs (controller off or a ramp)",
-           lambda wd, ctx: list(np.geomspace(0.005, 0.08, 13)), _stribeck_design,
+           _stribeck_grid, _stribeck_design,
            lambda c, vs, wd, ctx: {"vs": float(vs), "delta_F": float(c[0])},
            _abs_size("delta_F", _floor_force, "N", positive=True)),
     Effect("presliding", "cart", ("sigma0",), {"sigma0": (1e3, 1e7)},

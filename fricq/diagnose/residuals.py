@@ -28,7 +28,15 @@ from fricq.errors import InputError
 from fricq.io.recording import Recording, check_recording
 from fricq.rig import Mechanics
 
-__all__ = ["WeakData", "rod_windows", "weak_data"]
+__all__ = ["SG_FAST_S", "WeakData", "rod_windows", "weak_data"]
+
+#: Smoother length [s] of the Stribeck regressor's velocity. The 21 ms smoother of the
+#: other regressors is longer than the time the cart spends below a few vs: the heavy
+#: cart decelerates at ~3 m/s^2, through 0.01-0.04 m/s in ~10 ms, where a quadratic fit
+#: over 21 ms misreads the speed, and exp(-(v/vs)^2) magnifies that (plant2 S1: delta_F
+#: 1.47 instead of 2.0 N at the best vs with 21 ms, 1.86 N with 11 ms; the counting
+#: noise of the shorter slope, ~6e-4 m/s at a 23 um count and 2 ms, stays far below vs).
+SG_FAST_S = 0.011
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -57,6 +65,9 @@ class WeakData:
         Weight of the previous sample in the current the weak form integrates: the
         logged command holds for one controller period, so it is centred half a
         controller period after its sample (0.5 when the log holds every command).
+    v_fast : ndarray, shape (n,), optional
+        Velocity [m/s] from a shorter smoother, for regressors nonlinear on a short speed
+        scale (see :data:`SG_FAST_S`).
     """
 
     t: FloatArray
@@ -74,6 +85,9 @@ class WeakData:
     slide: np.ndarray
     direction: FloatArray
     hold: float = 0.5
+    #: Savitzky-Golay velocity [m/s] over the shorter :data:`SG_FAST_S` (the Stribeck
+    #: regressor; None: use `v`)
+    v_fast: FloatArray | None = None
 
     def project(self, signal: FloatArray, kernel: str = "phi") -> FloatArray:
         """``int phi_k signal dt`` for every window (`kernel`: phi, dphi or ddphi)."""
@@ -180,6 +194,7 @@ def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
         raise InputError(msg, source=rec.source)
     n_sg = max(5, int(round(sg_s / dt)) | 1)
     v = savgol_filter(x, n_sg, 2, deriv=1, delta=dt)
+    v_fast = savgol_filter(x, max(5, int(round(SG_FAST_S / dt)) | 1), 2, deriv=1, delta=dt)
     omega = savgol_filter(theta, n_sg, 2, deriv=1, delta=dt)
     starts = np.arange(0, t.size - width, max(1, int(round(stride_s / dt))))
     vmin_w = np.array([np.min(np.abs(v[s:s + width])) for s in starts])
@@ -194,4 +209,4 @@ def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
     phi, dphi, ddphi = _bump(width, dt)
     return WeakData(t=t, i=i, x=x, theta=theta, v=v, omega=omega, dt=dt, starts=starts,
                     width=width, phi=phi, dphi=dphi, ddphi=ddphi, slide=slide,
-                    direction=sgn, hold=float(hold))
+                    direction=sgn, hold=float(hold), v_fast=v_fast)
