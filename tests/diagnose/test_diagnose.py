@@ -39,9 +39,25 @@ def test_catalogue_holds_the_public_names_and_parameters():
                 "pivot_friction": ("b", "c"), "actuator_delay": ("delay",),
                 "actuator_lag": ("tau",), "current_saturation": ("i_max",),
                 "payload_mass": ("delta_M",), "force_constant_error": ("scale",),
-                "cogging": ("amplitude", "pitch"), "backlash": ("width",)}
+                "cogging": ("amplitude", "pitch"), "backlash": ("width", "motor_mass")}
     for name, params in expected.items():
         assert EFFECTS[name].parameters == params
+
+
+def test_gap_current_crosses_the_gap_in_the_time_of_a_constant_force():
+    # analytic truth: a drive reversed to a constant -F flies the motor side (m_b) across
+    # the gap w in t = sqrt(2 m_b w / F), and the impulse F t arrives at the impact
+    from fricq.diagnose.catalogue import _gap_current
+
+    dt, beta, m_b, w, i0 = 1e-4, 2.0, 0.5, 4e-4, 3.0
+    i = np.concatenate([np.full(100, i0), np.full(2000, -i0)])
+    out = _gap_current(i, beta, w, m_b, dt)
+    t_cross = np.sqrt(2.0 * m_b * w / (beta * i0))
+    zero = np.flatnonzero(out[100:] == 0.0)
+    assert (zero.size + 1) * dt == pytest.approx(t_cross, abs=2 * dt)
+    k = 100 + zero[-1] + 1
+    assert out[k] * beta * dt == pytest.approx(-beta * i0 * t_cross, rel=0.02)
+    assert np.all(out[:100] == i0) and np.all(out[k + 1:] == -i0)
 
 
 def test_null_case_reports_nothing_missing_with_evidence():

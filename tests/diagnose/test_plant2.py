@@ -112,6 +112,22 @@ def test_force_constant_error_is_named_without_a_spurious_spring(tmp_path_factor
     true_err = 1.0 - truth["parameters"]["scale"]
     assert 1.0 - first.parameters["scale"] == pytest.approx(true_err, rel=0.3)
     assert "cable_spring" not in [f.effect for f in res.findings]
+    # no gap read into a gain error (the motor-side mass alone does not identify one)
+    assert "backlash" not in first.alternatives
+
+
+def test_backlash_width_is_fitted_beside_the_motor_side_mass(tmp_path_factory):
+    # plant2's backlash: a motor-side mass (0.2 M, beyond the rig file's M) behind a
+    # 0.2 mm gap. Engaged it is an inertia (payload_mass, force_constant_error), so the
+    # gap is an equal alternative of that finding, its width from the shooting profile
+    res, truth = _diagnosis(tmp_path_factory, "heavy-500-obs1", "S11")
+    assert res.findings, res.evidence
+    first = res.findings[0]
+    names = [first.effect, *first.alternatives]
+    assert "backlash" in names, names
+    params = (first.parameters if first.effect == "backlash"
+              else first.alternative_parameters["backlash"])
+    assert params["width"] == pytest.approx(truth["parameters"]["width"], rel=0.3)
 
 
 def test_periodic_outside_force_is_unexplained_with_its_frequency(tmp_path_factory):
