@@ -661,10 +661,13 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     raw = _segment_costs(wd, eq, base_model, starts, horizon, q, np.inf)
     cap = max(SHOOT_CAP, 12.0 * float(np.median(raw)))  # as for delay and lag
     solid = _segment_costs(wd, eq, solid_model, starts, horizon, q, cap)
-    costs = np.array([
-        _segment_costs(wd, eq, replace(solid_model,
-                                       current=eff.design(wd, eq.ctx, (w, m_b))[1]),
-                       starts, horizon, q, cap) for w in grid])
+    rows_cost = []
+    for w in grid:
+        cur = eff.design(wd, eq.ctx, (w, m_b))[1]
+        assert cur is not None  # an input-path effect always gives its current
+        rows_cost.append(_segment_costs(wd, eq, replace(solid_model, current=cur), starts,
+                                        horizon, q, cap))
+    costs = np.array(rows_cost)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // starts.size)
     test_new, test_solid = np.zeros(N_FOLDS), np.zeros(N_FOLDS)
     held = np.empty(starts.size)  # each segment's cost under its fold's held-out pick
