@@ -14,7 +14,7 @@ _CART_UNITS = {"force": "N", "position": "m", "velocity": "m/s", "inertia": "kg"
 _PARAM_UNIT = {"delta_F": "force", "force": "force", "amplitude": "force", "i_max": "force",
                "k": "stiffness", "x0": "position", "x_lo": "position", "x_hi": "position",
                "pitch": "position", "vs": "velocity", "delta_M": "inertia",
-               "sigma0": "stiffness"}
+               "sigma0": "stiffness", "width": "position", "motor_mass": "inertia"}
 
 
 def _units(d: dict[str, Any]) -> dict[str, str]:
