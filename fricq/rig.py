@@ -51,6 +51,7 @@ __all__ = [
     "Sensors",
     "dump_rig",
     "load_rig",
+    "stated_keys",
     "rig_from_dict",
 ]
 
@@ -584,6 +585,22 @@ def load_rig(path: str | Path | None) -> Rig:
     p = Path(path)
     data = read_toml_file(p, "rig")
     return rig_from_dict(data, source=str(p))
+
+
+def stated_keys(path: str | Path | None) -> frozenset[str]:
+    """``table.key`` of every value the rig file at `path` states; the rest of a loaded rig
+    are defaults (``fricq diagnose`` infers those from the log instead). ``None``: none.
+
+    Raises
+    ------
+    RigError
+        If the file cannot be read as TOML (as :func:`load_rig`).
+    """
+    if path is None:
+        return frozenset()
+    raw = read_toml_file(path, "rig")
+    return frozenset(f"{table}.{key}" for table, values in raw.items()
+                     if isinstance(values, dict) for key in values)
 
 
 def _toml_value(value: Any) -> str:

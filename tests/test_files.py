@@ -62,3 +62,14 @@ def test_any_bytes_give_tables_or_one_rig_error(tmp_path_factory, raw):
         assert isinstance(read_toml_file(p, "rig"), dict)
     except RigError as err:
         assert "\n" not in str(err).split(": ", 1)[0]
+
+
+def test_stated_keys_are_the_tables_keys_the_file_gives(tmp_path):
+    from fricq.rig import stated_keys
+
+    p = tmp_path / "rig.toml"
+    p.write_text("[mechanics]\nM = 1.0\n[sensors]\nx_resolution = 1e-5\nsample_time = 1e-3\n")
+    assert stated_keys(p) == {"mechanics.M", "sensors.x_resolution", "sensors.sample_time"}
+    assert stated_keys(None) == frozenset()
+    with pytest.raises(RigError, match="cannot read rig file"):
+        stated_keys(tmp_path / "none.toml")

@@ -72,7 +72,6 @@ import argparse
 import json
 import sys
 import time
-import tomllib
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -88,7 +87,7 @@ from fricq.errors import FricqError
 from fricq.identify import identify
 from fricq.io import read_log
 from fricq.io.recording import Recording
-from fricq.rig import Rig, load_rig
+from fricq.rig import Rig, load_rig, stated_keys
 
 ROOT = Path(__file__).resolve().parents[2]
 FIX = ROOT / "fixtures" / "realdata"
@@ -147,13 +146,6 @@ PITCH = {"emps": 0.02, "bam": 0.04, "dfki": 0.04}
 SCORED = {"cable_spring": "k", "position_dependent_friction": "delta_F",
           "cogging": "amplitude", "payload_mass": "delta_M", "actuator_delay": "delay",
           "force_constant_error": "one_minus_scale"}
-
-
-def stated_keys(path: Path) -> frozenset[str]:
-    """``table.key`` of every value the rig file states (what the CLI passes as `given`)."""
-    raw = tomllib.loads(path.read_text())
-    return frozenset(f"{t}.{k}" for t, vals in raw.items() if isinstance(vals, dict)
-                     for k in vals)
 
 
 def calibrated(rec: Recording, rig: Rig, given: frozenset[str]

@@ -34,11 +34,10 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from benchmarks.plant2 import CASES, COMBOS, write  # noqa: E402
-from fricq.cli.diagnose_cmds import _stated_keys  # noqa: E402
 from fricq.diagnose import diagnose  # noqa: E402
 from fricq.errors import FricqError  # noqa: E402
 from fricq.io import read_log  # noqa: E402
-from fricq.rig import load_rig  # noqa: E402
+from fricq.rig import load_rig, stated_keys  # noqa: E402
 
 #: Default combinations of the table (the issue asks for at least three).
 DEFAULT_COMBOS = ("heavy-2k-dec2-obs2", "light-1k-obs1", "light-2k-dec4-obs2-novel")
@@ -74,7 +73,7 @@ def run_one(combo: str, case_name: str, seed: int, duration: float, n_boot: int,
     t0 = time.perf_counter()
     try:
         res = diagnose(rec, rig, n_boot=n_boot, seed=seed,
-                       given=_stated_keys(rig_path)).to_dict()
+                       given=stated_keys(rig_path)).to_dict()
     except FricqError as err:
         # what the CLI would refuse (exit 2), e.g. a pivot torque that stops the limit
         # cycle: a row that scores nothing, not the end of the table

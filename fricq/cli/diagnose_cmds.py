@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import click
@@ -23,7 +22,7 @@ from fricq.diagnose.rigs import check_diagnosable
 from fricq.diagnose.text import format_diagnosis, markdown_diagnosis
 from fricq.errors import ExitCode, RigError
 from fricq.io import read_log
-from fricq.rig import load_rig
+from fricq.rig import load_rig, stated_keys
 from fricq.validate import load_models
 
 __all__ = ["register"]
@@ -50,7 +49,7 @@ def diagnose_cmd(log: Path, rig_path: Path | None, map_path: Path | None,
     """Locate where the identified model and the log disagree and name the missing physics."""
     rig = load_rig(rig_path)
     check_diagnosable(rig)  # before the log is read and the progress bar drawn
-    given = _stated_keys(rig_path)
+    given = stated_keys(rig_path)
     rec = read_log(log, map_path)
     model = None
     if model_path is not None:
@@ -78,17 +77,6 @@ def diagnose_cmd(log: Path, rig_path: Path | None, map_path: Path | None,
     if json_path is not None:
         write_json(data, json_path)
     return ExitCode.OK
-
-
-def _stated_keys(rig_path: Path | None) -> frozenset[str]:
-    """``table.key`` of every value the rig file states (the rest are defaults, which the
-    diagnosis infers from the log instead); the file was already validated by load_rig."""
-    if rig_path is None:
-        return frozenset()
-    with rig_path.open("rb") as fh:
-        raw = tomllib.load(fh)
-    return frozenset(f"{table}.{key}" for table, values in raw.items()
-                     if isinstance(values, dict) for key in values)
 
 
 def register(group: click.Group) -> None:

@@ -15,11 +15,10 @@ import pytest
 
 from benchmarks.plant2 import CASES, COMBOS, write
 from fricq.cli import main
-from fricq.cli.diagnose_cmds import _stated_keys
 from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
 from fricq.io import read_log
-from fricq.rig import load_rig
+from fricq.rig import load_rig, stated_keys
 
 PLANT = Path(__file__).parents[2] / "benchmarks" / "plant2"
 DURATION = 20.0
@@ -40,7 +39,7 @@ def _diagnosis(tmp_path_factory, combo, case, seed=7):
     if key not in _CACHE:
         csv, truth, rig_path = _files(tmp_path_factory, combo, case, seed)
         res = diagnose(read_log(csv), load_rig(rig_path), n_boot=N_BOOT, seed=seed,
-                       given=_stated_keys(rig_path), closed_loop=False)
+                       given=stated_keys(rig_path), closed_loop=False)
         _CACHE[key] = (res, json.loads(truth.read_text()))
     return _CACHE[key]
 
@@ -56,7 +55,7 @@ def test_the_plant_shares_no_code_with_fricq():
 
 def test_rig_file_holds_only_what_a_user_knows(tmp_path_factory):
     _csv, _truth, rig_path = _files(tmp_path_factory, "light-2k-dec4-obs2-novel", "N0", 7)
-    keys = _stated_keys(rig_path)
+    keys = stated_keys(rig_path)
     assert not any(k.startswith("friction.") for k in keys)
     assert "sensors.velocity_filter_hz" not in keys
     assert "sensors.current_noise" not in keys
@@ -67,7 +66,7 @@ def test_rig_file_holds_only_what_a_user_knows(tmp_path_factory):
 def test_sensor_chain_is_read_off_the_log(tmp_path_factory, combo):
     csv, truth_path, rig_path = _files(tmp_path_factory, combo, "N0", 7)
     chain = json.loads(truth_path.read_text())["chain"]
-    sc = infer_sensor_chain(read_log(csv), load_rig(rig_path), _stated_keys(rig_path))
+    sc = infer_sensor_chain(read_log(csv), load_rig(rig_path), stated_keys(rig_path))
     assert sc.observer is not None
     assert sc.observer["order"] == chain["observer_order"]
     # bandwidth and noise: the plant's own values (10 % and 20 %)
