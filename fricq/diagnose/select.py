@@ -566,6 +566,24 @@ def stick_breakaway_segments(wd: WeakData, *, t0: float, t1: float, v_min: float
     return np.asarray(keep, dtype=int), horizon
 
 
+def _held_out(costs: FloatArray, base: FloatArray, folds: np.ndarray
+              ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Blocked CV of a profiled grid: each fold's grid value is picked on the other folds.
+
+    `costs` are the segment costs per grid value (shape (grid, segments)), `base` those of
+    the model it is tested against, `folds` each segment's fold. Returns the held-out sums
+    per fold of the pick and of `base`, and each segment's cost under its fold's pick.
+    """
+    test_new, test_old = np.zeros(N_FOLDS), np.zeros(N_FOLDS)
+    held = np.empty(costs.shape[1])
+    for f in range(N_FOLDS):
+        train, test = folds != f, folds == f
+        pick = int(np.argmin(costs[:, train].sum(axis=1)))
+        test_new[f], test_old[f] = costs[pick, test].sum(), base[test].sum()
+        held[test] = costs[pick, test]
+    return test_new, test_old, held
+
+
 def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float,
                   q: float, Fs: tuple[float, float]) -> CandidateFit:
     eff = EFFECTS[name]
@@ -609,13 +627,7 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
     else:
         costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q, cap)
                           for m in models])
-    test_new, test_old = np.zeros(N_FOLDS), np.zeros(N_FOLDS)
-    held = np.empty(starts.size)  # each segment's cost under its fold's held-out pick
-    for f in range(N_FOLDS):
-        train, test = folds != f, folds == f
-        pick = int(np.argmin(costs[:, train].sum(axis=1)))
-        test_new[f], test_old[f] = costs[pick, test].sum(), base[test].sum()
-        held[test] = costs[pick, test]
+    test_new, test_old, held = _held_out(costs, base, folds)
     best = int(np.argmin(costs.sum(axis=1)))
     n_seg = max(starts.size, 2)
     sse, sse0 = float(costs[best].sum()), float(base.sum())
@@ -669,13 +681,7 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
                                         horizon, q, cap))
     costs = np.array(rows_cost)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // starts.size)
-    test_new, test_solid = np.zeros(N_FOLDS), np.zeros(N_FOLDS)
-    held = np.empty(starts.size)  # each segment's cost under its fold's held-out pick
-    for f in range(N_FOLDS):
-        train, test = folds != f, folds == f
-        pick = int(np.argmin(costs[:, train].sum(axis=1)))
-        test_new[f], test_solid[f] = costs[pick, test].sum(), solid[test].sum()
-        held[test] = costs[pick, test]
+    test_new, test_solid, held = _held_out(costs, solid, folds)
     best = int(np.argmin(costs.sum(axis=1)))
     gap_gain = 1.0 - float(test_new.sum()) / max(float(test_solid.sum()), 1e-300)
     gap_won = int(np.count_nonzero(test_new < test_solid))
