@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["build", "cache_dir", "extension_path", "module", "request_build"]
+__all__ = ["build", "cache_dir", "extension_path", "kernel", "module", "request_build"]
 
 #: Bump when the exported set or the build recipe below changes (part of the cache key).
 _RECIPE = 1
@@ -192,6 +192,16 @@ def module() -> Any:
         if key not in _LOADED:
             _LOADED[key] = _load(path)
     return _LOADED[key]
+
+
+def kernel(name: str) -> Any:
+    """The exported kernel `name` (a name of ``_EXPORTS``): compiled ahead of time when the
+    extension is built, else numba's JIT function it was compiled from (importing numba)."""
+    ext = module()
+    if ext is not None:
+        return getattr(ext, name)
+    mod_name, func = next((m, f) for n, m, f, _sig, _kinds in _EXPORTS if n == name)
+    return getattr(importlib.import_module(mod_name), func)
 
 
 def _load(path: Path) -> Any:

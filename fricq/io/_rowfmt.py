@@ -29,12 +29,7 @@ def kernels() -> Kernels:
     """``(digits_kernel, write_rows)``: compiled ahead of time if built, else numba's."""
     from fricq import _aot
 
-    ext = _aot.module()
-    if ext is not None:
-        return ext.digits_kernel, ext.write_rows
-    from fricq.io import _fastfloat
-
-    return _fastfloat._digits_kernel, _fastfloat._write_rows
+    return _aot.kernel("digits_kernel"), _aot.kernel("write_rows")
 
 
 def repr_digits(v: float) -> tuple[int, int]:

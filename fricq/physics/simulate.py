@@ -345,10 +345,7 @@ def _run_kernels() -> tuple[Callable[..., None], Callable[..., None]]:
     compiled for go to numba's), else numba's."""
     from fricq import _aot
 
-    ext = _aot.module()
-    if ext is not None:
-        return ext.init_state, ext.simulate_kernel
-    return _kern().init_state, _kern().simulate_kernel
+    return _aot.kernel("init_state"), _aot.kernel("simulate_kernel")
 
 
 def _logged(t: FloatArray, out: FloatArray, has_rod: bool) -> dict[str, FloatArray]:
