@@ -189,8 +189,7 @@ def refine_kstep(rec: Recording, rig: Rig, params: Mapping[str, float], *,
     theta = np.asarray(sol.x, dtype=float)
     r = np.asarray(sol.fun, dtype=float) * unit
     jac = np.asarray(sol.jac, dtype=float) * unit
-    se = _sandwich_se(jac, r, rec, stride, block_s)
-    n_blocks = _n_blocks(rec, stride, block_s, r.size)
+    se, n_blocks = _sandwich_se(jac, r, rec, stride, block_s)
     q = float(stats.t.ppf(0.975, max(n_blocks - 1, 1)))
     out = {n: float(v) for n, v in params.items()}
     intervals, errors = {}, {}
@@ -212,26 +211,23 @@ def _block_index(rec: Recording, stride: int, block_s: float, n: int) -> np.ndar
     return np.arange(n) // per_block
 
 
-def _n_blocks(rec: Recording, stride: int, block_s: float, n: int) -> int:
-    return int(_block_index(rec, stride, block_s, n)[-1]) + 1
-
-
 def _sandwich_se(jac: FloatArray, r: FloatArray, rec: Recording, stride: int,
-                 block_s: float) -> FloatArray:
-    """Cluster-robust standard errors of least squares at its optimum: ``H^-1 B H^-1``
-    with ``H = J^T J`` and ``B`` the sum over blocks of ``g_b g_b^T``, ``g_b = J_b^T r_b``
-    (small-sample factor ``G / (G - 1)``); NaN where ``H`` is singular."""
+                 block_s: float) -> tuple[FloatArray, int]:
+    """Cluster-robust standard errors of least squares at its optimum, and the number of
+    blocks ``G``: ``H^-1 B H^-1`` with ``H = J^T J`` and ``B`` the sum over blocks of
+    ``g_b g_b^T``, ``g_b = J_b^T r_b`` (small-sample factor ``G / (G - 1)``); NaN where
+    ``H`` is singular or ``G < 3``."""
     blocks = _block_index(rec, stride, block_s, r.size)
     n_b = int(blocks[-1]) + 1
     p = jac.shape[1]
     if n_b < 3:
-        return np.full(p, np.nan)
+        return np.full(p, np.nan), n_b
     g = np.zeros((n_b, p))
     np.add.at(g, blocks, jac * r[:, None])
     H = jac.T @ jac
     try:
         Hi = np.linalg.inv(H)
     except np.linalg.LinAlgError:
-        return np.full(p, np.nan)
+        return np.full(p, np.nan), n_b
     cov = Hi @ (g.T @ g) @ Hi * n_b / (n_b - 1)
-    return np.sqrt(np.maximum(np.diag(cov), 0.0))
+    return np.sqrt(np.maximum(np.diag(cov), 0.0)), n_b
