@@ -49,6 +49,8 @@ SHARED = next((p for p in (ROOT.parent / "shared" / "realdata",
 FIX = ROOT / "fixtures" / "realdata"
 EMPS_MAT = ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat"
 KSTEP_S = 0.05
+#: the row of fricq's refined model (the Stribeck curve where the fit half supports it)
+REFINED = "fricq model, k-step refined (`--refine kstep`)"
 
 #: XL330 firmware: duty = kp_fw * ERROR_GAIN * (goal - position) (BAM, dynamixel/actuator.py)
 XL330_ERROR_GAIN = (4096 / (2 * np.pi)) / (256 * 885)
@@ -140,20 +142,23 @@ def emps() -> list[dict[str, Any]]:
         return replace(rig, mechanics=replace(rig.mechanics, M=M))
 
     a, b = halves(rec)
+    per_fold: dict[str, list[float]] = {}
     for fit, held in ((a, b), (b, a)):
         model, extra = fricq_model(fit, rig, opts)
         refined, r_extra = fricq_model(fit, rig, opts, refine="kstep")
+        coul, c_extra = fricq_model(fit, rig, opts, refine="kstep_coulomb")
         fits.append({"M": extra["M"], **_friction_summary(model),
-                     "refined": {"M": r_extra["M"], **_friction_summary(refined)}})
+                     "refined": {"M": r_extra["M"], **_friction_summary(refined)},
+                     "refined_coulomb": {"M": c_extra["M"], **_friction_summary(coul)}})
         m_rig, r_rig = with_mass(extra["M"]), with_mass(r_extra["M"])
         rows.setdefault("fricq model (Karnopp; M estimated)", []).append(
             measures(held, m_rig, model))
         rows.setdefault("fricq regression (Fc, Fv; M estimated)", []).append(
             measures(held, m_rig, regression_model(model)))
-        rows.setdefault("fricq model, k-step refined (`--refine kstep`)", []).append(
-            measures(held, r_rig, refined))
-        rows.setdefault("fricq regression, k-step refined", []).append(
-            measures(held, r_rig, regression_model(refined)))
+        rows.setdefault(REFINED, []).append(measures(held, r_rig, refined))
+        rows.setdefault("fricq, k-step refined, Coulomb + viscous only "
+                        "(`--refine kstep_coulomb`)", []).append(
+            measures(held, with_mass(c_extra["M"]), regression_model(coul)))
         for name, (M, fr) in published.items():
             rows.setdefault(name, []).append(measures(held, with_mass(M), fr))
         M_h, fr_h = idim_ls_asym(fit, rig.mechanics.beta)
@@ -166,11 +171,12 @@ def emps() -> list[dict[str, Any]]:
         rows.setdefault("fricq regression fitted on the whole record (as published)",
                         []).append(measures(held, with_mass(extra["M"]),
                                             regression_model(whole)))
-        rows.setdefault("fricq regression, k-step refined on the whole record (as published)",
-                        []).append(measures(held, with_mass(extra_r["M"]),
-                                            regression_model(whole_r)))
-    return [{"set": "EMPS", "model": k, **mean_measures(v), "fits": fits if "fricq" in k
-             else None} for k, v in rows.items()]
+        rows.setdefault("fricq model, k-step refined on the whole record (as published)",
+                        []).append(measures(held, with_mass(extra_r["M"]), whole_r))
+    for k, v in rows.items():
+        per_fold[k] = [r["kstep"] for r in v]
+    return [{"set": "EMPS", "model": k, **mean_measures(v), "per_fold_kstep": per_fold[k],
+             "fits": fits if "fricq" in k else None} for k, v in rows.items()]
 
 
 def dfki() -> list[dict[str, Any]]:
@@ -268,6 +274,10 @@ def _bam_pool(base: Rig, fit_runs: list[Recording], refine: str
         p = rep.methods["karnopp_ls"].params
         fits.append((rep.model, p["M"], base.mechanics.mgl + p["mgl"]))
     keys = ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV")
+    # the median of Karnopp models: a run refined to a Stribeck curve would not pool so
+    if any(m.model == "stribeck" for m, _, _ in fits):
+        msg = "a BAM run was refined to a Stribeck curve: pool it explicitly"
+        raise SystemExit(msg)
     med = {k: statistics.median([getattr(m, k) for m, _, _ in fits]) for k in keys}
     fs = {s: max(statistics.median([getattr(m, f"Fs_{s}") for m, _, _ in fits]),
                  med[f"Fc_{s}"]) for s in ("pos", "neg")}
@@ -277,9 +287,10 @@ def _bam_pool(base: Rig, fit_runs: list[Recording], refine: str
     return model, J, mgl, len(fits), failed
 
 
-def _friction_summary(fr: FrictionParams) -> dict[str, float]:
-    return {k: float(getattr(fr, k)) for k in ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg",
-                                               "Fs_pos", "Fs_neg", "DV")}
+def _friction_summary(fr: FrictionParams) -> dict[str, Any]:
+    keys = ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "Fs_pos", "Fs_neg", "DV") + (
+        ("vs",) if fr.model == "stribeck" else ())
+    return {"model": fr.model, **{k: float(getattr(fr, k)) for k in keys}}
 
 
 def _unit(name: str) -> tuple[float, str]:
@@ -309,6 +320,10 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     rows = emps() + dfki() + bam()
     print(table(rows))
+    for r in rows:
+        if r.get("per_fold_kstep"):
+            folds = ", ".join(f"{v * 1e6:.2f}" for v in r["per_fold_kstep"])
+            print(f"{r['set']} | {r['model']} | 50 ms per fold (um): {folds}")
     shown = set()
     for r in rows:
         if r.get("fits") and r["set"] not in shown:

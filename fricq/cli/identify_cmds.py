@@ -88,8 +88,9 @@ def _segment(text: str | None) -> tuple[float, float] | None:
 @click.option("--refine", type=click.Choice(list(REFINE_MODES)), default="none",
               show_default=True,
               help="'kstep': refine the regression's Fc, Fv (and M, mgl) by the error of "
-                   "position predictions --refine-horizon ahead (plain axis or rotary "
-                   "joint; docs/identify.md).")
+                   "position predictions --refine-horizon ahead, with a Stribeck curve "
+                   "(Fs, vs) where the log supports one; 'kstep_coulomb': without it "
+                   "(plain axis or rotary joint; docs/identify.md).")
 @click.option("--refine-horizon", "refine_horizon_s", default=0.05, show_default=True,
               type=click.FloatRange(min=0.0, min_open=True),
               help="Prediction horizon [s] of --refine kstep.")

@@ -20,7 +20,7 @@ from fricq.identify.fs_search import search_static_friction
 from fricq.identify.karnopp_ls import KarnoppLS
 from fricq.identify.model import Check, FrictionModel, Parameter, assemble_model
 from fricq.identify.ramp import RampMethod, pool_ramp_results
-from fricq.identify.refine import REFINE_MODES, Refinement, refine_kstep
+from fricq.identify.refine import REFINE_MODES, Refinement, check_refine, refine_kstep
 from fricq.io.recording import Recording
 from fricq.parallel import map_jobs
 from fricq.physics.plant import force_view
@@ -167,6 +167,16 @@ def _simulatable(results: dict[str, IdentificationResult], answer: FrictionModel
             fs[side] = ALPHA_FS * fc
             notes.append(f"Fs_{side} stand-in: {ALPHA_FS} Fc_{side} (undetermined)")
     p = ls.params
+    if ls.diagnostics.get("refine", {}).get("model") == "stribeck":
+        # the refinement's Stribeck curve predicted the log better than Coulomb + viscous
+        # (its Fs - Fc interval excludes 0): its friction at rest replaces every stand-in
+        notes = [notes[0], "Fs_pos, Fs_neg, vs: the Stribeck curve of the k-step refinement "
+                 "(friction at rest; not a break-away measurement)"]
+        model = FrictionParams(
+            model="stribeck", Fs_pos=p["Fs_pos"], Fs_neg=p["Fs_neg"], vs=p["vs"],
+            Fc_pos=max(p["Fc_pos"], 0.0), Fc_neg=max(p["Fc_neg"], 0.0),
+            Fv_pos=max(p["Fv_pos"], 0.0), Fv_neg=max(p["Fv_neg"], 0.0), DV=p["DV"])
+        return model, tuple(notes)
     model = FrictionParams(
         model="karnopp", Fs_pos=fs["pos"], Fs_neg=fs["neg"],
         Fc_pos=max(p["Fc_pos"], 0.0), Fc_neg=max(p["Fc_neg"], 0.0),
@@ -221,14 +231,16 @@ def identify(
         excess" from "not observable").
     rig_source : str
         Where `rig` came from (its file, or ``"seed default"``), echoed in the report.
-    refine : {"none", "kstep"}
+    refine : {"none", "kstep", "kstep_coulomb"}
         ``"kstep"``: after the regression, refine its ``Fc±, Fv±`` (and ``M``, ``mgl`` when
         estimated) by the error of `refine_horizon_s`-ahead position predictions on `rec`
-        (:func:`fricq.identify.refine.refine_kstep`); the refined values and their
-        intervals replace the regression's in ``karnopp_ls``, the regression's are kept
-        under ``karnopp_ls.refine.regression``. Plain axes and rotary joints only.
+        (:func:`fricq.identify.refine.refine_kstep`), with a Stribeck curve (``Fs±``,
+        ``vs``) where the log supports one; the refined values and their intervals
+        replace the regression's in ``karnopp_ls``, the regression's are kept under
+        ``karnopp_ls.refine.regression``. ``"kstep_coulomb"``: the same without the
+        Stribeck curve. Plain axes and rotary joints only.
     refine_horizon_s : float
-        Prediction horizon of the refinement [s].
+        Prediction horizon of the refinement [s], finite and > 0.
 
     Returns
     -------
@@ -241,11 +253,12 @@ def identify(
     Raises
     ------
     UsageError
-        On a method name not in :data:`METHODS`.
+        On a method name not in :data:`METHODS`, an unknown `refine` or a horizon that
+        is not a finite positive number.
     """
     options = options or {}
     units = axis_units(rig.mechanics.kind)
-    check_choice("refine", refine, REFINE_MODES)
+    check_refine(refine, refine_horizon_s)
     logged, logged_rig = rec, rig
     # a voltage drive or a rotary joint: the methods see the applied force on an axis
     rec, rig = force_view(rec, rig)
@@ -257,8 +270,9 @@ def identify(
         if fit is not None:
             fits[name] = fit
     ls = results.get("karnopp_ls")
-    if ls is not None and ls.status == "ok" and refine == "kstep":
-        ls = results["karnopp_ls"] = _refined(ls, logged, logged_rig, refine_horizon_s)
+    if ls is not None and ls.status == "ok" and refine != "none":
+        ls = results["karnopp_ls"] = _refined(ls, logged, logged_rig, refine_horizon_s,
+                                              stribeck=refine == "kstep")
     if ls is not None and ls.status == "ok":
         if fs_search and "karnopp_ls" in fits:
             found = search_static_friction(fits["karnopp_ls"].prepared, rig.mechanics,
@@ -278,15 +292,16 @@ def identify(
                           model_notes=notes, rig=rig_source, fits=fits, units=units)
 
 
-def _refined(ls: IdentificationResult, rec: Recording, rig: Rig, horizon_s: float
-             ) -> IdentificationResult:
+def _refined(ls: IdentificationResult, rec: Recording, rig: Rig, horizon_s: float, *,
+             stribeck: bool) -> IdentificationResult:
     """`ls` with its parameters refined by the k-step prediction error (or, when the
     refinement cannot run, unchanged with a warning saying why)."""
     try:
-        ref = refine_kstep(rec, rig, ls.params, horizon_s=horizon_s)
+        ref = refine_kstep(rec, rig, ls.params, horizon_s=horizon_s, stribeck=stribeck)
     except MethodError as err:
         return replace(ls, warnings=(*ls.warnings, f"not refined: {err.message}"))
-    diag = {**ref.to_dict(), "regression": {n: ls.params[n] for n in ref.free},
+    diag = {**ref.to_dict(),
+            "regression": {n: ls.params[n] for n in ref.free if n in ls.params},
             "position_unit": axis_units(rig.mechanics.kind).position}
     warnings = list(ls.warnings)
     if not ref.converged:
@@ -366,11 +381,11 @@ def identify_many(
     InputError, RigError
         On a log that cannot be read (the first in the given order).
     UsageError
-        On an unknown method, before any log is read.
+        On an unknown method or refinement, or a bad horizon, before any log is read.
     """
     for m in methods:
         check_choice("method", m, METHODS)
-    check_choice("refine", refine, REFINE_MODES)
+    check_refine(refine, refine_horizon_s)
     kwargs = {"methods": tuple(methods), "options": options, "rig_source": rig_source,
               "refine": refine, "refine_horizon_s": refine_horizon_s}
     args = [(p, map_path, rig, kwargs) for p in logs]
