@@ -60,29 +60,40 @@ def test_parallel_filtering_makes_the_emps_friction_independent_of_the_filter(em
     assert fc[True, 400] == pytest.approx(PUBLISHED[1], rel=0.02)
 
 
-def test_kstep_refinement_predicts_the_held_out_emps_half_better(emps_halves):
-    fit, held, rig = emps_halves
-    rep = identify(fit, rig, methods=("karnopp_ls",), refine="kstep",
-                   options={"karnopp_ls": {"fs": 1000.0, "estimate_mass": True,
-                                           "n_boot": 0}}, fs_search=False)
+def _refined_on(fit: Recording, rig: Rig, refine: str):
+    return identify(fit, rig, methods=("karnopp_ls",), refine=refine,
+                    options={"karnopp_ls": {"fs": 1000.0, "estimate_mass": True,
+                                            "n_boot": 0}}, fs_search=False)
+
+
+@pytest.mark.parametrize("fold", [0, 1])
+def test_kstep_refinement_predicts_the_held_out_emps_half_better(emps_halves, fold):
+    a, b, rig = emps_halves
+    fit, held = (a, b) if fold == 0 else (b, a)
+    rep = _refined_on(fit, rig, "kstep")
     res = rep.methods["karnopp_ls"]
     ref, reg = res.params, res.diagnostics["refine"]["regression"]
     assert res.diagnostics["refine"]["kstep_rmse_after"] < \
         res.diagnostics["refine"]["kstep_rmse_before"]
-    refined = _kstep(held, rig, ref["M"], _coulomb(ref["Fc_pos"], ref["Fc_neg"],
-                                                   ref["Fv_pos"], ref["Fv_neg"]))
+    # the axis's friction at rest is lower than its sliding level: the Stribeck curve's
+    # Fs - Fc interval excludes 0 (measured Fs 15.5/16.0 and 14.9/16.7 N, Fc 21.4-22.0 N)
+    assert res.diagnostics["refine"]["model"] == "stribeck"
+    assert rep.model is not None and rep.model.model == "stribeck"
+    for side in ("pos", "neg"):
+        assert res.intervals[f"Fs_{side}"][1] < ref[f"Fc_{side}"]
+    refined = _kstep(held, rig, ref["M"], rep.model)
     regression = _kstep(held, rig, reg["M"], _coulomb(reg["Fc_pos"], reg["Fc_neg"],
                                                       reg["Fv_pos"], reg["Fv_neg"]))
     published = _kstep(held, rig, PUBLISHED[0], _coulomb(*PUBLISHED[1:]))
-    # measured on this half (fit on the first): 14.75 (regression), 13.92 (refined),
-    # 13.95 um (the published model, fitted on the whole record, this half included)
-    assert refined < 0.96 * regression
-    assert refined < 1.01 * published
-    for k in ("M", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg"):
+    # measured on the held-out half (folds 0, 1): regression 14.64, 14.03; refined
+    # 11.43, 11.82; the published model (fitted on the whole record, this half
+    # included) 13.95, 13.63 um. Coulomb + viscous alone refined: 13.92, 13.73
+    assert refined < 0.9 * regression
+    assert refined < 0.9 * published
+    for k in ("M", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "Fs_pos", "Fs_neg", "vs"):
         lo, hi = res.intervals[k]
         assert lo < ref[k] < hi
-    # the refinement moves towards the publishers' estimates (M lower, Fc up, Fv down)
-    assert abs(ref["Fc_pos"] - PUBLISHED[1]) <= abs(reg["Fc_pos"] - PUBLISHED[1]) + 0.5
+    assert ref["M"] == pytest.approx(PUBLISHED[0], rel=0.005)
 
 
 def test_kstep_refinement_recovers_a_simulated_axis_from_a_biased_start():
@@ -100,12 +111,46 @@ def test_kstep_refinement_recovers_a_simulated_axis_from_a_biased_start():
              "M": 2.4}
     ref = refine_kstep(rec, rig, start, horizon_s=0.05)
     # a consistency check of the optimiser and its intervals on fricq's own plant (the
-    # independent truth is the EMPS test above); measured: within 0.6 %, 5 evaluations
+    # independent truth is the EMPS test above); measured: within 0.6 %, 5 evaluations.
+    # The Stribeck curve is tried and refused: its Fs - Fc intervals include 0
+    assert ref.model == "coulomb" and ref.stribeck is not None
+    assert not ref.stribeck["supported"]
     assert ref.converged and ref.rmse_after < 0.2 * ref.rmse_before
     for k, v in {**truth, "M": 2.0}.items():
         assert ref.params[k] == pytest.approx(v, rel=0.02), k
         lo, hi = ref.intervals[k]
         assert lo <= v <= hi, k
+
+
+@pytest.mark.parametrize("ratio", [1.5, 0.7])
+def test_kstep_refinement_finds_a_stribeck_curve_on_a_simulated_axis(ratio):
+    # static friction above Fc (the textbook Stribeck dip) and below it (friction that
+    # grows with speed at first, the EMPS record's form), from a Coulomb start 20-30 % off
+    truth = FrictionParams(model="stribeck", Fc_pos=4.0, Fc_neg=6.0, Fs_pos=4.0 * ratio,
+                           Fs_neg=6.0 * ratio, Fv_pos=20.0, Fv_neg=30.0, vs=0.01)
+    rig = Rig(mechanics=Mechanics(M=2.0, m=0.0, beta=1.0),
+              controller=Controller(kind="none", sample_time=0.001), friction=truth)
+    t = np.arange(0.0, 6.0, 0.001)
+    u = 12.0 * np.sin(2 * np.pi * 0.7 * t) + 4.0 * np.sin(2 * np.pi * 2.3 * t)
+    sim = simulate_plant(rig, t, u=u)
+    x = sim.x_true + np.random.default_rng(3).normal(0.0, 2e-6, sim.x_true.size)
+    rec = Recording(t=sim.t, i=sim.u, x=x, source="axis")
+    start = {"Fc_pos": 3.0, "Fc_neg": 7.5, "Fv_pos": 26.0, "Fv_neg": 22.0, "DV": 0.0,
+             "M": 2.4}
+    ref = refine_kstep(rec, rig, start, horizon_s=0.05)
+    assert ref.model == "stribeck" and ref.stribeck is not None and ref.stribeck["supported"]
+    # measured: Fs within 4 % (ratio 1.5) and 0.6 % (0.7), vs 0.0079 and 0.0104 m/s
+    for k in ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "Fs_pos", "Fs_neg"):
+        assert ref.params[k] == pytest.approx(getattr(truth, k), rel=0.06), k
+    # coverage of the sliding parameters only: 6 s are 3 blocks of the sandwich, and at
+    # ratio 1.5 the Fs_neg interval (9.02 .. 9.30 N) misses the true 9 N (docs/identify.md)
+    for k in ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg"):
+        lo, hi = ref.intervals[k]
+        assert lo <= getattr(truth, k) <= hi, k
+    assert ref.params["M"] == pytest.approx(2.0, rel=0.02)
+    assert ref.params["vs"] == pytest.approx(0.01, rel=0.3)
+    # without the curve the same log keeps the Coulomb + viscous form
+    assert refine_kstep(rec, rig, start, horizon_s=0.05, stribeck=False).model == "coulomb"
 
 
 def test_kstep_refinement_refuses_a_cart_and_identify_says_so():
@@ -116,6 +161,9 @@ def test_kstep_refinement_refuses_a_cart_and_identify_says_so():
         refine_kstep(rec, rig, {"Fc_pos": 1.0, "Fc_neg": 1.0, "Fv_pos": 1.0, "Fv_neg": 1.0})
     with pytest.raises(UsageError):
         identify(rec, rig, refine="bogus")
+    for bad in (0.0, -0.05, float("nan"), float("inf")):
+        with pytest.raises(UsageError, match="refine horizon"):
+            identify(rec, rig, refine="kstep", refine_horizon_s=bad)
 
 
 def test_fs_search_interval_says_the_emps_half_does_not_support_static_friction(emps_halves):
@@ -145,3 +193,17 @@ def test_cli_refine_kstep_and_a_bad_value(tmp_path, capsys):
     assert data["refine"]["kstep_rmse_after"] < data["refine"]["kstep_rmse_before"]
     assert data["refine"]["position_unit"] == "m"
     assert main(["identify", str(EMPS_MAT), "--refine", "bogus"]) == 3
+
+
+@pytest.mark.parametrize("args", [["--refine", "BAD"], ["--refine-horizon", "abc"],
+                                  ["--refine-horizon", "0"], ["--refine-horizon", "-1"],
+                                  ["--refine-horizon", "nan"], ["--refine-horizon", "inf"]])
+def test_cli_refuses_a_bad_refine_value_with_one_line(args, capsys):
+    argv = ["identify", str(EMPS_MAT), "--map", str(EMPS / "map.toml"), "--rig",
+            str(EMPS / "rig.toml"), "--method", "karnopp_ls", "--refine", "kstep", *args]
+    assert main(argv) == 3
+    cap = capsys.readouterr()
+    err = cap.err.strip()
+    assert err.startswith("error:") and "\n" not in err, err
+    assert "Traceback" not in cap.err and "internal error" not in err
+    assert ("refine" in err) and cap.out == ""
