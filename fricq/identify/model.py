@@ -291,6 +291,15 @@ def _static(side: str, results: dict[str, IdentificationResult], fc: Parameter |
     elif not why:
         why.append("no static-friction method was run (breakaway, ellipse)")
     lo = fc.value if fc is not None else None
+    refined = ls.diagnostics.get("refine", {}) if ls is not None else {}
+    if ls is not None and refined.get("model") == "stribeck" and name in ls.params:
+        # the refinement's curve is the friction at rest while it slides, not a
+        # break-away; below Fc it contradicts the bound "at least Fc"
+        at_rest = ls.params[name]
+        why.append(f"karnopp_ls's k-step Stribeck curve puts the friction at rest at "
+                   f"{at_rest:.4g} {u.force}")
+        if lo is not None and at_rest < lo:
+            lo = None
     el = _ok(results, "ellipse")
     hi = el.params[name] if el is not None else None
     if hi is not None and lo is not None and hi < lo:

@@ -17,7 +17,7 @@ __all__ = ["WIDTH", "format_identify", "markdown_view"]
 WIDTH = 99
 """Longest line [columns]."""
 
-_PARAM_KEYS = ("Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV", "M",
+_PARAM_KEYS = ("Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV", "vs", "M",
                "offset", "mgl")
 
 
