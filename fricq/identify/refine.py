@@ -17,8 +17,14 @@ given; ``DV`` stays the regression's. The intervals are cluster-robust sandwich 
 over blocks of windows (neighbouring windows share the model error, so the textbook
 Gauss-Newton errors would be too small).
 
+A second fit then tries the Stribeck curve (``Fs±`` at rest, one ``vs``) and keeps it
+where the record supports it (the interval of ``Fs - Fc`` excludes 0): a real contact's
+friction need not jump to its sliding level at the first micrometre.
+
 Measured (``docs/identify.md``, ``docs/realdata.md``): on the EMPS record, fitted on one
-half and scored on the other, the 50 ms prediction error drops from 14.4 to 13.8 um.
+half and scored on the other, the 50 ms prediction error drops from 14.3 to 13.8 um
+(Coulomb + viscous) and to 11.6 um with the Stribeck curve the halves support (friction
+at rest 15-17 N, sliding 21-22 N; the published model: 13.8 um).
 """
 
 from __future__ import annotations
