@@ -292,8 +292,8 @@ def refine_kstep(rec: Recording, rig: Rig, params: Mapping[str, float], *,
     dv = float(params.get("DV", 0.0))
     lower = {n: (1e-9 * max(abs(float(params[n])), 1.0) if n == "M" else 0.0)
              for n in free if n != "mgl"}
-    opts = {"block_s": block_s, "max_evaluations": max_evaluations, "n_sub": n_sub}
-    fit = _fit(rec, rig, {n: float(params[n]) for n in free}, lower, dv, k, stride, **opts)
+    fit = _fit(rec, rig, {n: float(params[n]) for n in free}, lower, dv, k, stride,
+               block_s=block_s, max_evaluations=max_evaluations, n_sub=n_sub)
     tried: dict[str, Any] | None = None
     if stribeck:
         start = dict(zip(fit.free, fit.theta.tolist(), strict=True))
@@ -304,7 +304,8 @@ def refine_kstep(rec: Recording, rig: Rig, params: Mapping[str, float], *,
         s_lower = {**lower, "vs": 1e-3 * vs0,
                    "dFs_pos": -start["Fc_pos"], "dFs_neg": -start["Fc_neg"]}
         s_fit = _fit(rec, rig, {**start, "dFs_pos": 0.0, "dFs_neg": 0.0, "vs": vs0},
-                     s_lower, dv, k, stride, **opts,
+                     s_lower, dv, k, stride, block_s=block_s,
+                     max_evaluations=max_evaluations, n_sub=n_sub,
                      scale={"dFs_pos": start["Fc_pos"], "dFs_neg": start["Fc_neg"]})
         supported = _excess_supported(s_fit) and s_fit.rmse_after < fit.rmse_after
         tried = {"supported": supported, "kstep_rmse_after": s_fit.rmse_after,
