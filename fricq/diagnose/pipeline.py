@@ -40,7 +40,7 @@ from fricq.diagnose.calibrate import (
     resemblance,
 )
 from fricq.diagnose.catalogue import EFFECTS, SHOOTING, count_of
-from fricq.diagnose.residuals import WeakData, weak_data
+from fricq.diagnose.residuals import WeakData, pool_pieces, slice_samples, weak_data
 from fricq.diagnose.rigs import (
     check_diagnosable,
     is_plant,
@@ -73,7 +73,7 @@ from fricq.physics.simulate import simulate_batch
 from fricq.rig import FrictionParams, Rig
 from fricq.validate.measures import amplitude, oscillation_period, stick_phases
 
-__all__ = ["DiagnosisResult", "Finding", "diagnose", "HORIZONS_S"]
+__all__ = ["DiagnosisResult", "Finding", "diagnose", "HORIZONS_S", "pool_records"]
 
 #: k-step prediction horizons of the held-out fit [s].
 HORIZONS_S = (0.05, 0.1, 0.2)
@@ -101,6 +101,9 @@ EXPLAINED_FLOOR_RATIO = 2.0 * FLOOR_RATIO_OK
 RESEMBLE_N = 6
 #: Where gate G4's null may come from.
 NULL_KINDS = ("auto", "replicates", "block_bootstrap")
+#: Records pooled into one diagnosis may differ this much in their sample interval [-]
+#: (each is resampled onto the median interval; BAM's runs: 5.29-5.33 ms).
+POOL_DT_REL = 0.05
 
 
 @dataclass(frozen=True, slots=True)
@@ -271,6 +274,12 @@ class _Baseline:
     rig: Rig
     sanity: dict[str, Any]
     fit: dict[str, Any]
+    #: the recordings diagnosed together (one, or several of one rig: :func:`_pooled`)
+    records: tuple[Recording, ...] = ()
+    #: each record's whole weak form (pooled records: the half-rate check rebuilds them)
+    record_wds: tuple[WeakData, ...] = ()
+    #: per record: its source and whether its Karnopp regression succeeded
+    record_info: tuple[dict[str, Any], ...] = ()
 
 
 def _identify(rec: Recording, rig: Rig) -> tuple[FrictionParams, dict[str, Any]]:
@@ -370,7 +379,103 @@ def _baseline(rec: Recording, rig: Rig, model: FrictionParams | None,
     eq = build_equations(wd, mech, [], select_until=t_sel)
     return _Baseline(source=rec.source, wd=wd, mech=mech, q=q, Fs=Fs, t_sel=t_sel, eq=eq,
                      model=base_model, chain=chain, rig=rig, sanity=_sanity(eq, reg, units(rig)),
-                     fit=_heldout_fit(wd, eq, Fs, t_sel, q))
+                     fit=_heldout_fit(wd, eq, Fs, t_sel, q), records=(rec,), record_wds=(wd,))
+
+
+def _record_wd(rec: Recording, rig: Rig, chain: SensorChain, dt: float) -> WeakData:
+    """One record's weak form on the sample interval `dt` (as :func:`_baseline` builds it)."""
+    if is_plant(rig):
+        return plant_weak_data(rec, rig, hold=chain.hold_weight, dt=dt)
+    law = control_law(rec, rig) if chain.command_from_law else None
+    return weak_data(rec if law is None else replace(rec, i=law), hold=chain.hold_weight,
+                     dt=dt)
+
+
+def pool_records(wds: Sequence[WeakData]) -> tuple[WeakData, float]:
+    """Whole records' weak forms as one, and the time that ends its selection part.
+
+    Each record is cut at :data:`SELECT_SHARE` of its span; the pooled record holds the
+    selection parts of all records first, then their held-out parts, so the selection
+    (and its folds, contiguous blocks of the selection rows) sees the first three
+    quarters of every record and the held-out check the last quarter of every record,
+    as for one record. No window or segment spans two pieces.
+    """
+    sel, held, origins_sel, origins_held = [], [], [], []
+    for k, w in enumerate(wds):
+        cut = int(np.searchsorted(w.t, w.t[0] + SELECT_SHARE * (w.t[-1] - w.t[0])))
+        sel.append(slice_samples(w, 0, cut))
+        held.append(slice_samples(w, cut, w.t.size))
+        origins_sel.append((k, float(w.t[0])))
+        origins_held.append((k, float(w.t[cut])))
+    pooled = pool_pieces([*sel, *held], [*origins_sel, *origins_held])
+    assert pooled.pieces is not None
+    return pooled, float(pooled.t[pooled.pieces[len(wds)]])
+
+
+def _pooled_model(recs: Sequence[Recording], rig: Rig
+                  ) -> tuple[FrictionParams, dict[str, Any], list[dict[str, Any]]]:
+    """The Karnopp baseline of records pooled: each record's regression (as for one
+    record), the median of each parameter and of each interval bound over the records
+    whose regression succeeds (a run that moves one way only has none; it still
+    contributes its weak-form rows)."""
+    fits, info = [], []
+    for r in recs:
+        try:
+            fits.append(_identify(r, rig))
+            info.append({"source": r.source, "identified": True})
+        except MethodError as err:
+            info.append({"source": r.source, "identified": False, "reason": str(err)})
+    if not fits:
+        msg = "no baseline Karnopp model on any of the pooled records"
+        raise MethodError(msg, source=recs[0].source)
+    num = ("Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV")
+    model = replace(fits[0][0], **{k: float(np.median([getattr(m, k) for m, _r in fits]))
+                                   for k in num})
+    keys = set.intersection(*(set(r["params"]) for _m, r in fits))
+    params = {k: float(np.median([r["params"][k] for _m, r in fits])) for k in keys}
+    ikeys = set.intersection(*(set(r["intervals"]) for _m, r in fits))
+    intervals = {k: (float(np.median([r["intervals"][k][0] for _m, r in fits])),
+                     float(np.median([r["intervals"][k][1] for _m, r in fits])))
+                 for k in ikeys}
+    return model, {"params": params, "intervals": intervals}, info
+
+
+def _pooled(recs: Sequence[Recording], rig: Rig, model: FrictionParams | None,
+            given: Collection[str] | None) -> _Baseline:
+    """The baseline of several records of one rig diagnosed together.
+
+    Every record keeps its own windows, sensor-chain reading and smoothed motion; they
+    are resampled onto their median sample interval (refused beyond
+    :data:`POOL_DT_REL`) and pooled by :func:`pool_records`. The sensor chain reported
+    is the first record's.
+    """
+    check_diagnosable(rig)
+    dts = [r.sample_time for r in recs]
+    dt = float(np.median(dts))
+    for r, d in zip(recs, dts, strict=True):
+        if abs(d / dt - 1.0) > POOL_DT_REL:
+            msg = (f"sample interval {1e3 * d:.4g} ms differs from the pooled records' "
+                   f"{1e3 * dt:.4g} ms by more than {100 * POOL_DT_REL:.0f} %: pool records "
+                   "of one log rate")
+            raise InputError(msg, source=r.source)
+    chains = [infer_sensor_chain(r, rig, given) for r in recs]
+    chain = chains[0]
+    wds = tuple(_record_wd(r, rig, chain, dt) for r in recs)
+    wd, t_sel = pool_records(wds)
+    mech = plant_mechanics(rig) if is_plant(rig) else rig.mechanics
+    if model is None:
+        base_model, reg, info = _pooled_model(recs, rig)
+    else:
+        base_model, reg = model, None
+        info = [{"source": r.source, "identified": None} for r in recs]
+    q = chain.x_step_m or chain.x_step_log_m or 1e-6
+    Fs = (base_model.Fs_pos, base_model.Fs_neg)
+    eq = build_equations(wd, mech, [], select_until=t_sel)
+    return _Baseline(source=" + ".join(r.source for r in recs), wd=wd, mech=mech, q=q,
+                     Fs=Fs, t_sel=t_sel, eq=eq, model=base_model, chain=chain, rig=rig,
+                     sanity=_sanity(eq, reg, units(rig)),
+                     fit=_heldout_fit(wd, eq, Fs, t_sel, q), records=tuple(recs),
+                     record_wds=wds, record_info=tuple(info))
 
 
 def _null_model(eq: Equations, model: FrictionParams) -> FrictionParams:
@@ -515,6 +620,13 @@ def _make_null(base: _Baseline, rec: Recording, n_boot: int, seed: int, mode: st
         return _Null("block_bootstrap", "requested", n_boot, seed)
     if is_plant(base.rig):
         return _plant_null(base, mode, n_boot, seed)
+    if len(base.records) > 1:
+        if mode == "replicates":
+            msg = ("replicates re-create one run; pooled records are diagnosed against the "
+                   "block bootstrap (auto or block_bootstrap)")
+            raise UsageError(msg, key="--null")
+        return _Null("block_bootstrap", "pooled records: the replicate plant re-creates one "
+                     "run", n_boot, seed)
     obs = base.chain.observer
     if mode == "auto" and obs is not None and obs["order"] > 1:
         return _Null("block_bootstrap", "the log's velocity observer is of second order, "
@@ -619,6 +731,8 @@ def _closed_loop(rec: Recording, base: _Baseline, friction: FrictionParams,
     every catalogue effect, through the sensor chain calibrated on the log; the measures
     are :mod:`fricq.validate.measures`.
     """
+    if len(base.records) > 1:
+        return _pooled_closed_loop(base, friction, effects, seed)
     if is_plant(base.rig):
         return plant_closed_loop(rec, base.rig, friction, effects, Fc=base.eq.ctx.Fc,
                                  x_step=base.q)
@@ -637,6 +751,31 @@ def _closed_loop(rec: Recording, base: _Baseline, friction: FrictionParams,
     return {k: {"real": None if a is None else round(float(a), 5),
                 "sim": None if b is None else round(float(b), 5)}
             for k, a, b in zip(keys, real, model, strict=True)}
+
+
+def _pooled_closed_loop(base: _Baseline, friction: FrictionParams,
+                        effects: list[tuple[str, dict[str, float]]], seed: int
+                        ) -> dict[str, Any]:
+    """The closed-loop check of pooled records: each record re-created on its own
+    (``records``); on a one-coordinate rig the position RMSE is the rms over the records'
+    samples and the fit % their mean."""
+    per = [_closed_loop(r, replace(base, records=(r,)), friction, effects, seed)
+           for r in base.records]
+    out: dict[str, Any] = {"records": per}
+    ok = [(r, p) for r, p in zip(base.records, per, strict=True) if "position_rmse" in p]
+    if ok:
+        n = np.array([r.t.size for r, _p in ok], dtype=float)
+        rmse = np.array([p["position_rmse"]["sim"] for _r, p in ok])
+        out["position_rmse"] = {"real": per[0]["position_rmse"]["real"] if "position_rmse"
+                                in per[0] else ok[0][1]["position_rmse"]["real"],
+                                "sim": round(float(np.sqrt(np.sum(n * rmse**2) / n.sum())), 9)}
+        out["fit_pct"] = {"real": 100.0, "sim": round(float(np.mean(
+            [p["fit_pct"]["sim"] for _r, p in ok])), 4)}
+        out["controller"] = ok[0][1].get("controller", "")
+        skipped = sorted({s for _r, p in ok for s in p.get("not_simulated", [])})
+        if skipped:
+            out["not_simulated"] = skipped
+    return out
 
 
 # --- locate ---------------------------------------------------------------------------
@@ -671,6 +810,24 @@ def _where(fit: CandidateFit, wd: WeakData, eq: Equations) -> dict[str, Any]:
     return _locate(contrib, rows, wd, eff.equation)
 
 
+def _local_spans(wd: WeakData, spans: list[list[float]]) -> dict[str, Any]:
+    """`spans` of pooled time as each record's own time, and the record of each (pooled
+    records); unchanged for one record."""
+    if wd.pieces is None or wd.piece_origin is None:
+        return {"time_windows_s": spans}
+    out, recs = [], []
+    for a, b in spans:
+        ka, kb = (int(round(v / wd.dt)) for v in (a, b))
+        p = int(np.clip(np.searchsorted(wd.pieces, ka, side="right") - 1, 0,
+                        len(wd.piece_origin) - 1))
+        rec, t0 = wd.piece_origin[p]
+        end = min(kb, int(wd.pieces[p + 1]) - 1)
+        out.append([round(t0 + (ka - wd.pieces[p]) * wd.dt, 2),
+                    round(t0 + (end - wd.pieces[p]) * wd.dt, 2)])
+        recs.append(rec)
+    return {"time_windows_s": out, "records": recs}
+
+
 def _stick_where(wd: WeakData) -> dict[str, Any]:
     """Where pre-sliding shows: the stick segments ending in a break-away."""
     starts, horizon = stick_breakaway_segments(wd, t0=float(wd.t[0]), t1=float(wd.t[-1]))
@@ -678,7 +835,7 @@ def _stick_where(wd: WeakData) -> dict[str, Any]:
     for s in starts:
         mask[s:s + horizon] = True
     return {"equation": "cart", "segment_type": "stick",
-            "time_windows_s": _spans(wd.t, mask) if starts.size else [],
+            **_local_spans(wd, _spans(wd.t, mask) if starts.size else []),
             "n_segments": int(starts.size)}
 
 
@@ -702,7 +859,7 @@ def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
                 round(float(vals[order][min(np.searchsorted(cw, 0.9), cw.size - 1)]), 4)]
 
     return {"equation": equation, "segment_type": "sliding",
-            "time_windows_s": _spans(wd.t, mask),
+            **_local_spans(wd, _spans(wd.t, mask)),
             "speed_band_m_s": band(np.abs(v), order_v),
             "position_band_m": band(x, order_x)}
 
@@ -742,15 +899,24 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     ch, wd = base.chain, base.wd
     if ch.decimation <= 1.01 and ch.sources.get("control_period") != "assumed":
         return {"checked": False, "reason": "the log holds every command"}
+
+    def half_rate(w: WeakData, ph: int, dt: float | None) -> WeakData:
+        half = Recording(t=w.t[ph::2], i=w.i[ph::2], x=w.x[ph::2], theta=w.theta[ph::2],
+                         source=base.source)
+        # a joint's half-rate weak form keeps its back-EMF and gravity load (without
+        # them the drive alone explained BAM's swing: the gain read -0.26 for 0.85)
+        return with_known_forces(weak_data(half, hold=0.5 * w.hold, dt=dt), base.rig)
+
     try:
         est = [_current_gain(wd, base.mech, base.t_sel)]
         for ph in (0, 1):
-            half = Recording(t=wd.t[ph::2], i=wd.i[ph::2], x=wd.x[ph::2],
-                             theta=wd.theta[ph::2], source=base.source)
-            # a joint's half-rate weak form keeps its back-EMF and gravity load (without
-            # them the drive alone explained BAM's swing: the gain read -0.26 for 0.85)
-            hwd = with_known_forces(weak_data(half, hold=0.5 * wd.hold), base.rig)
-            est.append(_current_gain(hwd, base.mech, base.t_sel))
+            if len(base.record_wds) > 1:
+                # pooled records: each record read at half rate, pooled again
+                hwd, until = pool_records([half_rate(w, ph, 2.0 * w.dt)
+                                           for w in base.record_wds])
+            else:
+                hwd, until = half_rate(wd, ph, None), base.t_sel
+            est.append(_current_gain(hwd, base.mech, until))
     except (InputError, np.linalg.LinAlgError) as err:
         return {"checked": False, "reason": f"the half-rate log cannot be read ({err})"}
     moved = max(abs(e - est[0]) for e in est[1:])
@@ -1237,6 +1403,10 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
                 "units": units(base.rig),
                 "weak_form": {"Fc_pos": float(c0[0]), "Fc_neg": float(c0[1]),
                               "Fv_pos": float(c0[2]), "Fv_neg": float(c0[3])}}
+    if len(base.records) > 1:
+        baseline["records"] = [
+            {**info, "duration_s": round(r.duration, 3)}
+            for r, info in zip(base.records, base.record_info, strict=True)]
     h0 = sel.null_history[0] if sel.null_history else None
     threshold = max(MIN_CV_GAIN, MIN_CV_GAIN if h0 is None else h0)
     maps = {"wd": base.wd, "eq_before": base.eq, "eq_after": sel.eq, "Fs": base.Fs,
@@ -1251,7 +1421,8 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
                            sensor_chain=base.chain.to_dict())
 
 
-def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
+def diagnose(rec: Recording | Sequence[Recording], rig: Rig, *,
+             model: FrictionParams | None = None,
              n_boot: int = 19, seed: int = 0, closed_loop: bool = True,
              progress: Callable[[float], None] | None = None,
              given: Collection[str] | None = None, null: str = "auto") -> DiagnosisResult:
@@ -1259,10 +1430,14 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
 
     Parameters
     ----------
-    rec : Recording
+    rec : Recording or sequence of Recording
         A balancing (closed-loop) log with rod angle; or, for a plain axis or a rotary
         joint (:mod:`fricq.diagnose.rigs`), a log of position and command (and ``x_ref``
-        under ``pid``).
+        under ``pid``). Several logs of the one rig are diagnosed together
+        (:func:`pool_records`): each keeps its own windows and shooting segments, the
+        selection sees the first three quarters of every log and the held-out check the
+        last quarter; the baseline regression is the median of the logs' own; the null
+        is the block bootstrap; the closed loop re-creates each log.
     rig : Rig
         Mechanics, sensors and controller of the rig that wrote it (a kind in
         :data:`fricq.diagnose.rigs.DIAGNOSABLE_KINDS`).
@@ -1301,19 +1476,25 @@ def diagnose(rec: Recording, rig: Rig, *, model: FrictionParams | None = None,
     MethodError
         If no baseline model can be identified.
     """
-    check_recording(rec, min_samples=50)
+    recs = (rec,) if isinstance(rec, Recording) else tuple(rec)
+    if not recs:
+        msg = "diagnose needs at least one recording"
+        raise InputError(msg)
+    for r in recs:
+        check_recording(r, min_samples=50)
     if n_boot < 0:
         msg = f"n_boot must be >= 0, got {n_boot}"
-        raise InputError(msg, source=rec.source)
+        raise InputError(msg, source=recs[0].source)
     if null not in NULL_KINDS:
         msg = f"null must be one of {', '.join(NULL_KINDS)}, got {null!r}"
-        raise InputError(msg, source=rec.source)
+        raise InputError(msg, source=recs[0].source)
     report = progress or (lambda _f: None)
-    base = _baseline(rec, rig, model, given)
+    base = (_baseline(recs[0], rig, model, given) if len(recs) == 1
+            else _pooled(recs, rig, model, given))
     report(0.1)
-    nul = _make_null(base, rec, n_boot, seed, null)
+    nul = _make_null(base, recs[0], n_boot, seed, null)
     report(0.3)
-    sel = _select(base, nul, rec, closed_loop=closed_loop, seed=seed, report=report)
+    sel = _select(base, nul, recs[0], closed_loop=closed_loop, seed=seed, report=report)
     verdict, evidence = _evidence(base, sel, nul)
     report(1.0)
     return _assemble(base, sel, nul, verdict, evidence)

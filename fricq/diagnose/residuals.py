@@ -17,7 +17,8 @@ only. Friction-type regressors use the same smoothed velocity.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from collections.abc import Sequence
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from numba import njit
@@ -28,7 +29,8 @@ from fricq.errors import InputError
 from fricq.io.recording import Recording, check_recording
 from fricq.rig import Mechanics
 
-__all__ = ["SG_FAST_S", "WeakData", "rod_windows", "weak_data"]
+__all__ = ["SG_FAST_S", "WeakData", "pool_pieces", "rod_windows", "slice_samples",
+           "weak_data", "within_pieces"]
 
 #: Smoother length [s] of the Stribeck regressor's velocity. The 21 ms smoother of the
 #: other regressors is longer than the time the cart spends below a few vs: the heavy
@@ -68,6 +70,13 @@ class WeakData:
     v_fast : ndarray, shape (n,), optional
         Velocity [m/s] from a shorter smoother, for regressors nonlinear on a short speed
         scale (see :data:`SG_FAST_S`).
+    pieces : ndarray of int, shape (k + 1,), optional
+        Several records pooled end to end (:func:`pool_pieces`): the first sample of each
+        piece, then the sample count. No window or segment spans two pieces. None: one
+        record.
+    piece_origin : tuple of (int, float), optional
+        Per piece: the index of the record it comes from and that record's time [s] at
+        the piece's first sample (what the report's time windows are given in).
     """
 
     t: FloatArray
@@ -88,6 +97,8 @@ class WeakData:
     #: Savitzky-Golay velocity [m/s] over the shorter :data:`SG_FAST_S` (the Stribeck
     #: regressor; None: use `v`)
     v_fast: FloatArray | None = None
+    pieces: np.ndarray | None = None
+    piece_origin: tuple[tuple[int, float], ...] | None = None
 
     def project(self, signal: FloatArray, kernel: str = "phi") -> FloatArray:
         """``int phi_k signal dt`` for every window (`kernel`: phi, dphi or ddphi)."""
@@ -140,6 +151,7 @@ def rod_windows(wd: WeakData, *, window_s: float = 1.0, stride_s: float = 0.05) 
     """
     width = max(9, int(round(window_s / wd.dt)))
     starts = np.arange(0, wd.t.size - width, max(1, int(round(stride_s / wd.dt))))
+    starts = starts[within_pieces(wd, starts, width)]  # pooled records: within one
     phi, dphi, ddphi = _bump(width, wd.dt)
     return replace(wd, starts=starts, width=width, phi=phi, dphi=dphi, ddphi=ddphi,
                    slide=np.ones(starts.size, dtype=bool),
@@ -158,7 +170,8 @@ def _bump(width: int, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
-              v_min: float = 0.01, sg_s: float = 0.021, hold: float = 0.5) -> WeakData:
+              v_min: float = 0.01, sg_s: float = 0.021, hold: float = 0.5,
+              dt: float | None = None) -> WeakData:
     """Windows and smoothed derivatives of `rec` for the weak form.
 
     Parameters
@@ -173,6 +186,9 @@ def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
         Savitzky-Golay smoother length [s] for the velocity regressors.
     hold : float
         See :attr:`WeakData.hold` (``0.5 control period / log period``).
+    dt : float, optional
+        Sample interval [s] of the uniform grid (default: the log's median interval);
+        records pooled by :func:`pool_pieces` share one.
 
     Raises
     ------
@@ -183,7 +199,7 @@ def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
     if rec.theta is None:
         msg = "diagnose needs a rod angle (a cart-pendulum log)"
         raise InputError(msg, source=rec.source)
-    dt = rec.sample_time
+    dt = rec.sample_time if dt is None else float(dt)
     t = rec.t[0] + np.arange(int(np.floor(rec.duration / dt)) + 1) * dt
     x = np.interp(t, rec.t, rec.x)
     theta = np.interp(t, rec.t, np.unwrap(rec.theta))
@@ -210,3 +226,53 @@ def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
     return WeakData(t=t, i=i, x=x, theta=theta, v=v, omega=omega, dt=dt, starts=starts,
                     width=width, phi=phi, dphi=dphi, ddphi=ddphi, slide=slide,
                     direction=sgn, hold=float(hold), v_fast=v_fast)
+
+
+def within_pieces(wd: WeakData, starts: np.ndarray, length: int, lead: int = 0
+                  ) -> np.ndarray:
+    """Mask of the `starts` whose samples ``[s - lead, s + length)`` lie in one piece of
+    a pooled record (all True for one record): no window, shooting segment or shifted
+    current reads across the end of one run into the next."""
+    starts = np.asarray(starts, dtype=int)
+    if wd.pieces is None or starts.size == 0:
+        return np.ones(starts.size, dtype=bool)
+    k = np.searchsorted(wd.pieces, starts, side="right") - 1
+    k = np.clip(k, 0, wd.pieces.size - 2)
+    return (starts - lead >= wd.pieces[k]) & (starts + length <= wd.pieces[k + 1])
+
+
+def slice_samples(wd: WeakData, a: int, b: int) -> WeakData:
+    """Samples ``[a, b)`` of one record's `wd` with the windows that lie inside them.
+
+    The smoothed velocities and known forces are the whole record's (no new edge at the
+    cut); the windows keep their stride grid.
+    """
+    keep = (wd.starts >= a) & (wd.starts + wd.width <= b)
+    cut = {f.name: getattr(wd, f.name)[a:b] for f in fields(wd)
+           if isinstance(getattr(wd, f.name), np.ndarray) and f.name not in
+           ("starts", "slide", "direction", "phi", "dphi", "ddphi", "pieces")
+           and getattr(wd, f.name).shape == wd.t.shape}
+    return replace(wd, **cut, starts=wd.starts[keep] - a, slide=wd.slide[keep],
+                   direction=wd.direction[keep], pieces=None, piece_origin=None)
+
+
+def pool_pieces(pieces: Sequence[WeakData], origins: Sequence[tuple[int, float]]
+                ) -> WeakData:
+    """Several pieces of records of one rig as one :class:`WeakData`, end to end.
+
+    The pieces must share the sample interval, window and hold (the caller builds them
+    with :func:`weak_data`'s ``dt``); the pooled time runs on uniformly from 0. Each
+    piece's windows stay its own, so no weak-form row spans two pieces; multiple-shooting
+    segments are kept inside one piece by :func:`within_pieces`.
+    """
+    first = pieces[0]
+    n = [p.t.size for p in pieces]
+    offsets = np.concatenate([[0], np.cumsum(n)]).astype(int)
+    arrays = {f.name: np.concatenate([getattr(p, f.name) for p in pieces])
+              for f in fields(first)
+              if isinstance(getattr(first, f.name), np.ndarray)
+              and f.name not in ("t", "starts", "phi", "dphi", "ddphi", "pieces")}
+    starts = np.concatenate([p.starts + o for p, o in zip(pieces, offsets, strict=False)])
+    return replace(first, **arrays, t=np.arange(offsets[-1]) * first.dt, starts=starts,
+                   pieces=offsets, piece_origin=tuple((int(k), float(t0))
+                                                      for k, t0 in origins))

@@ -154,15 +154,17 @@ def plant_recording(rec: Recording, rig: Rig) -> Recording:
                    theta=zero, thetadot=zero)
 
 
-def plant_weak_data(rec: Recording, rig: Rig, *, hold: float) -> PlantWeakData:
-    """Weak-form windows of a one-coordinate rig's log (see the module docstring).
+def plant_weak_data(rec: Recording, rig: Rig, *, hold: float, dt: float | None = None
+                    ) -> PlantWeakData:
+    """Weak-form windows of a one-coordinate rig's log (see the module docstring); `dt`
+    as for :func:`fricq.diagnose.residuals.weak_data`.
 
     Raises
     ------
     InputError
         As :func:`fricq.diagnose.residuals.weak_data` (too short, hardly moving).
     """
-    wd = weak_data(plant_recording(rec, rig), hold=hold)
+    wd = weak_data(plant_recording(rec, rig), hold=hold, dt=dt)
     return PlantWeakData(**{f.name: getattr(wd, f.name) for f in fields(WeakData)},
                          known=np.asarray(known_force(rig, wd.x, wd.v), dtype=np.float64))
 

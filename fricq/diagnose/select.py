@@ -18,7 +18,7 @@ import numpy as np
 
 from fricq._typing import FloatArray
 from fricq.diagnose.catalogue import DDPHI, EFFECTS, SHOOTING, Context
-from fricq.diagnose.residuals import WeakData, rod_windows
+from fricq.diagnose.residuals import WeakData, rod_windows, within_pieces
 from fricq.diagnose.shooting import CartModel, kstep_errors, segment_starts
 from fricq.rig import Mechanics
 
@@ -47,6 +47,10 @@ EDGE_CHECKED = ("stribeck", "cogging")
 MIN_CV_GAIN = 0.05
 MIN_FOLDS_WON = 6
 MIN_DBIC = 10.0
+#: Samples before a shooting segment that must lie in its record (pooled records): the
+#: settling lead of :func:`fricq.diagnose.shooting.segment_starts`, which also covers
+#: the delay grid's shift of the current.
+SEGMENT_LEAD = 25
 #: Stick before, and slide after, the break-away of a presliding segment [s].
 PRESLIDE_PRE_S = 0.2
 PRESLIDE_POST_S = 0.05
@@ -530,6 +534,7 @@ def slide_segments(wd: WeakData, horizon: int, *, t0: float, t1: float,
                    v_min: float = 0.01) -> np.ndarray:
     """Non-overlapping segment starts in ``[t0, t1]`` where the cart slides throughout."""
     st = segment_starts(wd, horizon, t0=t0, t1=t1)
+    st = st[within_pieces(wd, st, horizon, SEGMENT_LEAD)]  # pooled records: inside one
     keep = [np.min(np.abs(wd.v[s:s + horizon])) > v_min
             and abs(np.sum(np.sign(wd.v[s:s + horizon]))) == horizon for s in st]
     return st[np.asarray(keep, dtype=bool)]
@@ -562,8 +567,9 @@ def stick_breakaway_segments(wd: WeakData, *, t0: float, t1: float, v_min: float
     onsets = np.flatnonzero(np.diff(fast.astype(np.int8)) == 1) + 1
     k0 = max(25, int(np.searchsorted(wd.t, t0)))
     k1 = int(np.searchsorted(wd.t, t1)) - horizon
-    keep = [s - pre for s in onsets if k0 <= s - pre <= k1 and not fast[s - pre:s].any()]
-    return np.asarray(keep, dtype=int), horizon
+    keep = np.asarray([s - pre for s in onsets
+                       if k0 <= s - pre <= k1 and not fast[s - pre:s].any()], dtype=int)
+    return keep[within_pieces(wd, keep, horizon, SEGMENT_LEAD)], horizon
 
 
 def _held_out(costs: FloatArray, base: FloatArray, folds: np.ndarray

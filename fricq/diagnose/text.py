@@ -58,8 +58,11 @@ def _where(w: dict[str, Any], u: dict[str, str] | None = None, plant: bool = Fal
         lo, hi = w["position_band_m"]
         parts.append(f"x {1e3 * lo:.0f} to {1e3 * hi:.0f} {_milli(u['position'])}")
     if w.get("time_windows_s"):
-        parts.append("e.g. t = " + ", ".join(f"{a:.1f}-{b:.1f} s"
-                                             for a, b in w["time_windows_s"][:2]))
+        # pooled logs: each window in its own log's time, and which log (1-based)
+        logs = [f" of log {k + 1}" for k in w["records"]] if w.get("records") else None
+        parts.append("e.g. t = " + ", ".join(
+            f"{a:.1f}-{b:.1f} s" + (logs[j] if logs else "")
+            for j, (a, b) in enumerate(w["time_windows_s"][:2])))
     return "; ".join(parts)
 
 
