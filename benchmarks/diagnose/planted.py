@@ -81,6 +81,7 @@ from scipy.signal import savgol_filter
 
 from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
+from fricq.diagnose.pipeline import pool_records
 from fricq.diagnose.rigs import drive_gain, plant_mechanics, plant_weak_data
 from fricq.diagnose.select import build_equations, lsq
 from fricq.errors import FricqError
@@ -105,29 +106,39 @@ BAM_KP_PER_REGISTER = (4096 / (2 * np.pi)) / (256 * 885)
 BAM_TRAJECTORIES = ("sin_sin", "up_and_down", "sin_time_square")
 
 
-def _bam_records() -> dict[str, tuple[Path, Path, Path, bool, float | None]]:
-    """BAM runs with the motor on: the 12 of ``../shared`` or, without it, the fixture's 2."""
+Entry = tuple[tuple[Path, ...], Path, Path, bool, float | None]
+
+
+def _bam_records() -> dict[str, Entry]:
+    """BAM runs with the motor on: the 12 of ``../shared`` or, without it, the fixture's 2;
+    each alone, and the runs of one servo gain pooled (``bampool-<kp>``)."""
     logs = sorted(BAM_RAW.glob("*.json")) if BAM_RAW.is_dir() else []
     if not logs:
         logs = sorted((FIX / "bam").glob("*.json"))
-    out = {}
+    out: dict[str, Entry] = {}
+    pools: dict[int, list[Path]] = {}
     for log in logs:
         meta = json.loads(log.read_text())
         if meta.get("trajectory") not in BAM_TRAJECTORIES:
             continue
         name = f"bam-{meta['kp']}-{meta['trajectory']}"
-        out[name] = (log, FIX / "bam" / "map.toml", FIX / "bam" / "rig.toml", True,
+        out[name] = ((log,), FIX / "bam" / "map.toml", FIX / "bam" / "rig.toml", True,
                      float(meta["kp"]) * BAM_KP_PER_REGISTER)
+        pools.setdefault(int(meta["kp"]), []).append(log)
+    for kp, group in sorted(pools.items()):
+        if len(group) > 1:
+            out[f"bampool-{kp}"] = (tuple(group), FIX / "bam" / "map.toml",
+                                    FIX / "bam" / "rig.toml", True, kp * BAM_KP_PER_REGISTER)
     return out
 
 
-#: Records: name -> (log, mapping, rig file, calibrate J and mgl on the untouched record,
-#: the controller's kp to state instead of the rig file's, or None)
-RECORDS: dict[str, tuple[Path, Path, Path, bool, float | None]] = {
-    "emps": (ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat", FIX / "emps" / "map.toml",
+#: Records: name -> (logs diagnosed together, mapping, rig file, calibrate J and mgl on the
+#: untouched record, the controller's kp to state instead of the rig file's, or None)
+RECORDS: dict[str, Entry] = {
+    "emps": ((ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat",), FIX / "emps" / "map.toml",
              FIX / "emps" / "rig.toml", False, None),
     **_bam_records(),
-    "dfki": (FIX / "dfki" / "sysid_data_measured.csv", FIX / "dfki" / "map.toml",
+    "dfki": ((FIX / "dfki" / "sysid_data_measured.csv",), FIX / "dfki" / "map.toml",
              FIX / "dfki" / "rig.toml", False, None),
 }
 
@@ -138,20 +149,25 @@ def family(name: str) -> str:
 
 
 #: Relative magnitudes (see the module docstring) and the cogging pitch per set.
-FORCE_LEVELS = {"emps": (0.5, 1.0), "bam": (1.0, 2.0), "dfki": (0.5, 1.0, 2.0)}
-SCALES = {"emps": (0.9, 0.8), "bam": (0.9, 0.8), "dfki": (0.9, 0.8, 0.7)}
-DELAYS = {"emps": (0.003, 0.006), "bam": (2, 3), "dfki": (2, 3)}  # EMPS in s; else samples
-PITCH = {"emps": 0.02, "bam": 0.04, "dfki": 0.04}
+FORCE_LEVELS = {"emps": (0.5, 1.0), "bam": (1.0, 2.0), "bampool": (1.0, 2.0),
+                "dfki": (0.5, 1.0, 2.0)}
+SCALES = {"emps": (0.9, 0.8), "bam": (0.9, 0.8), "bampool": (0.9, 0.8),
+          "dfki": (0.9, 0.8, 0.7)}
+DELAYS = {"emps": (0.003, 0.006), "bam": (2, 3), "bampool": (2, 3),
+          "dfki": (2, 3)}  # EMPS in s; else samples
+PITCH = {"emps": 0.02, "bam": 0.04, "bampool": 0.04, "dfki": 0.04}
 #: The parameter scored per effect.
 SCORED = {"cable_spring": "k", "position_dependent_friction": "delta_F",
           "cogging": "amplitude", "payload_mass": "delta_M", "actuator_delay": "delay",
           "force_constant_error": "one_minus_scale"}
 
 
-def calibrated(rec: Recording, rig: Rig, given: frozenset[str]
+def calibrated(recs: list[Recording], rig: Rig, given: frozenset[str]
                ) -> tuple[Rig, dict[str, float]]:
-    """`rig` with the joint's inertia and gravity load fitted on `rec` in the diagnosis'
-    own weak form (the drive gain and back-EMF as the rig file states them).
+    """`rig` with the joint's inertia and gravity load fitted on `recs` in the diagnosis'
+    own weak form (the drive gain and back-EMF as the rig file states them); several
+    records are pooled as the diagnosis pools them (:func:`fricq.diagnose.pipeline.
+    pool_records`), every row used.
 
     The weak-form rows of :mod:`fricq.diagnose` with a zero inertia and gravity load:
     ``int phi (D + K) = J int phi'' x + mgl int phi sin(x) + int phi F`` on the clean-slide
@@ -162,14 +178,22 @@ def calibrated(rec: Recording, rig: Rig, given: frozenset[str]
     force-constant error. Both are stored in the results.)
     """
     zero = replace(rig, mechanics=replace(rig.mechanics, mgl=0.0))
-    chain = infer_sensor_chain(rec, zero, given)
-    wd = plant_weak_data(rec, zero, hold=chain.hold_weight)
+    chain = infer_sensor_chain(recs[0], zero, given)
+    if len(recs) == 1:
+        wd = plant_weak_data(recs[0], zero, hold=chain.hold_weight)
+    else:
+        dt = float(np.median([r.sample_time for r in recs]))
+        wd = pool_records([plant_weak_data(r, zero, hold=chain.hold_weight, dt=dt)
+                           for r in recs])[0]
     mech = replace(plant_mechanics(zero), M=0.0)
     eq = build_equations(wd, mech, [], select_until=float(wd.t[-1]))
     X = np.column_stack([eq.cart_X, wd.project(wd.x, "ddphi"), wd.project(np.sin(wd.x))])
     c = lsq(X[eq.cart_rows], eq.cart_y[eq.cart_rows])
     J, mgl = float(c[-2]), float(c[-1])
-    rep = identify(rec, zero, methods=("karnopp_ls",),
+    if len(recs) > 1:
+        return (replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl)),
+                {"J": J, "mgl": mgl})
+    rep = identify(recs[0], zero, methods=("karnopp_ls",),
                    options={"karnopp_ls": {"estimate_mass": True, "gravity": True}})
     p = rep.methods["karnopp_ls"].params  # empty where identify finds no model
     return (replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl)),
@@ -186,12 +210,14 @@ def smoothed(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     return v, a
 
 
-def plant(rec: Recording, rig: Rig, effect: str, level: float, fc: float, name: str
-          ) -> tuple[Recording, dict[str, float]]:
-    """`rec` with `effect` concealed in its logged command; returns it and the truth."""
+def plant(recs: list[Recording], rig: Rig, effect: str, level: float, fc: float, name: str
+          ) -> tuple[list[Recording], dict[str, float]]:
+    """`recs` with `effect` concealed in their logged commands; returns them and the
+    truth. Pooled records get the same effect, sized on all of them together (anchor,
+    band and rms over their samples)."""
     g = drive_gain(rig)
-    x, u, t = np.asarray(rec.x), np.asarray(rec.i), np.asarray(rec.t)
-    v, a = smoothed(rec)
+    x = np.concatenate([r.x for r in recs])
+    v, a = (np.concatenate(c) for c in zip(*(smoothed(r) for r in recs), strict=True))
     truth: dict[str, float]
     if effect == "cable_spring":
         x0 = float(np.median(x))
@@ -211,15 +237,19 @@ def plant(rec: Recording, rig: Rig, effect: str, level: float, fc: float, name: 
         dM = level * fc / float(np.sqrt(np.mean(a**2)))
         fe, truth = -dM * a, {"delta_M": dM}
     elif effect == "actuator_delay":
-        d = level if family(name) == "emps" else level * float(np.median(np.diff(t)))
-        return (replace(rec, i=np.interp(t + d, t, u), source=f"{rec.source}+delay{d:.4g}"),
-                {"delay": d})
+        dt = float(np.median(np.concatenate([np.diff(r.t) for r in recs])))
+        d = level if family(name) == "emps" else level * dt
+        return ([replace(r, i=np.interp(r.t + d, r.t, r.i), source=f"{r.source}+delay{d:.4g}")
+                 for r in recs], {"delay": d})
     elif effect == "force_constant_error":
-        return (replace(rec, i=u / level, source=f"{rec.source}+scale{level:g}"),
-                {"scale": level, "one_minus_scale": 1.0 - level})
+        return ([replace(r, i=r.i / level, source=f"{r.source}+scale{level:g}")
+                 for r in recs], {"scale": level, "one_minus_scale": 1.0 - level})
     else:
         raise ValueError(effect)
-    return replace(rec, i=u - fe / g, source=f"{rec.source}+{effect}{level:g}"), truth
+    ends = np.cumsum([0] + [r.t.size for r in recs])
+    return [replace(r, i=np.asarray(r.i) - fe[ends[k]:ends[k + 1]] / g,
+                    source=f"{r.source}+{effect}{level:g}")
+            for k, r in enumerate(recs)], truth
 
 
 def cases(name: str) -> list[tuple[str, str, float]]:
@@ -290,7 +320,7 @@ def score(effect: str, truth: dict[str, float], s: dict[str, Any],
             "value": value, "truth": truth[key], "error_pct": err, "kept": kept}
 
 
-def _diagnosed(rec: Recording, rig: Rig, n_boot: int, given: frozenset[str]
+def _diagnosed(rec: list[Recording], rig: Rig, n_boot: int, given: frozenset[str]
                ) -> tuple[dict[str, Any] | None, str, float]:
     """``(summary, error, seconds)`` of one diagnosis; a record fricq refuses keeps its
     one-line error (``summary`` None) and is reported, not dropped."""
@@ -314,11 +344,11 @@ def run(names: list[str], n_boot: int, force: bool) -> dict[str, Any]:
         print(f"{cid}: {what} ({entry['seconds']} s)", file=sys.stderr)
 
     for name in names:
-        log, mapping, rig_path, calib, kp = RECORDS[name]
-        if not log.exists():
-            print(f"skip {name}: {log} absent", file=sys.stderr)
+        logs, mapping, rig_path, calib, kp = RECORDS[name]
+        if not all(log.exists() for log in logs):
+            print(f"skip {name}: {logs[0]} absent", file=sys.stderr)
             continue
-        rec = read_log(log, mapping)
+        rec = [read_log(log, mapping) for log in logs]
         rig = load_rig(rig_path)
         if kp is not None:  # the run's own servo gain (the rig file states kp 400's)
             rig = replace(rig, controller=replace(rig.controller, kp=kp))

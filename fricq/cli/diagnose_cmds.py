@@ -29,7 +29,7 @@ __all__ = ["register"]
 
 
 @click.command("diagnose")
-@click.argument("log", type=click.Path(path_type=Path))
+@click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=Path))
 @rig_option
 @map_option
 @click.option("--model", "model_path", type=click.Path(dir_okay=False, path_type=Path),
@@ -43,14 +43,20 @@ __all__ = ["register"]
 @json_option()
 @plots_option()
 @report_option()
-def diagnose_cmd(log: Path, rig_path: Path | None, map_path: Path | None,
+def diagnose_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path | None,
                  model_path: Path | None, n_boot: int, null: str, json_path: str | None,
                  plots_dir: Path | None, report_path: Path | None) -> int:
-    """Locate where the identified model and the log disagree and name the missing physics."""
+    """Locate where the identified model and the log disagree and name the missing physics.
+
+    Several LOGS of one rig (short runs of the same joint, say) are diagnosed together:
+    each keeps its own windows and segments, the selection sees the first three quarters
+    of every log and the held-out check the last quarter, and gate G4's null is the block
+    bootstrap. The logs must share one sample rate (within 5 %).
+    """
     rig = load_rig(rig_path)
     check_diagnosable(rig)  # before the log is read and the progress bar drawn
     given = stated_keys(rig_path)
-    rec = read_log(log, map_path)
+    recs = [read_log(log, map_path) for log in logs]
     model = None
     if model_path is not None:
         models = load_models(model_path)
@@ -59,7 +65,7 @@ def diagnose_cmd(log: Path, rig_path: Path | None, map_path: Path | None,
             raise RigError(msg, key=str(model_path))
         model = next(iter(models.values()))
     with progress_bar("diagnosing", enabled=json_path != "-") as bar:
-        result = diagnose(rec, rig, model=model, n_boot=n_boot, progress=bar, given=given,
+        result = diagnose(recs, rig, model=model, n_boot=n_boot, progress=bar, given=given,
                           null=null)
     data = result.to_dict()
     figures: list[str] = []

@@ -208,11 +208,11 @@ def test_planted_spring_on_a_bam_run_is_found_with_its_stiffness():
     planted = pytest.importorskip("benchmarks.diagnose.planted")
     rec, rig = _load("bam")
     given = planted.stated_keys(FIX / "bam" / "rig.toml")
-    rig, _meta = planted.calibrated(rec, rig, given)
+    rig, _meta = planted.calibrated([rec], rig, given)
     given = given | {"rig.J", "rig.mgl"}
     fc = diagnose(rec, rig, n_boot=0, given=given).baseline["weak_form"]
     fc = 0.5 * (abs(fc["Fc_pos"]) + abs(fc["Fc_neg"]))
-    rec2, truth = planted.plant(rec, rig, "cable_spring", 2.0, fc, "bam-400")
+    (rec2,), truth = planted.plant([rec], rig, "cable_spring", 2.0, fc, "bam-400")
     res = diagnose(rec2, rig, n_boot=N_BOOT, given=given)
     assert res.findings, res.verdict
     first = res.findings[0]

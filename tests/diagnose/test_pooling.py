@@ -1,0 +1,137 @@
+"""Several records of one rig diagnosed together (``fricq diagnose LOG1 LOG2 ...``).
+
+The pooling itself is checked on synthetic windows (no window or shooting segment spans
+two records; every record gives three quarters to the selection); the diagnosis on the
+two BAM fixture runs of one servo gain (``fixtures/realdata/bam``, see its ATTRIBUTION.md)
+with a small ``n_boot``.
+"""
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fricq.cli import main
+from fricq.diagnose import diagnose
+from fricq.diagnose.pipeline import SELECT_SHARE, pool_records
+from fricq.diagnose.residuals import weak_data, within_pieces
+from fricq.diagnose.rigs import drive_gain
+from fricq.diagnose.select import SEGMENT_LEAD, slide_segments
+from fricq.errors import InputError
+from fricq.io import read_log
+from fricq.io.recording import Recording
+from fricq.rig import load_rig, stated_keys
+
+ROOT = Path(__file__).resolve().parents[2]
+BAM = ROOT / "fixtures" / "realdata" / "bam"
+#: The fixture's two runs at servo gain 400 (sin_sin, sin_time_square)
+BAM_LOGS = (BAM / "2026-01-15_10h29m14.json", BAM / "2026-01-15_10h29m37.json")
+N_BOOT = 4
+
+
+def _swing(seconds: float, freq: float, dt: float = 0.002) -> Recording:
+    t = np.arange(int(seconds / dt)) * dt
+    x = 0.05 * np.sin(2 * np.pi * freq * t)
+    return Recording(t=t, i=np.cos(2 * np.pi * freq * t), x=x, theta=np.zeros_like(t))
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.lists(st.tuples(st.floats(1.0, 3.0), st.floats(0.7, 2.0)), min_size=2,
+                max_size=4))
+def test_no_window_or_segment_spans_two_records(runs):
+    wds = [weak_data(_swing(s, f), dt=0.002) for s, f in runs]
+    pooled, t_sel = pool_records(wds)
+    assert pooled.pieces is not None and pooled.pieces.size == 2 * len(runs) + 1
+    assert pooled.pieces[-1] == pooled.t.size == sum(w.t.size for w in wds)
+    piece = np.searchsorted(pooled.pieces, pooled.starts, side="right") - 1
+    assert np.all(pooled.starts + pooled.width <= pooled.pieces[piece + 1])
+    horizon = 30
+    seg = slide_segments(pooled, horizon, t0=0.0, t1=float(pooled.t[-1]))
+    k = np.searchsorted(pooled.pieces, seg, side="right") - 1
+    assert np.all(seg - SEGMENT_LEAD >= pooled.pieces[k])
+    assert np.all(seg + horizon <= pooled.pieces[k + 1])
+    assert within_pieces(pooled, seg, horizon, SEGMENT_LEAD).all()
+    # the selection part holds the first three quarters of every record, the held-out
+    # part the last quarter of every record
+    end = pooled.t[pooled.starts + pooled.width - 1]
+    for j, w in enumerate(wds):
+        mine = np.array([pooled.piece_origin[p][0] == j for p in piece])
+        share = np.count_nonzero(mine & (end <= t_sel)) / np.count_nonzero(mine)
+        assert share == pytest.approx(SELECT_SHARE, abs=0.08), (j, share)
+
+
+def _bam():
+    if not all(p.exists() for p in BAM_LOGS):
+        pytest.skip("BAM fixture runs absent")
+    rig = load_rig(BAM / "rig.toml")
+    return [read_log(p, BAM / "map.toml") for p in BAM_LOGS], rig
+
+
+def test_one_record_in_a_list_is_the_one_record_diagnosis():
+    recs, rig = _bam()
+    a = diagnose(recs[0], rig, n_boot=0, closed_loop=False).to_dict()
+    b = diagnose(recs[:1], rig, n_boot=0, closed_loop=False).to_dict()
+    assert a["baseline"] == b["baseline"] and a["candidates"] == b["candidates"]
+    assert a["verdict"] == b["verdict"]
+
+
+def test_pooled_runs_find_a_spring_concealed_in_both_with_its_stiffness():
+    # a spring -k (x - x0) concealed in both runs' duty through the duty-to-torque gain
+    # kt vin / R (the back-EMF is the same on both sides): the motion came from the logged
+    # duty, so a model that believes u' = u + k (x - x0) / g needs the spring to explain it
+    # the joint's J and mgl calibrated on the two untouched runs, as the benchmark does
+    planted_bench = pytest.importorskip("benchmarks.diagnose.planted")
+    recs, rig = _bam()
+    given_keys = stated_keys(BAM / "rig.toml")
+    rig, _meta = planted_bench.calibrated(recs, rig, given_keys)
+    given_keys = given_keys | {"rig.J", "rig.mgl"}
+    base = diagnose(recs, rig, n_boot=0, closed_loop=False, given=given_keys)
+    wf = base.baseline["weak_form"]
+    fc = 0.5 * (abs(wf["Fc_pos"]) + abs(wf["Fc_neg"]))
+    x = np.concatenate([r.x for r in recs])
+    x0 = float(np.median(x))
+    k = 2.0 * fc / float(np.sqrt(np.mean((x - x0) ** 2)))
+    g = drive_gain(rig)
+    planted = [replace(r, i=r.i + k * (r.x - x0) / g) for r in recs]
+    res = diagnose(planted, rig, n_boot=N_BOOT, given=given_keys)
+    d = res.to_dict()
+    assert [r["source"] for r in d["baseline"]["records"]] == [r.source for r in recs]
+    assert d["evidence"]["null"]["kind"] == "block_bootstrap"
+    assert res.findings, res.verdict
+    first = res.findings[0]
+    assert first.effect == "cable_spring" or "cable_spring" in first.alternatives
+    p = first.parameters if first.effect == "cable_spring" else \
+        first.alternative_parameters["cable_spring"]
+    assert p["k"] == pytest.approx(k, rel=0.30)
+    # each window of the finding is given in its own log's time, with the log
+    w = first.where
+    assert len(w["records"]) == len(w["time_windows_s"])
+    for (a, b), j in zip(w["time_windows_s"], w["records"], strict=True):
+        assert 0.0 <= a <= b <= recs[j].duration + 1e-6
+    cl = first.fit_after["closed_loop"]
+    assert len(cl["records"]) == 2 and "fit_pct" in cl
+
+
+def test_pooled_records_of_different_rates_are_refused():
+    recs, rig = _bam()
+    slow = replace(recs[1], t=recs[1].t[0] + 2.0 * (recs[1].t - recs[1].t[0]),
+                   source="slow.json")
+    with pytest.raises(InputError, match="sample interval .* pool records of one log rate"):
+        diagnose([recs[0], slow], rig, n_boot=0, closed_loop=False)
+
+
+def test_cli_diagnoses_several_logs_together(tmp_path, capsys):
+    _bam()
+    out = tmp_path / "d.json"
+    code = main(["diagnose", *map(str, BAM_LOGS), "--map", str(BAM / "map.toml"),
+                 "--rig", str(BAM / "rig.toml"), "--boot", "0", "--json", str(out)])
+    text, err = capsys.readouterr()
+    assert code == 0, err
+    d = json.loads(out.read_text())
+    assert len(d["baseline"]["records"]) == 2
+    assert all(p.name in d["source"] for p in BAM_LOGS)
+    assert BAM_LOGS[1].name in text
