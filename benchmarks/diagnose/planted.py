@@ -104,6 +104,9 @@ BAM_KP_PER_REGISTER = (4096 / (2 * np.pi)) / (256 * 885)
 #: BAM trajectories planted into: every run with the motor driving (``lift_and_drop``
 #: switches the torque off, so its logged duty is not the applied command).
 BAM_TRAJECTORIES = ("sin_sin", "up_and_down", "sin_time_square")
+#: The runs of one servo gain pooled (``bampool-<kp>``): those whose rigid-joint
+#: calibration agrees (see the module docstring).
+BAM_POOLED = ("sin_sin", "sin_time_square")
 
 
 Entry = tuple[tuple[Path, ...], Path, Path, bool, float | None]
@@ -124,7 +127,8 @@ def _bam_records() -> dict[str, Entry]:
         name = f"bam-{meta['kp']}-{meta['trajectory']}"
         out[name] = ((log,), FIX / "bam" / "map.toml", FIX / "bam" / "rig.toml", True,
                      float(meta["kp"]) * BAM_KP_PER_REGISTER)
-        pools.setdefault(int(meta["kp"]), []).append(log)
+        if meta["trajectory"] in BAM_POOLED:
+            pools.setdefault(int(meta["kp"]), []).append(log)
     for kp, group in sorted(pools.items()):
         if len(group) > 1:
             out[f"bampool-{kp}"] = (tuple(group), FIX / "bam" / "map.toml",

@@ -306,7 +306,7 @@ def _weak_se(eq: Equations) -> FloatArray:
     coef = eq.base_coef("cart")
     r = y - X @ coef
     n = int(np.count_nonzero(rows))
-    inflate = n / _n_eff(r)
+    inflate = n / _n_eff(r, eq.row_groups(rows))
     sigma2 = float(np.dot(r, r)) / max(n - X.shape[1], 1)
     cov = np.linalg.pinv(X.T @ X) * sigma2 * inflate
     return np.sqrt(np.maximum(np.diag(cov), 0.0))

@@ -164,6 +164,15 @@ class Equations:
     accepted: tuple[CandidateFit, ...] = field(default=())
     #: the recording's own cart target, when `cart_y` is a bootstrap replicate of it
     target0: FloatArray | None = None
+    #: pooled records: the first sample of each piece (``WeakData.pieces``), else None
+    pieces: np.ndarray | None = None
+
+    def row_groups(self, rows: np.ndarray) -> np.ndarray | None:
+        """The piece (record part) of each cart row in `rows` of pooled records, else
+        None: their residuals' correlation does not carry from one run into the next."""
+        if self.pieces is None:
+            return None
+        return np.searchsorted(self.pieces, self.starts[rows], side="right") - 1
 
     def layout(self, equation: str) -> tuple[np.ndarray, np.ndarray, int]:
         """``(folds, starts, width)`` of the rows of `equation`."""
@@ -244,7 +253,7 @@ def build_equations(wd: WeakData, mech: Mechanics, accepted: Sequence[CandidateF
                      rod_X=np.column_stack(rod_cols), cart_rows=wd.slide & in_sel,
                      rod_rows=rod_sel, folds=_folds(in_sel), starts=wd.starts,
                      width=wd.width, rod_wd=rwd, rod_folds=_folds(rod_sel),
-                     accepted=tuple(accepted))
+                     accepted=tuple(accepted), pieces=wd.pieces)
 
 
 def lsq(X: FloatArray, y: FloatArray) -> FloatArray:
@@ -329,11 +338,12 @@ def _score_multi(name: str, nls: list[Any], designs: dict[Any, tuple[FloatArray,
     sse0 = np.sum(res0**2, axis=0)
     f0 = _fold_sse_multi(X0, Y0, rows, eq, eff.equation)
     grid = eff.grid(wd, eq.ctx)
-    groups: dict[str, list[int]] = {}
+    groups = eq.row_groups(rows) if eff.equation == "cart" else None
+    picks: dict[str, list[int]] = {}
     for j, nl in enumerate(nls):
-        groups.setdefault(repr(nl), []).append(j)
+        picks.setdefault(repr(nl), []).append(j)
     lookup = {repr(nl): nl for nl in designs}
-    for key, js in groups.items():
+    for key, js in picks.items():
         nl = lookup[key]
         X, Y = designs[nl]
         Ys = Y[:, js]
@@ -343,7 +353,7 @@ def _score_multi(name: str, nls: list[Any], designs: dict[Any, tuple[FloatArray,
         for col, j in enumerate(js):
             gain = 1.0 - float(f1[:, col].sum()) / max(float(f0[:, j].sum()), 1e-300)
             won = int(np.count_nonzero(f1[:, col] < f0[:, j]))
-            n_eff = _n_eff(res0[:, j])
+            n_eff = _n_eff(res0[:, j], groups)
             if eff.equation == "rod":
                 _f, starts, width = eq.layout("rod")
                 n_eff = max(n_eff, float(np.count_nonzero(rows)) * (starts[1] - starts[0])
@@ -376,11 +386,28 @@ def _fold_sse(X: FloatArray, y: FloatArray, rows: np.ndarray, eq: Equations,
     return _fold_sse_multi(X, y[:, None], rows, eq, equation)[:, 0]
 
 
-def _n_eff(resid: FloatArray) -> float:
+def _n_eff(resid: FloatArray, groups: np.ndarray | None = None) -> float:
+    """Effective sample size ``n (1 - rho1) / (1 + rho1)`` of a residual (at least 10).
+
+    `groups` (pooled records: the piece of each row, :meth:`Equations.row_groups`): the
+    sum of each piece's own, about its own mean. Runs are independent, so their
+    effective sizes add; read off the concatenation, a residual level that differs
+    between runs counts as correlation (two BAM runs at servo gain 800 pooled: 26 from
+    the concatenated 537 rows, 32 summed per run; with a concealed spring 10.6 and 15.7).
+    """
+    if groups is not None:
+        return max(10.0, float(sum(_n_eff_raw(resid[groups == g])
+                                   for g in np.unique(groups))))
+    return max(10.0, _n_eff_raw(resid))
+
+
+def _n_eff_raw(resid: FloatArray) -> float:
+    if resid.size < 3:
+        return float(resid.size)
     r = resid - resid.mean()
     rho = float(np.dot(r[1:], r[:-1]) / max(np.dot(r, r), 1e-300))
     rho = min(max(rho, 0.0), 0.999)
-    return max(10.0, resid.size * (1.0 - rho) / (1.0 + rho))
+    return resid.size * (1.0 - rho) / (1.0 + rho)
 
 
 def _design(name: str, wd: WeakData, ctx: Context, nl: Any, cache: dict | None = None
@@ -461,7 +488,7 @@ def _score(name: str, nl: Any, X0: FloatArray, y0: FloatArray, X: FloatArray, y:
     f1 = _fold_sse(X, y, rows, eq, eff.equation)
     gain = 1.0 - float(f1.sum()) / max(float(f0.sum()), 1e-300)
     won = int(np.count_nonzero(f1 < f0))
-    n_eff = _n_eff(base_res)
+    n_eff = _n_eff(base_res, eq.row_groups(rows) if eff.equation == "cart" else None)
     if eff.equation == "rod":
         # 1 s windows at a 50 ms stride: lag-1 correlation is ~1 by construction, so count
         # the non-overlapping windows instead
