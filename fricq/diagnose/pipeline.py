@@ -429,8 +429,9 @@ def _pooled_model(recs: Sequence[Recording], rig: Rig
         msg = "no baseline Karnopp model on any of the pooled records"
         raise MethodError(msg, source=recs[0].source)
     num = ("Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV")
-    model = replace(fits[0][0], **{k: float(np.median([getattr(m, k) for m, _r in fits]))
-                                   for k in num})
+    medians: dict[str, Any] = {k: float(np.median([getattr(m, k) for m, _r in fits]))
+                               for k in num}
+    model = replace(fits[0][0], **medians)
     keys = set.intersection(*(set(r["params"]) for _m, r in fits))
     params = {k: float(np.median([r["params"][k] for _m, r in fits])) for k in keys}
     ikeys = set.intersection(*(set(r["intervals"]) for _m, r in fits))
@@ -1399,10 +1400,11 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
                       "effect_size": f.size, "floor": f.floor, "gates": f.gates()}
                   for n, f in sel.first.items()}
     c0 = base.eq.base_coef("cart")
-    baseline = {"model": base.model.to_dict(), "fit": base.fit, "rig_kind": base.rig.kind,
-                "units": units(base.rig),
-                "weak_form": {"Fc_pos": float(c0[0]), "Fc_neg": float(c0[1]),
-                              "Fv_pos": float(c0[2]), "Fv_neg": float(c0[3])}}
+    baseline: dict[str, Any] = {
+        "model": base.model.to_dict(), "fit": base.fit, "rig_kind": base.rig.kind,
+        "units": units(base.rig),
+        "weak_form": {"Fc_pos": float(c0[0]), "Fc_neg": float(c0[1]),
+                      "Fv_pos": float(c0[2]), "Fv_neg": float(c0[3])}}
     if len(base.records) > 1:
         baseline["records"] = [
             {**info, "duration_s": round(r.duration, 3)}

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -268,7 +269,7 @@ def pool_pieces(pieces: Sequence[WeakData], origins: Sequence[tuple[int, float]]
     first = pieces[0]
     n = [p.t.size for p in pieces]
     offsets = np.concatenate([[0], np.cumsum(n)]).astype(int)
-    arrays = {f.name: np.concatenate([getattr(p, f.name) for p in pieces])
+    arrays: dict[str, Any] = {f.name: np.concatenate([getattr(p, f.name) for p in pieces])
               for f in fields(first)
               if isinstance(getattr(first, f.name), np.ndarray)
               and f.name not in ("t", "starts", "phi", "dphi", "ddphi", "pieces")}

@@ -58,7 +58,7 @@ def test_no_window_or_segment_spans_two_records(runs):
     # the selection part holds the first three quarters of every record, the held-out
     # part the last quarter of every record
     end = pooled.t[pooled.starts + pooled.width - 1]
-    for j, w in enumerate(wds):
+    for j in range(len(wds)):
         mine = np.array([pooled.piece_origin[p][0] == j for p in piece])
         share = np.count_nonzero(mine & (end <= t_sel)) / np.count_nonzero(mine)
         assert share == pytest.approx(SELECT_SHARE, abs=0.08), (j, share)
