@@ -36,9 +36,10 @@ not re-quantised to the register's 1/885 steps (the untouched one is).
 of the untouched record's weak-form baseline. The spring, cogging and payload are sized so
 their rms force over the record is ``level Fc``; the friction patch adds ``dF = level
 Fc``. EMPS: levels 0.5 and 1, force-constant errors ``s = 0.9`` and ``0.8``, delays 3 and
-6 ms (1 kHz). BAM: levels 1 and 2 (0.5 and 1 named nothing on the first run, 0 of 8),
-``s = 0.9`` and ``0.8`` as on EMPS, delays 2 and 3 log samples (10.6 and 15.9 ms at 189
-Hz; a delay must exceed 1.5 log samples to be told from the command's own timing). DFKI:
+6 ms (1 kHz). BAM (single and pooled runs): levels 1 and 2 (0.5 and 1 named nothing on
+the first run, 0 of 8), ``s = 0.9`` and ``0.8`` as on EMPS, delays 2 and 3 log samples
+(10.6 and 15.9 ms at 189 Hz; a delay must exceed 1.5 log samples to be told from the
+command's own timing). DFKI:
 levels 0.5, 1 and 2, ``s`` 0.9, 0.8 and 0.7, delays 2 and 3 samples.
 
 **Records.** EMPS: the fixture's 24.8 s record, ``fixtures/realdata/emps/rig.toml``
@@ -48,8 +49,16 @@ motor driving (``sin_sin``, ``up_and_down``, ``sin_time_square`` at the four ser
 ``../shared``; each with the fixture rig, the controller's ``kp`` of its own register gain
 (the log's top-level ``kp``) and the joint's inertia and gravity load calibrated on the
 untouched record (:func:`calibrated`); ``bam-*_published`` is the untouched record with the
-file's own J and mgl, reported only. A record fricq refuses keeps its one-line error in
-the table. DFKI: the fixture's 3.9 s system-identification run, rig file as is.
+file's own J and mgl, reported only. ``bampool-<kp>``: the ``sin_sin`` and
+``sin_time_square`` runs of one servo gain diagnosed together (``fricq diagnose LOG1 LOG2``,
+:func:`fricq.diagnose.pipeline.pool_records`), J and mgl calibrated on both, each effect
+planted into both runs with one anchor, band and size over their samples (relative to the
+pooled baseline's Fc). Those two trajectories calibrate alike at each gain (J 0.0046 and
+0.0033, mgl 0.262 and 0.266 kg m^2, N m at kp 100; 0.0050/0.0052, 0.407/0.399 at kp 800);
+``up_and_down``, a one-way lift, does not (J 0.0004-0.0017, mgl 0.44-0.63), and pooled
+with them its misfit left a friction patch in two untouched pools. A record fricq refuses
+keeps its one-line error in the table. DFKI: the fixture's 3.9 s system-identification
+run, rig file as is.
 
 Scores per planted record: ``named`` when the first finding (the first the untouched
 record does not hold) is the planted effect or lists it among its equal alternatives;
