@@ -269,11 +269,11 @@ def pool_pieces(pieces: Sequence[WeakData], origins: Sequence[tuple[int, float]]
     first = pieces[0]
     n = [p.t.size for p in pieces]
     offsets = np.concatenate([[0], np.cumsum(n)]).astype(int)
-    arrays: dict[str, Any] = {f.name: np.concatenate([getattr(p, f.name) for p in pieces])
-              for f in fields(first)
-              if isinstance(getattr(first, f.name), np.ndarray)
-              and f.name not in ("t", "starts", "phi", "dphi", "ddphi", "pieces")}
-    starts = np.concatenate([p.starts + o for p, o in zip(pieces, offsets, strict=False)])
+    skip = ("t", "starts", "phi", "dphi", "ddphi", "pieces")
+    arrays: dict[str, Any] = {
+        f.name: np.concatenate([getattr(p, f.name) for p in pieces]) for f in fields(first)
+        if isinstance(getattr(first, f.name), np.ndarray) and f.name not in skip}
+    starts = np.concatenate([p.starts + o for p, o in zip(pieces, offsets[:-1], strict=True)])
     return replace(first, **arrays, t=np.arange(offsets[-1]) * first.dt, starts=starts,
                    pieces=offsets, piece_origin=tuple((int(k), float(t0))
                                                       for k, t0 in origins))
