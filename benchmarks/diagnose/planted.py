@@ -36,9 +36,10 @@ not re-quantised to the register's 1/885 steps (the untouched one is).
 of the untouched record's weak-form baseline. The spring, cogging and payload are sized so
 their rms force over the record is ``level Fc``; the friction patch adds ``dF = level
 Fc``. EMPS: levels 0.5 and 1, force-constant errors ``s = 0.9`` and ``0.8``, delays 3 and
-6 ms (1 kHz). BAM: levels 1 and 2 (0.5 and 1 named nothing on the first run, 0 of 8),
-``s = 0.9`` and ``0.8`` as on EMPS, delays 2 and 3 log samples (10.6 and 15.9 ms at 189
-Hz; a delay must exceed 1.5 log samples to be told from the command's own timing). DFKI:
+6 ms (1 kHz). BAM (single and pooled runs): levels 1 and 2 (0.5 and 1 named nothing on
+the first run, 0 of 8), ``s = 0.9`` and ``0.8`` as on EMPS, delays 2 and 3 log samples
+(10.6 and 15.9 ms at 189 Hz; a delay must exceed 1.5 log samples to be told from the
+command's own timing). DFKI:
 levels 0.5, 1 and 2, ``s`` 0.9, 0.8 and 0.7, delays 2 and 3 samples.
 
 **Records.** EMPS: the fixture's 24.8 s record, ``fixtures/realdata/emps/rig.toml``
@@ -48,8 +49,16 @@ motor driving (``sin_sin``, ``up_and_down``, ``sin_time_square`` at the four ser
 ``../shared``; each with the fixture rig, the controller's ``kp`` of its own register gain
 (the log's top-level ``kp``) and the joint's inertia and gravity load calibrated on the
 untouched record (:func:`calibrated`); ``bam-*_published`` is the untouched record with the
-file's own J and mgl, reported only. A record fricq refuses keeps its one-line error in
-the table. DFKI: the fixture's 3.9 s system-identification run, rig file as is.
+file's own J and mgl, reported only. ``bampool-<kp>``: the ``sin_sin`` and
+``sin_time_square`` runs of one servo gain diagnosed together (``fricq diagnose LOG1 LOG2``,
+:func:`fricq.diagnose.pipeline.pool_records`), J and mgl calibrated on both, each effect
+planted into both runs with one anchor, band and size over their samples (relative to the
+pooled baseline's Fc). Those two trajectories calibrate alike at each gain (J 0.0046 and
+0.0033, mgl 0.262 and 0.266 kg m^2, N m at kp 100; 0.0050/0.0052, 0.407/0.399 at kp 800);
+``up_and_down``, a one-way lift, does not (J 0.0004-0.0017, mgl 0.44-0.63), and pooled
+with them its misfit left a friction patch in two untouched pools. A record fricq refuses
+keeps its one-line error in the table. DFKI: the fixture's 3.9 s system-identification
+run, rig file as is.
 
 Scores per planted record: ``named`` when the first finding (the first the untouched
 record does not hold) is the planted effect or lists it among its equal alternatives;
@@ -81,6 +90,7 @@ from scipy.signal import savgol_filter
 
 from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
+from fricq.diagnose.pipeline import pool_records
 from fricq.diagnose.rigs import drive_gain, plant_mechanics, plant_weak_data
 from fricq.diagnose.select import build_equations, lsq
 from fricq.errors import FricqError
@@ -103,31 +113,45 @@ BAM_KP_PER_REGISTER = (4096 / (2 * np.pi)) / (256 * 885)
 #: BAM trajectories planted into: every run with the motor driving (``lift_and_drop``
 #: switches the torque off, so its logged duty is not the applied command).
 BAM_TRAJECTORIES = ("sin_sin", "up_and_down", "sin_time_square")
+#: The runs of one servo gain pooled (``bampool-<kp>``): those whose rigid-joint
+#: calibration agrees (see the module docstring).
+BAM_POOLED = ("sin_sin", "sin_time_square")
 
 
-def _bam_records() -> dict[str, tuple[Path, Path, Path, bool, float | None]]:
-    """BAM runs with the motor on: the 12 of ``../shared`` or, without it, the fixture's 2."""
+Entry = tuple[tuple[Path, ...], Path, Path, bool, float | None]
+
+
+def _bam_records() -> dict[str, Entry]:
+    """BAM runs with the motor on: the 12 of ``../shared`` or, without it, the fixture's 2;
+    each alone, and the runs of one servo gain pooled (``bampool-<kp>``)."""
     logs = sorted(BAM_RAW.glob("*.json")) if BAM_RAW.is_dir() else []
     if not logs:
         logs = sorted((FIX / "bam").glob("*.json"))
-    out = {}
+    out: dict[str, Entry] = {}
+    pools: dict[int, list[Path]] = {}
     for log in logs:
         meta = json.loads(log.read_text())
         if meta.get("trajectory") not in BAM_TRAJECTORIES:
             continue
         name = f"bam-{meta['kp']}-{meta['trajectory']}"
-        out[name] = (log, FIX / "bam" / "map.toml", FIX / "bam" / "rig.toml", True,
+        out[name] = ((log,), FIX / "bam" / "map.toml", FIX / "bam" / "rig.toml", True,
                      float(meta["kp"]) * BAM_KP_PER_REGISTER)
+        if meta["trajectory"] in BAM_POOLED:
+            pools.setdefault(int(meta["kp"]), []).append(log)
+    for kp, group in sorted(pools.items()):
+        if len(group) > 1:
+            out[f"bampool-{kp}"] = (tuple(group), FIX / "bam" / "map.toml",
+                                    FIX / "bam" / "rig.toml", True, kp * BAM_KP_PER_REGISTER)
     return out
 
 
-#: Records: name -> (log, mapping, rig file, calibrate J and mgl on the untouched record,
-#: the controller's kp to state instead of the rig file's, or None)
-RECORDS: dict[str, tuple[Path, Path, Path, bool, float | None]] = {
-    "emps": (ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat", FIX / "emps" / "map.toml",
+#: Records: name -> (logs diagnosed together, mapping, rig file, calibrate J and mgl on the
+#: untouched record, the controller's kp to state instead of the rig file's, or None)
+RECORDS: dict[str, Entry] = {
+    "emps": ((ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat",), FIX / "emps" / "map.toml",
              FIX / "emps" / "rig.toml", False, None),
     **_bam_records(),
-    "dfki": (FIX / "dfki" / "sysid_data_measured.csv", FIX / "dfki" / "map.toml",
+    "dfki": ((FIX / "dfki" / "sysid_data_measured.csv",), FIX / "dfki" / "map.toml",
              FIX / "dfki" / "rig.toml", False, None),
 }
 
@@ -138,20 +162,25 @@ def family(name: str) -> str:
 
 
 #: Relative magnitudes (see the module docstring) and the cogging pitch per set.
-FORCE_LEVELS = {"emps": (0.5, 1.0), "bam": (1.0, 2.0), "dfki": (0.5, 1.0, 2.0)}
-SCALES = {"emps": (0.9, 0.8), "bam": (0.9, 0.8), "dfki": (0.9, 0.8, 0.7)}
-DELAYS = {"emps": (0.003, 0.006), "bam": (2, 3), "dfki": (2, 3)}  # EMPS in s; else samples
-PITCH = {"emps": 0.02, "bam": 0.04, "dfki": 0.04}
+FORCE_LEVELS = {"emps": (0.5, 1.0), "bam": (1.0, 2.0), "bampool": (1.0, 2.0),
+                "dfki": (0.5, 1.0, 2.0)}
+SCALES = {"emps": (0.9, 0.8), "bam": (0.9, 0.8), "bampool": (0.9, 0.8),
+          "dfki": (0.9, 0.8, 0.7)}
+DELAYS = {"emps": (0.003, 0.006), "bam": (2, 3), "bampool": (2, 3),
+          "dfki": (2, 3)}  # EMPS in s; else samples
+PITCH = {"emps": 0.02, "bam": 0.04, "bampool": 0.04, "dfki": 0.04}
 #: The parameter scored per effect.
 SCORED = {"cable_spring": "k", "position_dependent_friction": "delta_F",
           "cogging": "amplitude", "payload_mass": "delta_M", "actuator_delay": "delay",
           "force_constant_error": "one_minus_scale"}
 
 
-def calibrated(rec: Recording, rig: Rig, given: frozenset[str]
+def calibrated(recs: list[Recording], rig: Rig, given: frozenset[str]
                ) -> tuple[Rig, dict[str, float]]:
-    """`rig` with the joint's inertia and gravity load fitted on `rec` in the diagnosis'
-    own weak form (the drive gain and back-EMF as the rig file states them).
+    """`rig` with the joint's inertia and gravity load fitted on `recs` in the diagnosis'
+    own weak form (the drive gain and back-EMF as the rig file states them); several
+    records are pooled as the diagnosis pools them (:func:`fricq.diagnose.pipeline.
+    pool_records`), every row used.
 
     The weak-form rows of :mod:`fricq.diagnose` with a zero inertia and gravity load:
     ``int phi (D + K) = J int phi'' x + mgl int phi sin(x) + int phi F`` on the clean-slide
@@ -162,14 +191,22 @@ def calibrated(rec: Recording, rig: Rig, given: frozenset[str]
     force-constant error. Both are stored in the results.)
     """
     zero = replace(rig, mechanics=replace(rig.mechanics, mgl=0.0))
-    chain = infer_sensor_chain(rec, zero, given)
-    wd = plant_weak_data(rec, zero, hold=chain.hold_weight)
+    chain = infer_sensor_chain(recs[0], zero, given)
+    if len(recs) == 1:
+        wd = plant_weak_data(recs[0], zero, hold=chain.hold_weight)
+    else:
+        dt = float(np.median([r.sample_time for r in recs]))
+        wd = pool_records([plant_weak_data(r, zero, hold=chain.hold_weight, dt=dt)
+                           for r in recs])[0]
     mech = replace(plant_mechanics(zero), M=0.0)
     eq = build_equations(wd, mech, [], select_until=float(wd.t[-1]))
     X = np.column_stack([eq.cart_X, wd.project(wd.x, "ddphi"), wd.project(np.sin(wd.x))])
     c = lsq(X[eq.cart_rows], eq.cart_y[eq.cart_rows])
     J, mgl = float(c[-2]), float(c[-1])
-    rep = identify(rec, zero, methods=("karnopp_ls",),
+    if len(recs) > 1:
+        return (replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl)),
+                {"J": J, "mgl": mgl})
+    rep = identify(recs[0], zero, methods=("karnopp_ls",),
                    options={"karnopp_ls": {"estimate_mass": True, "gravity": True}})
     p = rep.methods["karnopp_ls"].params  # empty where identify finds no model
     return (replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl)),
@@ -186,12 +223,14 @@ def smoothed(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     return v, a
 
 
-def plant(rec: Recording, rig: Rig, effect: str, level: float, fc: float, name: str
-          ) -> tuple[Recording, dict[str, float]]:
-    """`rec` with `effect` concealed in its logged command; returns it and the truth."""
+def plant(recs: list[Recording], rig: Rig, effect: str, level: float, fc: float, name: str
+          ) -> tuple[list[Recording], dict[str, float]]:
+    """`recs` with `effect` concealed in their logged commands; returns them and the
+    truth. Pooled records get the same effect, sized on all of them together (anchor,
+    band and rms over their samples)."""
     g = drive_gain(rig)
-    x, u, t = np.asarray(rec.x), np.asarray(rec.i), np.asarray(rec.t)
-    v, a = smoothed(rec)
+    x = np.concatenate([r.x for r in recs])
+    v, a = (np.concatenate(c) for c in zip(*(smoothed(r) for r in recs), strict=True))
     truth: dict[str, float]
     if effect == "cable_spring":
         x0 = float(np.median(x))
@@ -211,15 +250,19 @@ def plant(rec: Recording, rig: Rig, effect: str, level: float, fc: float, name: 
         dM = level * fc / float(np.sqrt(np.mean(a**2)))
         fe, truth = -dM * a, {"delta_M": dM}
     elif effect == "actuator_delay":
-        d = level if family(name) == "emps" else level * float(np.median(np.diff(t)))
-        return (replace(rec, i=np.interp(t + d, t, u), source=f"{rec.source}+delay{d:.4g}"),
-                {"delay": d})
+        dt = float(np.median(np.concatenate([np.diff(r.t) for r in recs])))
+        d = level if family(name) == "emps" else level * dt
+        return ([replace(r, i=np.interp(r.t + d, r.t, r.i), source=f"{r.source}+delay{d:.4g}")
+                 for r in recs], {"delay": d})
     elif effect == "force_constant_error":
-        return (replace(rec, i=u / level, source=f"{rec.source}+scale{level:g}"),
-                {"scale": level, "one_minus_scale": 1.0 - level})
+        return ([replace(r, i=r.i / level, source=f"{r.source}+scale{level:g}")
+                 for r in recs], {"scale": level, "one_minus_scale": 1.0 - level})
     else:
         raise ValueError(effect)
-    return replace(rec, i=u - fe / g, source=f"{rec.source}+{effect}{level:g}"), truth
+    ends = np.cumsum([0] + [r.t.size for r in recs])
+    return [replace(r, i=np.asarray(r.i) - fe[ends[k]:ends[k + 1]] / g,
+                    source=f"{r.source}+{effect}{level:g}")
+            for k, r in enumerate(recs)], truth
 
 
 def cases(name: str) -> list[tuple[str, str, float]]:
@@ -290,7 +333,7 @@ def score(effect: str, truth: dict[str, float], s: dict[str, Any],
             "value": value, "truth": truth[key], "error_pct": err, "kept": kept}
 
 
-def _diagnosed(rec: Recording, rig: Rig, n_boot: int, given: frozenset[str]
+def _diagnosed(rec: list[Recording], rig: Rig, n_boot: int, given: frozenset[str]
                ) -> tuple[dict[str, Any] | None, str, float]:
     """``(summary, error, seconds)`` of one diagnosis; a record fricq refuses keeps its
     one-line error (``summary`` None) and is reported, not dropped."""
@@ -314,11 +357,11 @@ def run(names: list[str], n_boot: int, force: bool) -> dict[str, Any]:
         print(f"{cid}: {what} ({entry['seconds']} s)", file=sys.stderr)
 
     for name in names:
-        log, mapping, rig_path, calib, kp = RECORDS[name]
-        if not log.exists():
-            print(f"skip {name}: {log} absent", file=sys.stderr)
+        logs, mapping, rig_path, calib, kp = RECORDS[name]
+        if not all(log.exists() for log in logs):
+            print(f"skip {name}: {logs[0]} absent", file=sys.stderr)
             continue
-        rec = read_log(log, mapping)
+        rec = [read_log(log, mapping) for log in logs]
         rig = load_rig(rig_path)
         if kp is not None:  # the run's own servo gain (the rig file states kp 400's)
             rig = replace(rig, controller=replace(rig.controller, kp=kp))
