@@ -121,9 +121,22 @@ def _shift(i: FloatArray, n: int) -> FloatArray:
 
 
 def _first_order(i: FloatArray, tau: float, dt: float) -> FloatArray:
+    """A first-order lag `tau` [s] of the held command `i` [A]: its mean over each hold.
+
+    Sample ``k`` of the log is held over ``[t_k, t_k + dt)`` (the multiple-shooting
+    predictor applies it there, the weak form reads it as that hold), so the lagged
+    current of that interval is the exact mean of ``y' = (i_k - y) / tau`` over it,
+    ``i_k + (y_k - i_k) tau (1 - a) / dt`` with ``y_{k+1} = a y_k + (1 - a) i_k``,
+    ``a = exp(-dt / tau)``. The end value ``y_{k+1}`` (the former output) runs half a
+    sample ahead of that mean, so a profile fitted the lag half a sample long: plant2's
+    3 ms lag came out 4-5.5 ms on the light rig's 1 kHz log.
+    """
     a = np.exp(-dt / tau)
-    out, _ = lfilter([1.0 - a], [1.0, -a], i, zi=[a * i[0]])
-    return np.asarray(out, dtype=np.float64)
+    # y_k: the state at the start of each hold (steady at the first sample)
+    y_end, _ = lfilter([1.0 - a], [1.0, -a], i, zi=[a * i[0]])
+    y_start = np.concatenate([i[:1], y_end[:-1]])
+    c = tau * (1.0 - a) / dt
+    return np.asarray(i + (y_start - i) * c, dtype=np.float64)
 
 
 def _floor_force(ctx: Context) -> float:

@@ -566,6 +566,29 @@ def stick_breakaway_segments(wd: WeakData, *, t0: float, t1: float, v_min: float
     return np.asarray(keep, dtype=int), horizon
 
 
+def _shooting_cap(base: FloatArray, costs: FloatArray) -> float:
+    """The per-segment cost cap of a delay or lag profile [counts^2].
+
+    12 x the typical (median) segment cost of the *best* model on the profile -- the
+    baseline or any grid value --, at least :data:`SHOOT_CAP` (12 x the quantisation
+    floor). A cap relative to the baseline alone (issue 14: on EMPS, whose model error is
+    ~1000 x the floor, the fixed cap capped every segment) grows with the very effect
+    being profiled: plant2's light rig with a 4 ms delay has a baseline median of
+    2.05 counts^2 against 0.089 at the true delay, so the cap rose to 24.6 and the 1-2 %
+    of segments the Karnopp predictor loses from a poor start (200-700 counts^2 each, a
+    predicted stop the cart never made) decided the profile: a 6 ms lag beat the delay.
+
+    Parameters
+    ----------
+    base : ndarray, shape (n_seg,)
+        Uncapped segment costs of the model the profile is tested against.
+    costs : ndarray, shape (n_grid, n_seg)
+        Uncapped segment costs per grid value.
+    """
+    typical = min(float(np.median(base)), float(np.min(np.median(costs, axis=1))))
+    return max(SHOOT_CAP, 12.0 * typical)
+
+
 def _held_out(costs: FloatArray, base: FloatArray, folds: np.ndarray
               ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Blocked CV of a profiled grid: each fold's grid value is picked on the other folds.
@@ -607,26 +630,19 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
                             gain=0.0, folds_won=0, dbic=0.0, size=size, floor=floor,
                             unit=unit)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // max(starts.size, 1))
-    cap = COST_CAP if name == "presliding" else SHOOT_CAP
-    if name != "presliding":
-        # SHOOT_CAP is 12 x the floor of a model at the quantisation floor; on a real
-        # record whose 50 ms error is far above it (EMPS: 1000 x) every segment was capped
-        # and the profile empty (a planted 3 ms delay: gain 0): 12 x the baseline's
-        # median segment cost there (issue 14)
-        raw = _segment_costs(wd, eq, base_model, starts, horizon, q, np.inf)
-        cap = max(cap, 12.0 * float(np.median(raw)))
-        base = np.minimum(raw, cap)
-    else:
-        base = _segment_costs(wd, eq, base_model, starts, horizon, q, cap)
     if name == "presliding":
+        base = _segment_costs(wd, eq, base_model, starts, horizon, q, COST_CAP)
         # the whole sigma0 profile in one run: every segment once per grid value
         s0 = np.repeat(np.asarray(grid, dtype=float), starts.size)
         costs = _segment_costs(wd, eq, replace(base_model, sigma0=s0),
-                               np.tile(starts, len(grid)), horizon, q
+                               np.tile(starts, len(grid)), horizon, q, COST_CAP
                                ).reshape(len(grid), starts.size)
     else:
-        costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q, cap)
+        raw = _segment_costs(wd, eq, base_model, starts, horizon, q, np.inf)
+        costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q, np.inf)
                           for m in models])
+        cap = _shooting_cap(raw, costs)
+        base, costs = np.minimum(raw, cap), np.minimum(costs, cap)
     test_new, test_old, held = _held_out(costs, base, folds)
     best = int(np.argmin(costs.sum(axis=1)))
     n_seg = max(starts.size, 2)
