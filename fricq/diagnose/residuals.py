@@ -28,7 +28,7 @@ from fricq.errors import InputError
 from fricq.io.recording import Recording, check_recording
 from fricq.rig import Mechanics
 
-__all__ = ["SG_FAST_S", "WeakData", "rod_windows", "weak_data"]
+__all__ = ["SG_FAST_S", "SG_S", "WeakData", "edge_angle", "rod_windows", "weak_data"]
 
 #: Smoother length [s] of the Stribeck regressor's velocity. The 21 ms smoother of the
 #: other regressors is longer than the time the cart spends below a few vs: the heavy
@@ -37,6 +37,8 @@ __all__ = ["SG_FAST_S", "WeakData", "rod_windows", "weak_data"]
 #: 1.47 instead of 2.0 N at the best vs with 21 ms, 1.86 N with 11 ms; the counting
 #: noise of the shorter slope, ~6e-4 m/s at a 23 um count and 2 ms, stays far below vs).
 SG_FAST_S = 0.011
+#: Smoother length [s] of the other velocity regressors (and of the rod's rate).
+SG_S = 0.021
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -131,19 +133,69 @@ def _window_sums(signal: FloatArray, w: FloatArray, starts: np.ndarray
     return out
 
 
-def rod_windows(wd: WeakData, *, window_s: float = 1.0, stride_s: float = 0.05) -> WeakData:
+def edge_angle(theta: FloatArray, x: FloatArray, ratio: float) -> FloatArray:
+    """The rod angle [rad] through the angle encoder's edges, for the rod equation.
+
+    Where the count changes (between samples ``k`` and ``k + 1``) the true angle is at
+    the edge between the two levels: their midpoint up to a constant (half a count for
+    a floor- or ceiling-type encoder), which the rod's constant column takes. Between two
+    edges, a few ms apart, the rod's own motion is the one the cart drives,
+    ``theta'' ~ (m L / a) x''`` (gravity and the pivot torque move it far less in that
+    time), so the angle is the chord between the edges plus `ratio` = m L / a times the
+    cart position's deviation from its chord between the same instants. Why: under
+    closed loop the rod reverses just after each edge the controller sees (on plant2's
+    light rig 94 % of the count changes are reversals), so the logged count sits on the
+    side the rod came from, an angle error correlated with the direction of swing; in
+    the rod equation its gravity and inertia terms are a torque ``c sgn(omega)``, i.e. a
+    pivot friction, 0.36-0.47e-3 N m on the light rig's nulls (0 with the plant's true
+    angle), and ``sgn(omega)`` from the counts agreed with the true swing 72 % of the
+    time. Through the edges: rms angle error 0.42 -> 0.09 counts, direction agreement
+    72 -> 90 %. A signal that is not quantised (every sample a change) comes back
+    nearly unchanged.
+    """
+    d = np.diff(theta)
+    ad = np.abs(d)
+    if ad.size < 2 or not np.any(ad > 0):
+        return np.asarray(theta, dtype=np.float64).copy()
+    # the count: the smallest steps (tiny differences from resampling the log excluded)
+    ad = ad[ad > 1e-6 * ad.max()]
+    q0 = float(np.percentile(ad, 1))
+    near = ad[(ad > 0.5 * q0) & (ad < 1.5 * q0)]
+    q = float(np.median(near)) if near.size else q0
+    k = np.flatnonzero(np.abs(d) > 0.5 * q)
+    if k.size < 2:
+        return np.asarray(theta, dtype=np.float64).copy()
+    tk = k + 0.5  # the edge is passed between the two samples
+    n = np.arange(theta.size, dtype=float)
+    chord_th = np.interp(n, tk, 0.5 * (theta[k] + theta[k + 1]))
+    chord_x = np.interp(n, tk, 0.5 * (x[k] + x[k + 1]))
+    inside = (n > tk[0]) & (n < tk[-1])
+    return np.asarray(chord_th + np.where(inside, ratio * (x - chord_x), 0.0),
+                      dtype=np.float64)
+
+
+def rod_windows(wd: WeakData, mech: Mechanics | None = None, *, window_s: float = 1.0,
+                stride_s: float = 0.05) -> WeakData:
     """The same record with the long windows of the rod equation (all windows used).
 
     With a 1.5 mrad angle encoder the 100 ms weak rod residual is dominated by
     quantisation; over 1 s a pivot Coulomb torque of 1e-3 N m stands out (measured on the
-    benchmark plant: the 100 ms fit gave nothing, 1 s windows recover it to ~10 %).
+    benchmark plant: the 100 ms fit gave nothing, 1 s windows recover it to ~10 %). With
+    `mech` the angle and its rate are read through the encoder's edges
+    (:func:`edge_angle`).
     """
     width = max(9, int(round(window_s / wd.dt)))
     starts = np.arange(0, wd.t.size - width, max(1, int(round(stride_s / wd.dt))))
     phi, dphi, ddphi = _bump(width, wd.dt)
+    theta, omega = wd.theta, wd.omega
+    if mech is not None and mech.has_rod and mech.m > 0:
+        ratio = mech.m * mech.L / (mech.J + mech.m * mech.L**2)
+        theta = edge_angle(wd.theta, wd.x, ratio)
+        n_sg = max(5, int(round(SG_S / wd.dt)) | 1)
+        omega = savgol_filter(theta, n_sg, 2, deriv=1, delta=wd.dt)
     return replace(wd, starts=starts, width=width, phi=phi, dphi=dphi, ddphi=ddphi,
                    slide=np.ones(starts.size, dtype=bool),
-                   direction=np.sign(wd.v[starts + width // 2]))
+                   direction=np.sign(wd.v[starts + width // 2]), theta=theta, omega=omega)
 
 
 def _bump(width: int, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -158,7 +210,7 @@ def _bump(width: int, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
-              v_min: float = 0.01, sg_s: float = 0.021, hold: float = 0.5) -> WeakData:
+              v_min: float = 0.01, sg_s: float = SG_S, hold: float = 0.5) -> WeakData:
     """Windows and smoothed derivatives of `rec` for the weak form.
 
     Parameters

@@ -225,7 +225,7 @@ def build_equations(wd: WeakData, mech: Mechanics, accepted: Sequence[CandidateF
         c0 = lsq(X0[rows], y0[rows])
         Fc = float(0.5 * (abs(c0[0]) + abs(c0[1])))
     ctx = Context(mech=mech, Fc=Fc, current=wd.i)
-    rwd = rod_windows(wd)
+    rwd = rod_windows(wd, mech)
     rod_cols = [rwd.project(np.ones_like(wd.x))]
     for fit in accepted:
         is_rod = EFFECTS[fit.effect].equation == "rod"
