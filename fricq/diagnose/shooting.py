@@ -344,5 +344,5 @@ def fit_percent_kstep(y: FloatArray, y_hat: FloatArray) -> float:
     Each segment is centred on its own mean, so the fit measures the motion *within* the
     horizon (against the global mean every prediction would score ~100 %).
     """
-    spread = np.linalg.norm(y - y.mean(axis=1, keepdims=True))
-    return float(100.0 * (1.0 - np.linalg.norm(y - y_hat) / max(spread, 1e-300)))
+    spread = float(np.linalg.norm(y - y.mean(axis=1, keepdims=True)))
+    return float(100.0 * (1.0 - float(np.linalg.norm(y - y_hat)) / max(spread, 1e-300)))
