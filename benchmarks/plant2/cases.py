@@ -114,10 +114,14 @@ CASES: dict[str, Case] = {c.name: c for c in (
 
 
 def _saturation_level(combo: Combo, seed: int, duration: float) -> float:
-    # 60 % of the null record's command peak (99.5th percentile of |i|), so it clips the
-    # peaks right after a break-away and nothing else
+    # the level the null record's command exceeds 10 % of the time (its 90th percentile of
+    # |i|), so it clips the peaks around a break-away and leaves the balancing alone. It
+    # was 60 % of the 99.5th percentile, a ratio to the peaks whose relation to the body
+    # depends on the chain: on heavy-2k-dec2-obs2 that clipped 17-22 % of the null's
+    # samples and the pendulum fell in half the seeds (|theta| to 5.8 rad, the cart 8 m
+    # down the rail); on heavy-500 and light-1k the two rules agree within 5 %
     null = simulate(combo.rig, combo.chain, duration=min(duration, 20.0), seed=seed)
-    return round(0.6 * float(np.percentile(np.abs(null["i"]), 99.5)), 4)
+    return round(float(np.percentile(np.abs(null["i"]), 90.0)), 4)
 
 
 def make(combo: str, case: str, *, seed: int, duration: float = 60.0

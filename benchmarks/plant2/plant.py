@@ -279,6 +279,11 @@ def _run(rp: np.ndarray, K: np.ndarray, cp: np.ndarray, ev: np.ndarray, n: int,
                 half = 0.5 * gap
                 pen = d - half if d > half else (d + half if d < -half else 0.0)
                 F_c = k_gap * pen + (c_gap * (vm - v) if pen != 0.0 else 0.0)
+                # a mesh only pushes: the damper of a Kelvin-Voigt contact would pull the
+                # separating sides together (2.5-6.5 % of the engaged time did, holding
+                # the gap shut through drive reversals), so the force stays compressive
+                if pen * F_c < 0.0:
+                    F_c = 0.0
                 vm += h * (F_drive - F_c) / mm
                 xm += h * vm
                 F_push = F_c
