@@ -19,6 +19,7 @@ from scipy.signal import lfilter
 
 from fricq._typing import FloatArray
 from fricq.diagnose.residuals import WeakData
+from fricq.physics.cartpole import rod_terms
 from fricq.rig import Mechanics
 
 __all__ = ["DDPHI", "EFFECTS", "SHOOTING", "Context", "Effect", "count_of"]
@@ -86,6 +87,10 @@ class Effect:
         at least the floor, and a non-physical sign returns a negative size.
     alternatives : tuple of str
         Effects exactly or nearly confounded with this one on closed-loop cart data.
+    nests : tuple of str
+        Effects that are this one's special case (backlash of width 0 is a payload mass):
+        among equal candidates the nesting one is named when its extra part is
+        identified (:func:`fricq.diagnose.pipeline._select`).
     detectable : bool
         False for entries in the catalogue that this version cannot fit (reported, never
         selected).
@@ -105,6 +110,7 @@ class Effect:
     size: Callable[[dict[str, float], WeakData, Context], tuple[float, float, str]]
     alternatives: tuple[str, ...] = ()
     detectable: bool = True
+    nests: tuple[str, ...] = ()
 
 
 def _none(_wd: WeakData, _ctx: Context) -> list[Any]:
@@ -245,7 +251,10 @@ def _lag_design(wd: WeakData, ctx: Context, n: float) -> Design:
 
 
 def _sat_grid(_wd: WeakData, ctx: Context) -> list[Any]:
-    return list(np.percentile(np.abs(ctx.current), np.linspace(85, 99.8, 16)))
+    # a level that clips from half of the samples to their top 0.2 % (it started at the
+    # 85th percentile: a saturation clipping more than 15 % of the command could only be
+    # read at that edge, too high, with a force-constant error taking the rest)
+    return list(np.percentile(np.abs(ctx.current), np.linspace(50, 99.8, 50)))
 
 
 def _sat_design(_wd: WeakData, ctx: Context, i_max: float) -> Design:
@@ -283,21 +292,52 @@ def _pivot_size(p: dict[str, float], wd: WeakData, _ctx: Context) -> tuple[float
 # --- backlash ---------------------------------------------------------------------------
 
 @njit(cache=True, nogil=True)
-def _gap_current(i: FloatArray, beta: float, width: float, m_b: float, dt: float
-                 ) -> FloatArray:  # pragma: no cover - compiled
+def _wall_time(z: float, u: float, g: float, half: float, dt: float
+               ) -> float:  # pragma: no cover - compiled
+    """Earliest ``tau`` in ``(0, dt]`` at which ``z + u tau + g tau^2 / 2`` reaches a wall
+    ``+-half`` while moving towards it, else -1 (the motion of one held sample)."""
+    best = -1.0
+    tiny = 1e-9 * dt
+    for wall in (half, -half):
+        c = z - wall
+        roots = np.empty(2)
+        n = 0
+        if abs(g) < 1e-300:
+            if u != 0.0:
+                roots[0] = -c / u
+                n = 1
+        else:
+            disc = u * u - 2.0 * g * c
+            if disc >= 0.0:
+                sq = np.sqrt(disc)
+                roots[0], roots[1] = (-u - sq) / g, (-u + sq) / g
+                n = 2
+        for j in range(n):
+            r = roots[j]
+            vel = u + g * r
+            if tiny < r <= dt and vel * wall > 0.0 and (best < 0.0 or r < best):
+                best = r
+    return best
+
+
+@njit(cache=True, nogil=True)
+def _gap_current(i: FloatArray, a_eng: FloatArray, a_free: FloatArray, beta: float,
+                 width: float, m_b: float, dt: float) -> FloatArray:  # pragma: no cover
     """The current that reaches the cart through a dead zone `width` [m] [A].
 
-    Engaged on side ``s`` the drive ``beta i`` pushes the cart; when it turns against
-    ``s`` the motor side (mass `m_b` [kg]) separates and flies on its own,
-    ``m_b vm' = beta i``. Its momentum relative to the cart is ``u = m_b (vm - v)``
-    and its place in the gap ``z = m_b d`` in ``[-m_b width/2, m_b width/2]``; at
-    either wall it engages again and ``u`` reaches the cart as one impulse (rigid,
-    inelastic). With the engaged inertia ``m_b`` in the
-    weak form (a column on phi''), ``int phi F_push = int phi beta i_gap`` holds exactly
-    for a rigid contact: ``F_push = beta i - d(m_b vm)/dt``. Left out: the cart's own
-    acceleration while the gap is crossed (``u' = beta i - m_b a``; relative size
-    ``m_b a / beta i``). Taken in with the baseline friction as ``a`` it made the
-    profile worse on plant2 (no gap found on the heavy rig), for a reason not found.
+    Engaged on side ``s`` the motor side (mass `m_b` [kg]) moves with the cart at the
+    acceleration `a_eng` [m/s^2] and presses on it with ``beta i - m_b a_eng``; when that
+    turns against ``s`` the sides separate (a decelerating cart keeps the motor side
+    leaning on it after the drive has reversed). Free, the motor side's momentum relative
+    to the cart, ``u = m_b (vm - v)``, grows by ``beta i - m_b a_free`` with the cart's own
+    acceleration `a_free`, and its place in the gap ``z = m_b d`` in ``[-m_b width/2,
+    m_b width/2]``; at either wall ``u`` reaches the cart as one impulse (rigid,
+    inelastic). Each sample's command is held over the sample, so ``z`` moves exactly
+    on a parabola and the impact falls inside the sample (the crossing takes 2-3 samples
+    of a 500 Hz log: an Euler step per sample crossed a third too early, so the width was
+    read that much too wide). With the engaged inertia ``m_b`` in the weak form (a column
+    on phi''), ``int phi F_push = int phi beta i_gap`` for a rigid contact, where free
+    ``beta i_gap = m_b a_free`` (the column subtracts ``m_b a`` throughout).
     """
     out = np.empty_like(i)
     half = 0.5 * m_b * width
@@ -308,22 +348,58 @@ def _gap_current(i: FloatArray, beta: float, width: float, m_b: float, dt: float
     for k in range(i.size):
         f = beta * i[k]
         if not free:
-            if f * side >= 0.0:
+            if (f - m_b * a_eng[k]) * side >= 0.0:
                 out[k] = i[k]
                 continue
             free = True
             u = 0.0
             z = side * half
-        u += f * dt
-        z += u * dt
-        out[k] = 0.0
-        if z >= half and u > 0.0:
-            out[k] = u / (beta * dt)
-            free, side, z = False, 1.0, half
-        elif z <= -half and u < 0.0:
-            out[k] = u / (beta * dt)
-            free, side, z = False, -1.0, -half
+        g = f - m_b * a_free[k]
+        tau = _wall_time(z, u, g, half, dt)
+        if tau < 0.0:
+            z = min(max(z + u * dt + 0.5 * g * dt * dt, -half), half)
+            u += g * dt
+            out[k] = m_b * a_free[k] / beta
+            continue
+        u_imp = u + g * tau
+        out[k] = (m_b * a_free[k] * tau + u_imp + f * (dt - tau)) / (beta * dt)
+        side = 1.0 if u_imp > 0.0 else -1.0
+        free, z, u = False, side * half, 0.0
     return out
+
+
+def _backlash_accel(wd: WeakData, ctx: Context, m_b: float,
+                    friction: tuple[float, float, float, float]
+                    ) -> tuple[FloatArray, FloatArray]:
+    """The cart's acceleration engaged (with the motor side) and free [m/s^2].
+
+    From the accepted model's own push and friction (``friction``: Coulomb and viscous
+    per direction, N and N s/m) at the smoothed speed, so the crossing model matches the
+    multiple-shooting predictor that profiles it; 0 where the cart is stuck (below the
+    speed one count over the 21 ms smoother resolves).
+    """
+    fc_pos, fc_neg, fv_pos, fv_neg = friction
+    v = wd.v
+    fric = np.where(v > 0, fc_pos + fv_pos * v, np.where(v < 0, -fc_neg + fv_neg * v, 0.0))
+    m_rod, f_rod = rod_terms(ctx.mech, wd.theta, wd.omega)
+    known = getattr(wd, "known", None)  # back-EMF and gravity of a one-coordinate rig
+    rest = f_rod - fric + (known if known is not None else 0.0)
+    moving = np.abs(v) > max(count_of(wd), 1e-9) / 0.021
+    mass = ctx.mech.M + m_rod
+    a_eng = np.where(moving, (ctx.mech.beta * ctx.current + rest) / (mass + m_b), 0.0)
+    a_free = np.where(moving, rest / mass, 0.0)
+    return (np.ascontiguousarray(a_eng, dtype=np.float64),
+            np.ascontiguousarray(a_free, dtype=np.float64))
+
+
+def gap_current(wd: WeakData, ctx: Context, nl: tuple[Any, ...]) -> FloatArray:
+    """:func:`_gap_current` of the accepted current for ``nl = (width, m_b, friction)``."""
+    width, m_b, friction = nl
+    m_b = max(float(m_b), 0.0)
+    a_eng, a_free = _backlash_accel(wd, ctx, m_b, friction)
+    return np.asarray(_gap_current(np.ascontiguousarray(ctx.current, dtype=np.float64),
+                                   a_eng, a_free, float(ctx.mech.beta), float(width), m_b,
+                                   float(wd.dt)), dtype=np.float64)
 
 
 def _backlash_grid(wd: WeakData, _ctx: Context) -> list[Any]:
@@ -333,22 +409,21 @@ def _backlash_grid(wd: WeakData, _ctx: Context) -> list[Any]:
     return list(np.geomspace(0.25 * q, max(1e-3, 2.0 * q), 31))
 
 
-def _backlash_design(wd: WeakData, ctx: Context, nl: tuple[float, float]) -> Design:
-    # nl = (width, m_b). Engaged, the motor side moves with the cart: an inertia m_b
-    # beyond the rig's M where the rig file's mass is the cart's alone (a column on
-    # phi''; ~0 when it already holds the motor side, and then the width is not
+def _backlash_design(wd: WeakData, ctx: Context, nl: tuple[Any, ...]) -> Design:
+    # nl = (width, m_b, baseline friction). Engaged, the motor side moves with the cart:
+    # an inertia m_b beyond the rig's M where the rig file's mass is the cart's alone (a
+    # column on phi''; ~0 when it already holds the motor side, and then the width is not
     # identified: G6). Profiled by multiple shooting (select._fit_backlash); this is the
     # accepted model's weak form.
-    width, m_b = nl
-    cur = _gap_current(np.ascontiguousarray(ctx.current, dtype=np.float64),
-                       float(ctx.mech.beta), float(width), max(float(m_b), 0.0),
-                       float(wd.dt))
-    return [wd.x], cur
+    return [wd.x], gap_current(wd, ctx, nl)
 
 
 def _backlash_params(c: FloatArray, nl: Any, _wd: WeakData, _ctx: Context
                      ) -> dict[str, float]:
-    return {"width": float(nl[0]), "motor_mass": float(c[0]) if c.size else 0.0}
+    # the motor-side mass profiled with the width (select._fit_backlash), else the weak
+    # form's mass column
+    m_b = float(nl[1]) if len(nl) > 1 else (float(c[0]) if c.size else 0.0)
+    return {"width": float(nl[0]), "motor_mass": m_b}
 
 
 def _backlash_size(p: dict[str, float], wd: WeakData, ctx: Context
@@ -478,7 +553,7 @@ _ENTRIES = (
            "mass that moves with the cart while engaged",
            "a second encoder on the motor side",
            _backlash_grid, _backlash_design, _backlash_params, _backlash_size,
-           ("presliding",)),
+           ("presliding",), nests=("payload_mass",)),
 )
 
 #: Registry: name -> Effect (public contract, SI parameters).

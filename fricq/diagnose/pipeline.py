@@ -904,17 +904,51 @@ def _g4(f: CandidateFit, null_max: float, per: dict[str, float], kind: str) -> b
     return f.gain > null_max
 
 
+def _kin(name: str) -> set[str]:
+    # an effect with the effects it holds as special cases (backlash: payload_mass)
+    return {name, *EFFECTS[name].nests}
+
+
 def _confounded(name: str, findings: list[Finding]) -> bool:
-    """`name` is a catalogue alternative of an accepted finding (or it of `name`).
+    """`name` is a catalogue alternative of an accepted finding (or it of `name`), or
+    either holds the other, or its alternative, as a special case.
 
     Such a pair is nearly confounded on closed-loop cart data (DIAGNOSE.md: the current
     holds K X, so a force-constant error is partly a spring and a mass): once one is
     accepted, the other's gain is largely the first one's misfit (a 0.03 kg mass after a
     force-constant error on plant2's light rig), so it is named as an alternative, never
-    as a second finding.
+    as a second finding. A backlash finding holds a motor-side mass, so neither a payload
+    mass nor its exact alternative, a force-constant error, follows it.
     """
-    alts = set(EFFECTS[name].alternatives)
-    return any(f.effect in alts or name in EFFECTS[f.effect].alternatives for f in findings)
+    mine = _kin(name)
+    for f in findings:
+        theirs = _kin(f.effect)
+        if mine & theirs:
+            return True
+        if any(a in theirs for n in mine for a in EFFECTS[n].alternatives):
+            return True
+        if any(a in mine for n in theirs for a in EFFECTS[n].alternatives):
+            return True
+    return False
+
+
+def _prefer_nesting(best: CandidateFit, ok: list[CandidateFit]) -> CandidateFit:
+    """`best`, or an equal candidate (within :data:`TIE_GAIN`) that holds it or its exact
+    alternative as a special case.
+
+    A nesting candidate passes its gates only with its extra part identified (backlash:
+    its gap wins held out against the motor-side mass alone, by multiple shooting), so it
+    explains all that the nested one does and more, which the weak-form gain cannot show
+    (it scores the mass column alone). On plant2's backlash the force-constant scale came
+    first by 0.3 points of CV gain over that mass: a closed-loop current ``-K X / beta``
+    lets a gain take up part of the gap's misfit as spring and damping terms too.
+    """
+    family = {best.effect, *EFFECTS[best.effect].alternatives}
+    for f in sorted(ok, key=lambda c: -c.gain):
+        if (f is not best and best.gain - f.gain <= TIE_GAIN
+                and family & set(EFFECTS[f.effect].nests)):
+            return f
+    return best
 
 
 def _step_null(base: _Baseline, null: _Null, eq: Equations, step: int, cache: dict,
@@ -1003,7 +1037,7 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
               and not _confounded(f.effect, findings)]
         if not ok:
             break
-        best = max(ok, key=lambda f: f.gain)
+        best = _prefer_nesting(max(ok, key=lambda f: f.gain), ok)
         new_eq = build_equations(wd, base.mech, [*eq.accepted, best], select_until=base.t_sel,
                                  Fc=eq.ctx.Fc)
         done = [(f.effect, f.parameters) for f in findings]

@@ -50,6 +50,11 @@ MIN_DBIC = 10.0
 #: Stick before, and slide after, the break-away of a presliding segment [s].
 PRESLIDE_PRE_S = 0.2
 PRESLIDE_POST_S = 0.05
+#: Fixed-point steps of the motor-side mass at each profiled gap width: the weak form's
+#: mass column read with the gap's current (the mass column alone read 0.12 kg for the
+#: light rig's 0.19 kg behind a gap open a third of the time; its width, tied to the
+#: crossing time through m_b w, then came out 1.5-2x too wide).
+GAP_MASS_STEPS = 2
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -649,21 +654,24 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     ``m_b`` beyond the rig's M where the rig file's mass is the cart's: fitted in the weak
     form (a column on phi''), and without it the width is not identified (G6). Crossing
     the gap the cart gets no drive force, for a few milliseconds at every reversal of the
-    drive (:func:`fricq.diagnose.catalogue._gap_current`): the 100 ms weak-form windows
-    average that away, the 60 ms multiple-shooting prediction of the position sees it
-    (the cart coasts). So the width is profiled by multiple shooting on slide segments,
-    like a delay, against the motor-side mass alone; the gap is identified when it wins
-    there held out (every fold's own pick: gain >= MIN_CV_GAIN, >= MIN_FOLDS_WON folds
-    won, and the lower 5 % bound of the segment bootstrap above 0). The candidate is
-    scored in the weak form like its nested alternative ``payload_mass`` (the mass
-    column: what the weak form resolves of it).
+    drive (:func:`fricq.diagnose.catalogue._gap_current`, with the accepted model's
+    friction for the cart's own acceleration): the 100 ms weak-form windows average that
+    away, the 60 ms multiple-shooting prediction of the position sees it (the cart
+    coasts). So the width is profiled by multiple shooting on slide segments, like a
+    delay, against the motor-side mass alone; the gap is identified when it wins there
+    held out (every fold's own pick: gain >= MIN_CV_GAIN, >= MIN_FOLDS_WON folds won, and
+    the lower 5 % bound of the segment bootstrap above 0). The candidate is scored in the
+    weak form like its nested alternative ``payload_mass`` (the mass column: what the
+    weak form resolves of it).
     """
     eff = EFFECTS["backlash"]
     X0, y0, rows = eq.cart_X, eq.cart_y, eq.cart_rows
     X = np.column_stack([X0, wd.project(wd.x, "ddphi")])
     m_b = float(lsq(X[rows], y0[rows])[-1])
+    c = eq.base_coef("cart")
+    friction = (max(float(c[0]), 0.0), max(float(c[1]), 0.0), float(c[2]), float(c[3]))
     grid = eff.grid(wd, eq.ctx)
-    fit = _score("backlash", (grid[0], m_b), X0, y0, X, y0, rows, eq, wd, 2)
+    fit = _score("backlash", (grid[0], m_b, friction), X0, y0, X, y0, rows, eq, wd, 2)
     horizon = max(10, int(round(SHOOT_S / wd.dt)))
     starts = slide_segments(wd, horizon, t0=0.0, t1=select_until)
     if starts.size < 2 * N_FOLDS or fit.size < 0:
@@ -674,11 +682,18 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     cap = max(SHOOT_CAP, 12.0 * float(np.median(raw)))  # as for delay and lag
     solid = _segment_costs(wd, eq, solid_model, starts, horizon, q, cap)
     rows_cost = []
+    masses = []
     for w in grid:
-        cur = eff.design(wd, eq.ctx, (w, m_b))[1]
-        assert cur is not None  # an input-path effect always gives its current
-        rows_cost.append(_segment_costs(wd, eq, replace(solid_model, current=cur), starts,
-                                        horizon, q, cap))
+        mw = m_b
+        for _ in range(GAP_MASS_STEPS):
+            cur = eff.design(wd, eq.ctx, (w, mw, friction))[1]
+            assert cur is not None  # an input-path effect always gives its current
+            mw = max(float(lsq(X[rows], wd.cart_target(eq.ctx.mech, cur)[rows])[-1]), 0.0)
+        cur = eff.design(wd, eq.ctx, (w, mw, friction))[1]
+        assert cur is not None
+        masses.append(mw)
+        model = replace(base_model, delta_M=base_model.delta_M + mw, current=cur)
+        rows_cost.append(_segment_costs(wd, eq, model, starts, horizon, q, cap))
     costs = np.array(rows_cost)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // starts.size)
     test_new, test_solid, held = _held_out(costs, solid, folds)
@@ -686,13 +701,14 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     gap_gain = 1.0 - float(test_new.sum()) / max(float(test_solid.sum()), 1e-300)
     gap_won = int(np.count_nonzero(test_new < test_solid))
     gap_ci = _segment_ci_low(held, solid)
-    nl = (grid[best], m_b)
+    nl = (grid[best], masses[best], friction)
     params = eff.params(fit.coef, nl, wd, eq.ctx)
     size, floor, unit = eff.size(params, wd, eq.ctx)
     return replace(fit, nl=nl, params=params, size=size, floor=floor, unit=unit,
                    at_edge=best in (0, len(grid) - 1),
                    identified=bool(gap_gain >= MIN_CV_GAIN and gap_won >= MIN_FOLDS_WON
                                    and gap_ci > 0.0))
+
 
 def _segment_ci_low(new: FloatArray, old: FloatArray, n_boot: int = 200) -> float:
     """Lower 5 % bound of ``1 - sum(new) / sum(old)`` over a moving-block bootstrap of

@@ -46,18 +46,34 @@ def test_catalogue_holds_the_public_names_and_parameters():
 
 def test_gap_current_crosses_the_gap_in_the_time_of_a_constant_force():
     # analytic truth: a drive reversed to a constant -F flies the motor side (m_b) across
-    # the gap w in t = sqrt(2 m_b w / F), and the impulse F t arrives at the impact
+    # the gap w in t = sqrt(2 m_b w / F); the impact falls inside its sample, and the
+    # momentum the cart receives over the crossing is the drive's impulse
     from fricq.diagnose.catalogue import _gap_current
 
-    dt, beta, m_b, w, i0 = 1e-4, 2.0, 0.5, 4e-4, 3.0
-    i = np.concatenate([np.full(100, i0), np.full(2000, -i0)])
-    out = _gap_current(i, beta, w, m_b, dt)
-    t_cross = np.sqrt(2.0 * m_b * w / (beta * i0))
+    dt, beta, m_b, w, i0 = 1e-3, 2.0, 0.5, 4e-4, 3.0
+    i = np.concatenate([np.full(100, i0), np.full(200, -i0)])
+    zero_a = np.zeros_like(i)
+    out = _gap_current(i, zero_a, zero_a, beta, w, m_b, dt)
+    t_cross = np.sqrt(2.0 * m_b * w / (beta * i0))  # 8.2 samples
     zero = np.flatnonzero(out[100:] == 0.0)
-    assert (zero.size + 1) * dt == pytest.approx(t_cross, abs=2 * dt)
+    assert zero.size * dt <= t_cross < (zero.size + 1) * dt
     k = 100 + zero[-1] + 1
-    assert out[k] * beta * dt == pytest.approx(-beta * i0 * t_cross, rel=0.02)
+    assert np.sum(out[100:k + 1]) == pytest.approx(-i0 * (k - 99), rel=1e-9)
     assert np.all(out[:100] == i0) and np.all(out[k + 1:] == -i0)
+
+
+def test_gap_stays_shut_while_a_decelerating_cart_carries_the_motor_side():
+    # engaged, the motor side presses on the cart with beta i - m_b a: a cart decelerating
+    # at 2 m/s^2 keeps a 0.5 kg motor side leaning on it while the drive is above -1 N
+    from fricq.diagnose.catalogue import _gap_current
+
+    beta, m_b, dt = 2.0, 0.5, 1e-3
+    i = np.concatenate([np.full(50, 1.0), np.full(50, -0.4 / beta)])
+    a = np.full(i.size, -2.0)
+    out = _gap_current(i, a, a, beta, 2e-4, m_b, dt)
+    assert np.array_equal(out, i)
+    opened = _gap_current(i, np.zeros_like(i), np.zeros_like(i), beta, 2e-4, m_b, dt)
+    assert np.any(opened[50:] != i[50:])
 
 
 def test_null_case_reports_nothing_missing_with_evidence():
