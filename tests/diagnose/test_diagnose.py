@@ -76,6 +76,32 @@ def test_gap_stays_shut_while_a_decelerating_cart_carries_the_motor_side():
     assert np.any(opened[50:] != i[50:])
 
 
+def test_an_identified_backlash_is_named_before_an_equal_mass_or_gain():
+    # backlash holds payload_mass (width 0), the exact alternative of a force-constant
+    # error: within the tie it is named first, and neither follows it as a finding;
+    # outside the tie the better weak-form gain stays first
+    from fricq.diagnose.pipeline import Finding, _confounded, _prefer_nesting
+    from fricq.diagnose.select import CandidateFit
+
+    def fit(name, gain):
+        return CandidateFit(effect=name, nl=None, params={}, coef=np.zeros(1), gain=gain,
+                            folds_won=8, dbic=100.0, size=1.0, floor=0.1, unit="-")
+
+    fce, mass, gap = (fit("force_constant_error", 0.987), fit("payload_mass", 0.984),
+                      fit("backlash", 0.984))
+    assert _prefer_nesting(fce, [fce, mass, gap]) is gap
+    assert _prefer_nesting(mass, [fce, mass, gap]) is gap
+    far = fit("backlash", 0.95)
+    assert _prefer_nesting(fce, [fce, mass, far]) is fce
+    spring = fit("cable_spring", 0.99)
+    assert _prefer_nesting(spring, [spring, gap]) is spring
+    found = [Finding(effect="backlash", parameters={}, alternatives=(), where={},
+                     fit_before={}, fit_after={}, evidence="")]
+    assert _confounded("force_constant_error", found)
+    assert _confounded("payload_mass", found)
+    assert not _confounded("cable_spring", found)
+
+
 def test_null_case_reports_nothing_missing_with_evidence():
     result, _ = _diagnosis("B0")
     assert result.verdict == "nothing_missing"

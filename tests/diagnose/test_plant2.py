@@ -163,6 +163,21 @@ def test_cli_reports_the_sensor_chain(tmp_path_factory, tmp_path):
     assert data["evidence"]["null"]["kind"] == "none"
 
 
+@pytest.mark.parametrize("combo", ["heavy-2k-dec2-obs2", "heavy-500-obs1"])
+def test_saturation_case_clips_the_peaks_and_keeps_the_pendulum_up(combo):
+    # the case saturates at the null command's 90th percentile of |i|: about a tenth of
+    # the samples clip, the loop still balances (at 60 % of the 99.5th percentile the
+    # heavy-2k pendulum fell in half the seeds)
+    import numpy as np
+
+    from benchmarks.plant2.cases import make
+
+    cols, truth, _toml = make(combo, "S8", seed=101, duration=20.0)
+    share = float(np.mean(np.abs(cols["i"]) > truth["parameters"]["i_max"]))
+    assert 0.05 < share < 0.2
+    assert float(np.max(np.abs(cols["theta"]))) < 0.2
+
+
 def test_cases_cover_the_catalogue_and_an_outside_effect():
     effects = {c.effect for c in CASES.values()}
     assert {"cable_spring", "stribeck", "backlash", "periodic_force"} <= effects
