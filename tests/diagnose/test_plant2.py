@@ -117,16 +117,18 @@ def test_force_constant_error_is_named_without_a_spurious_spring(tmp_path_factor
 
 def test_backlash_width_is_fitted_beside_the_motor_side_mass(tmp_path_factory):
     # plant2's backlash: a motor-side mass (0.2 M, beyond the rig file's M) behind a
-    # 0.2 mm gap. Engaged it is an inertia (payload_mass, force_constant_error), so the
-    # gap is an equal alternative of that finding, its width from the shooting profile
+    # 0.2 mm gap. Engaged it is an inertia (payload_mass, force_constant_error); its gap
+    # identified by the shooting profile, it holds the mass and is named before both,
+    # which stay its equal alternatives and do not follow it
     res, truth = _diagnosis(tmp_path_factory, "heavy-500-obs1", "S11")
     assert res.findings, res.evidence
     first = res.findings[0]
-    names = [first.effect, *first.alternatives]
-    assert "backlash" in names, names
-    params = (first.parameters if first.effect == "backlash"
-              else first.alternative_parameters["backlash"])
-    assert params["width"] == pytest.approx(truth["parameters"]["width"], rel=0.3)
+    assert first.effect == "backlash", [first.effect, *first.alternatives]
+    assert {"payload_mass", "force_constant_error"} <= set(first.alternatives)
+    assert first.parameters["width"] == pytest.approx(truth["parameters"]["width"], rel=0.3)
+    assert first.parameters["motor_mass"] == pytest.approx(0.2 * truth["rig"]["M"], rel=0.1)
+    later = {f.effect for f in res.findings[1:]}
+    assert not later & {"payload_mass", "force_constant_error"}
 
 
 def test_periodic_outside_force_is_unexplained_with_its_frequency(tmp_path_factory):
