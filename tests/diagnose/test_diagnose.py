@@ -46,18 +46,60 @@ def test_catalogue_holds_the_public_names_and_parameters():
 
 def test_gap_current_crosses_the_gap_in_the_time_of_a_constant_force():
     # analytic truth: a drive reversed to a constant -F flies the motor side (m_b) across
-    # the gap w in t = sqrt(2 m_b w / F), and the impulse F t arrives at the impact
+    # the gap w in t = sqrt(2 m_b w / F); the impact falls inside its sample, and the
+    # momentum the cart receives over the crossing is the drive's impulse
     from fricq.diagnose.catalogue import _gap_current
 
-    dt, beta, m_b, w, i0 = 1e-4, 2.0, 0.5, 4e-4, 3.0
-    i = np.concatenate([np.full(100, i0), np.full(2000, -i0)])
-    out = _gap_current(i, beta, w, m_b, dt)
-    t_cross = np.sqrt(2.0 * m_b * w / (beta * i0))
+    dt, beta, m_b, w, i0 = 1e-3, 2.0, 0.5, 4e-4, 3.0
+    i = np.concatenate([np.full(100, i0), np.full(200, -i0)])
+    zero_a = np.zeros_like(i)
+    out = _gap_current(i, zero_a, zero_a, beta, w, m_b, dt)
+    t_cross = np.sqrt(2.0 * m_b * w / (beta * i0))  # 8.2 samples
     zero = np.flatnonzero(out[100:] == 0.0)
-    assert (zero.size + 1) * dt == pytest.approx(t_cross, abs=2 * dt)
+    assert zero.size * dt <= t_cross < (zero.size + 1) * dt
     k = 100 + zero[-1] + 1
-    assert out[k] * beta * dt == pytest.approx(-beta * i0 * t_cross, rel=0.02)
+    assert np.sum(out[100:k + 1]) == pytest.approx(-i0 * (k - 99), rel=1e-9)
     assert np.all(out[:100] == i0) and np.all(out[k + 1:] == -i0)
+
+
+def test_gap_stays_shut_while_a_decelerating_cart_carries_the_motor_side():
+    # engaged, the motor side presses on the cart with beta i - m_b a: a cart decelerating
+    # at 2 m/s^2 keeps a 0.5 kg motor side leaning on it while the drive is above -1 N
+    from fricq.diagnose.catalogue import _gap_current
+
+    beta, m_b, dt = 2.0, 0.5, 1e-3
+    i = np.concatenate([np.full(50, 1.0), np.full(50, -0.4 / beta)])
+    a = np.full(i.size, -2.0)
+    out = _gap_current(i, a, a, beta, 2e-4, m_b, dt)
+    assert np.array_equal(out, i)
+    opened = _gap_current(i, np.zeros_like(i), np.zeros_like(i), beta, 2e-4, m_b, dt)
+    assert np.any(opened[50:] != i[50:])
+
+
+def test_an_identified_backlash_is_named_before_an_equal_mass_or_gain():
+    # backlash holds payload_mass (width 0), the exact alternative of a force-constant
+    # error: within the tie it is named first, and neither follows it as a finding;
+    # outside the tie the better weak-form gain stays first
+    from fricq.diagnose.pipeline import Finding, _confounded, _prefer_nesting
+    from fricq.diagnose.select import CandidateFit
+
+    def fit(name, gain):
+        return CandidateFit(effect=name, nl=None, params={}, coef=np.zeros(1), gain=gain,
+                            folds_won=8, dbic=100.0, size=1.0, floor=0.1, unit="-")
+
+    fce, mass, gap = (fit("force_constant_error", 0.987), fit("payload_mass", 0.984),
+                      fit("backlash", 0.984))
+    assert _prefer_nesting(fce, [fce, mass, gap]) is gap
+    assert _prefer_nesting(mass, [fce, mass, gap]) is gap
+    far = fit("backlash", 0.95)
+    assert _prefer_nesting(fce, [fce, mass, far]) is fce
+    spring = fit("cable_spring", 0.99)
+    assert _prefer_nesting(spring, [spring, gap]) is spring
+    found = [Finding(effect="backlash", parameters={}, alternatives=(), where={},
+                     fit_before={}, fit_after={}, evidence="")]
+    assert _confounded("force_constant_error", found)
+    assert _confounded("payload_mass", found)
+    assert not _confounded("cable_spring", found)
 
 
 def test_null_case_reports_nothing_missing_with_evidence():

@@ -117,16 +117,18 @@ def test_force_constant_error_is_named_without_a_spurious_spring(tmp_path_factor
 
 def test_backlash_width_is_fitted_beside_the_motor_side_mass(tmp_path_factory):
     # plant2's backlash: a motor-side mass (0.2 M, beyond the rig file's M) behind a
-    # 0.2 mm gap. Engaged it is an inertia (payload_mass, force_constant_error), so the
-    # gap is an equal alternative of that finding, its width from the shooting profile
+    # 0.2 mm gap. Engaged it is an inertia (payload_mass, force_constant_error); its gap
+    # identified by the shooting profile, it holds the mass and is named before both,
+    # which stay its equal alternatives and do not follow it
     res, truth = _diagnosis(tmp_path_factory, "heavy-500-obs1", "S11")
     assert res.findings, res.evidence
     first = res.findings[0]
-    names = [first.effect, *first.alternatives]
-    assert "backlash" in names, names
-    params = (first.parameters if first.effect == "backlash"
-              else first.alternative_parameters["backlash"])
-    assert params["width"] == pytest.approx(truth["parameters"]["width"], rel=0.3)
+    assert first.effect == "backlash", [first.effect, *first.alternatives]
+    assert {"payload_mass", "force_constant_error"} <= set(first.alternatives)
+    assert first.parameters["width"] == pytest.approx(truth["parameters"]["width"], rel=0.3)
+    assert first.parameters["motor_mass"] == pytest.approx(0.2 * truth["rig"]["M"], rel=0.1)
+    later = {f.effect for f in res.findings[1:]}
+    assert not later & {"payload_mass", "force_constant_error"}
 
 
 def test_periodic_outside_force_is_unexplained_with_its_frequency(tmp_path_factory):
@@ -161,6 +163,21 @@ def test_cli_reports_the_sensor_chain(tmp_path_factory, tmp_path):
     assert data["sensor_chain"]["sources"]["control_period"] == "rig"
     assert data["sensor_chain"]["observer"]["order"] == 1
     assert data["evidence"]["null"]["kind"] == "none"
+
+
+@pytest.mark.parametrize("combo", ["heavy-2k-dec2-obs2", "heavy-500-obs1"])
+def test_saturation_case_clips_the_peaks_and_keeps_the_pendulum_up(combo):
+    # the case saturates at the null command's 90th percentile of |i|: about a tenth of
+    # the samples clip, the loop still balances (at 60 % of the 99.5th percentile the
+    # heavy-2k pendulum fell in half the seeds)
+    import numpy as np
+
+    from benchmarks.plant2.cases import make
+
+    cols, truth, _toml = make(combo, "S8", seed=101, duration=20.0)
+    share = float(np.mean(np.abs(cols["i"]) > truth["parameters"]["i_max"]))
+    assert 0.05 < share < 0.2
+    assert float(np.max(np.abs(cols["theta"]))) < 0.2
 
 
 def test_cases_cover_the_catalogue_and_an_outside_effect():
