@@ -143,6 +143,15 @@ class Finding:
     gates: dict[str, Any] = field(default_factory=dict)
     experiment: str = ""
 
+    def parameters_for(self, effect: str) -> dict[str, float] | None:
+        """The parameters [SI] this finding gives `effect`: its own when it is that effect,
+        an equal alternative's when it lists it, else None."""
+        if effect == self.effect:
+            return self.parameters
+        if effect in self.alternatives:
+            return self.alternative_parameters.get(effect)
+        return None
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON contract of one finding."""
         return {"effect": self.effect, "parameters": dict(self.parameters),

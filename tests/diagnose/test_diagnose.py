@@ -102,6 +102,17 @@ def test_an_identified_backlash_is_named_before_an_equal_mass_or_gain():
     assert not _confounded("cable_spring", found)
 
 
+def test_finding_parameters_for_its_effect_and_its_equal_alternatives():
+    from fricq.diagnose.pipeline import Finding
+
+    f = Finding(effect="force_constant_error", parameters={"scale": 0.9},
+                alternatives=("payload_mass",), where={}, fit_before={}, fit_after={},
+                evidence="", alternative_parameters={"payload_mass": {"delta_M": 0.3}})
+    assert f.parameters_for("force_constant_error") == {"scale": 0.9}
+    assert f.parameters_for("payload_mass") == {"delta_M": 0.3}
+    assert f.parameters_for("cable_spring") is None
+
+
 def test_null_case_reports_nothing_missing_with_evidence():
     result, _ = _diagnosis("B0")
     assert result.verdict == "nothing_missing"

@@ -103,9 +103,8 @@ def test_pooled_runs_find_a_spring_concealed_in_both_with_its_stiffness():
     assert d["evidence"]["null"]["kind"] == "block_bootstrap"
     assert res.findings, res.verdict
     first = res.findings[0]
-    assert first.effect == "cable_spring" or "cable_spring" in first.alternatives
-    p = first.parameters if first.effect == "cable_spring" else \
-        first.alternative_parameters["cable_spring"]
+    p = first.parameters_for("cable_spring")
+    assert p is not None, (first.effect, first.alternatives)
     assert p["k"] == pytest.approx(k, rel=0.30)
     # each window of the finding is given in its own log's time, with the log
     w = first.where

@@ -122,9 +122,8 @@ def test_planted_spring_on_emps_is_found_with_its_stiffness():
     res = diagnose(planted, rig, n_boot=N_BOOT, closed_loop=False)
     assert res.findings, res.verdict
     first = res.findings[0]
-    assert first.effect == "cable_spring" or "cable_spring" in first.alternatives
-    p = first.parameters if first.effect == "cable_spring" else \
-        first.alternative_parameters["cable_spring"]
+    p = first.parameters_for("cable_spring")
+    assert p is not None, (first.effect, first.alternatives)
     # the target is 30 %; on 8 s the weak form recovers it far closer
     assert p["k"] == pytest.approx(k, rel=0.10)
     # x0 is not asserted: the spring's constant part k x0 is a constant force, which on
@@ -216,7 +215,6 @@ def test_planted_spring_on_a_bam_run_is_found_with_its_stiffness():
     res = diagnose(rec2, rig, n_boot=N_BOOT, given=given)
     assert res.findings, res.verdict
     first = res.findings[0]
-    assert first.effect == "cable_spring" or "cable_spring" in first.alternatives
-    p = first.parameters if first.effect == "cable_spring" else \
-        first.alternative_parameters["cable_spring"]
+    p = first.parameters_for("cable_spring")
+    assert p is not None, (first.effect, first.alternatives)
     assert p["k"] == pytest.approx(truth["k"], rel=0.30)
