@@ -776,8 +776,7 @@ def _pooled_closed_loop(base: _Baseline, friction: FrictionParams,
     if ok:
         n = np.array([r.t.size for r, _p in ok], dtype=float)
         rmse = np.array([p["position_rmse"]["sim"] for _r, p in ok])
-        out["position_rmse"] = {"real": per[0]["position_rmse"]["real"] if "position_rmse"
-                                in per[0] else ok[0][1]["position_rmse"]["real"],
+        out["position_rmse"] = {"real": ok[0][1]["position_rmse"]["real"],
                                 "sim": round(float(np.sqrt(np.sum(n * rmse**2) / n.sum())), 9)}
         out["fit_pct"] = {"real": 100.0, "sim": round(float(np.mean(
             [p["fit_pct"]["sim"] for _r, p in ok])), 4)}

@@ -728,7 +728,9 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     base_model = cart_model(eq, wd, Fs=Fs)
     solid_model = replace(base_model, delta_M=base_model.delta_M + m_b)
     raw = _segment_costs(wd, eq, base_model, starts, horizon, q, np.inf)
-    cap = max(SHOOT_CAP, 12.0 * float(np.median(raw)))  # as for delay and lag
+    # the cap relative to the baseline, as delay and lag had it before _shooting_cap
+    # (which is not measured on backlash yet)
+    cap = max(SHOOT_CAP, 12.0 * float(np.median(raw)))
     solid = _segment_costs(wd, eq, solid_model, starts, horizon, q, cap)
     rows_cost = []
     masses = []
