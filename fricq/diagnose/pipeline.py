@@ -367,16 +367,8 @@ def _baseline(rec: Recording, rig: Rig, model: FrictionParams | None,
               given: Collection[str] | None) -> _Baseline:
     check_diagnosable(rig)
     chain = infer_sensor_chain(rec, rig, given)
-    if is_plant(rig):
-        # a plain axis or a rotary joint: the drive command as the current, the known
-        # back-EMF and gravity beside it, the inertia as the mass (fricq.diagnose.rigs)
-        wd: WeakData = plant_weak_data(rec, rig, hold=chain.hold_weight)
-        mech = plant_mechanics(rig)
-    else:
-        law = control_law(rec, rig) if chain.command_from_law else None
-        # the noise-free command where the log's own state explains it (see SensorChain)
-        wd = weak_data(rec if law is None else replace(rec, i=law), hold=chain.hold_weight)
-        mech = rig.mechanics
+    wd = _record_wd(rec, rig, chain)
+    mech = plant_mechanics(rig) if is_plant(rig) else rig.mechanics
     if model is None:
         base_model, reg = _identify(rec, rig)
     else:
@@ -391,11 +383,15 @@ def _baseline(rec: Recording, rig: Rig, model: FrictionParams | None,
                      fit=_heldout_fit(wd, eq, Fs, t_sel, q), records=(rec,), record_wds=(wd,))
 
 
-def _record_wd(rec: Recording, rig: Rig, chain: SensorChain, dt: float) -> WeakData:
-    """One record's weak form on the sample interval `dt` (as :func:`_baseline` builds it)."""
+def _record_wd(rec: Recording, rig: Rig, chain: SensorChain, dt: float | None = None
+               ) -> WeakData:
+    """One record's weak form on the sample interval `dt` [s] (default: its own)."""
     if is_plant(rig):
+        # a plain axis or a rotary joint: the drive command as the current, the known
+        # back-EMF and gravity beside it, the inertia as the mass (fricq.diagnose.rigs)
         return plant_weak_data(rec, rig, hold=chain.hold_weight, dt=dt)
     law = control_law(rec, rig) if chain.command_from_law else None
+    # the noise-free command where the log's own state explains it (see SensorChain)
     return weak_data(rec if law is None else replace(rec, i=law), hold=chain.hold_weight,
                      dt=dt)
 
