@@ -134,3 +134,21 @@ def test_cli_diagnoses_several_logs_together(tmp_path, capsys):
     assert len(d["baseline"]["records"]) == 2
     assert all(p.name in d["source"] for p in BAM_LOGS)
     assert BAM_LOGS[1].name in text
+
+
+@pytest.mark.parametrize(("extra", "args", "code", "says"), [
+    ("missing.json", ("--boot", "0"), 2, "missing.json"),
+    (None, ("--boot", "4", "--null", "replicates"), 3, "--null"),
+])
+def test_cli_refuses_a_bad_pool_in_one_line(tmp_path, capsys, extra, args, code, says):
+    # a second log that does not exist is a bad file (2); replicates cannot stand for
+    # runs of a joint, pooled or not (3): one line each, no traceback
+    _bam()
+    logs = [str(BAM_LOGS[0]), str(tmp_path / extra) if extra else str(BAM_LOGS[1])]
+    got = main(["diagnose", *logs, "--map", str(BAM / "map.toml"),
+                "--rig", str(BAM / "rig.toml"), *args])
+    _out, err = capsys.readouterr()
+    assert got == code, err
+    lines = [ln for ln in err.splitlines() if ln.startswith("error")]
+    assert len(lines) == 1 and says in lines[0], err
+    assert "Traceback" not in err
