@@ -14,7 +14,16 @@ from fricq.diagnose.pipeline import DiagnosisResult
 from fricq.diagnose.select import cart_model, slide_segments
 from fricq.diagnose.shooting import kstep_errors
 
-__all__ = ["plot_diagnosis"]
+__all__ = ["axis_labels", "plot_diagnosis"]
+
+
+def axis_labels(result: DiagnosisResult) -> tuple[str, str, str, str]:
+    """What the residual is of ("cart", "axis" or "joint") and the units of its force, speed
+    and position: a rotary joint's residual is a torque [N m] over an angle [rad]."""
+    u = result.baseline.get("units", {})
+    kind = str(result.baseline.get("rig_kind", "cart")).split("/")[0]  # "rotary/voltage/pid"
+    return ({"rotary": "joint", "axis": "axis"}.get(kind, "cart"), u.get("force", "N"),
+            u.get("velocity", "m/s"), u.get("position", "m"))
 
 
 def plot_diagnosis(result: DiagnosisResult, folder: str | Path, *, prefix: str = "diagnose"
@@ -34,17 +43,19 @@ def plot_diagnosis(result: DiagnosisResult, folder: str | Path, *, prefix: str =
     r0 = before.cart_y - before.cart_X @ before.base_coef("cart")
     r1 = after.cart_y - after.cart_X @ after.base_coef("cart")
     norm = float(np.sum(wd.phi))
+    what, force, speed, pos = axis_labels(result)
     fig, axes = plt.subplots(3, 1, figsize=(8, 8))
     for ax, key, label in ((axes[0], wd.t[centre], "t [s]"),
-                           (axes[1], wd.v[centre], "v [m/s]"),
-                           (axes[2], wd.x[centre], "x [m]")):
+                           (axes[1], wd.v[centre], f"v [{speed}]"),
+                           (axes[2], wd.x[centre], f"x [{pos}]")):
         ax.plot(key[rows], r0[rows] / norm, ".", ms=2, alpha=0.5, label="baseline")
         ax.plot(key[after.cart_rows], r1[after.cart_rows] / norm, ".", ms=2, alpha=0.5,
                 label="with findings")
         ax.set_xlabel(label)
-        ax.set_ylabel("cart residual [N]")
+        ax.set_ylabel(f"{what} residual [{force}]")
     axes[0].legend(loc="upper right")
-    axes[0].set_title(f"{result.source}: weak-form cart residual (clean-slide windows)")
+    axes[0].set_title(f"{Path(result.source).name}: weak-form {what} residual "
+                      "(clean-slide windows)", fontsize=10)
     fig.tight_layout()
     p1 = folder / f"{prefix}_residual_map.png"
     fig.savefig(p1, dpi=110)
@@ -62,8 +73,10 @@ def plot_diagnosis(result: DiagnosisResult, folder: str | Path, *, prefix: str =
             ax.plot(tt, (b - a[0]) * 1e3, label="baseline")
             ax.plot(tt, (c - a[0]) * 1e3, "--", label="with findings")
             ax.set_xlabel("ms")
-            ax.set_ylabel("x - x(0) [mm]")
+            ax.set_ylabel(f"x - x(0) [m{pos}]")
         axes[0, 0].legend(fontsize=7)
+    for ax in axes.ravel()[min(starts.size, axes.size):]:
+        ax.set_visible(False)  # fewer held-out segments than panels
     fig.suptitle("100 ms predictions on held-out segments (free initial state)")
     fig.tight_layout()
     p2 = folder / f"{prefix}_kstep_overlay.png"
