@@ -24,7 +24,8 @@ from fricq.rig import Mechanics
 
 __all__ = ["CandidateFit", "Equations", "N_FOLDS", "build_equations", "cart_model",
            "fit_candidate_multi", "fit_one", "lsq",
-           "run_step", "slide_segments", "stick_breakaway_segments"]
+           "presliding_given_input", "run_step", "slide_segments",
+           "stick_breakaway_segments"]
 
 #: Multiple-shooting horizon for the delay and lag profiles [samples at 1 kHz: 60 ms].
 SHOOT_S = 0.06
@@ -645,6 +646,57 @@ def _held_out(costs: FloatArray, base: FloatArray, folds: np.ndarray
     return test_new, test_old, held
 
 
+def _presliding_costs(wd: WeakData, eq: Equations, base_model: CartModel,
+                      starts: np.ndarray, horizon: int, q: float, grid: Sequence[Any]
+                      ) -> tuple[FloatArray, FloatArray]:
+    """Capped stick-segment costs [counts^2] of `base_model` (Karnopp) and of its LuGre
+    version per sigma0 of `grid`, shape (len(grid), n_seg)."""
+    base = _segment_costs(wd, eq, base_model, starts, horizon, q, COST_CAP)
+    # the whole sigma0 profile in one run: every segment once per grid value
+    s0 = np.repeat(np.asarray(grid, dtype=float), starts.size)
+    costs = _segment_costs(wd, eq, replace(base_model, sigma0=s0),
+                           np.tile(starts, len(grid)), horizon, q, COST_CAP
+                           ).reshape(len(grid), starts.size)
+    return base, costs
+
+
+def presliding_given_input(pre: CandidateFit, fits: dict[str, CandidateFit], wd: WeakData,
+                           eq: Equations, *, select_until: float, q: float,
+                           Fs: tuple[float, float]) -> CandidateFit:
+    """`pre` (the presliding candidate), or it not identified (G6) when its compliance is
+    what the best input-path candidate (delay or lag through its own gates) explains.
+
+    The two are scored on different segments -- presliding on stick segments ending in a
+    break-away against Karnopp, a delay or lag on sliding segments -- so their gains are
+    not on one footing. A lagged or delayed force rises more slowly at each break-away,
+    which the LuGre predictor reads as soft bristles (replicate plant B7l, a 3 ms lag:
+    sigma0 3.4e4 N/m, creep 1.0 count, against the plant's own 1e5; with the 3 ms lag in
+    the predictor the profile returns to 1.04e5). So the sigma0 profile is run again on
+    the same stick segments with that candidate's current in Karnopp and LuGre alike;
+    presliding stays identified only if it still passes there: held-out gain >=
+    MIN_CV_GAIN, >= MIN_FOLDS_WON folds won, and creep Fc/sigma0 >= its G1 floor.
+    """
+    inputs = [f for n, f in fits.items() if n in SHOOTING and f.passes()]
+    if not inputs or not pre.passes():
+        return pre
+    best_in = max(inputs, key=lambda f: f.gain)
+    eff, eff_in = EFFECTS["presliding"], EFFECTS[best_in.effect]
+    starts, horizon = stick_breakaway_segments(wd, t0=0.0, t1=select_until)
+    cur = eff_in.design(wd, eq.ctx, best_in.nl)[1]
+    grid = eff.grid(wd, eq.ctx)
+    base, costs = _presliding_costs(wd, eq, cart_model(eq, wd, Fs=Fs, current=cur), starts,
+                                    horizon, q, grid)
+    folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // starts.size)
+    test_new, test_old, _held = _held_out(costs, base, folds)
+    gain = 1.0 - float(test_new.sum()) / max(float(test_old.sum()), 1e-300)
+    won = int(np.count_nonzero(test_new < test_old))
+    best = int(np.argmin(costs.sum(axis=1)))
+    size, floor, _unit = eff.size(eff.params(np.zeros(0), grid[best], wd, eq.ctx), wd,
+                                  eq.ctx)
+    kept = gain >= MIN_CV_GAIN and won >= MIN_FOLDS_WON and size >= floor
+    return pre if kept else replace(pre, identified=False)
+
+
 def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float,
                   q: float, Fs: tuple[float, float]) -> CandidateFit:
     eff = EFFECTS[name]
@@ -669,12 +721,7 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
                             unit=unit)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // max(starts.size, 1))
     if name == "presliding":
-        base = _segment_costs(wd, eq, base_model, starts, horizon, q, COST_CAP)
-        # the whole sigma0 profile in one run: every segment once per grid value
-        s0 = np.repeat(np.asarray(grid, dtype=float), starts.size)
-        costs = _segment_costs(wd, eq, replace(base_model, sigma0=s0),
-                               np.tile(starts, len(grid)), horizon, q, COST_CAP
-                               ).reshape(len(grid), starts.size)
+        base, costs = _presliding_costs(wd, eq, base_model, starts, horizon, q, grid)
     else:
         raw = _segment_costs(wd, eq, base_model, starts, horizon, q, np.inf)
         costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q, np.inf)
@@ -803,6 +850,10 @@ def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
             continue
         out[name] = (fit_one(name, wd, eq, select_until=select_until, q=q, Fs=Fs)
                      if shooting else _fit_candidate(name, wd, eq, cache))
+    if "presliding" in out:
+        # presliding against the best delay or lag on the stick segments (one footing)
+        out["presliding"] = presliding_given_input(out["presliding"], out, wd, eq,
+                                                   select_until=select_until, q=q, Fs=Fs)
     return out
 
 
