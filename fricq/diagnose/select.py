@@ -826,6 +826,9 @@ def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
              cache: dict | None = None) -> dict[str, CandidateFit]:
     """Fit every detectable, not yet accepted effect on top of `eq`.
 
+    The presliding candidate is then checked against the best passing delay or lag on its
+    own stick segments (:func:`presliding_given_input`).
+
     Parameters
     ----------
     weak_only : bool
