@@ -1104,20 +1104,25 @@ def _confounded(name: str, findings: list[Finding]) -> bool:
 
 
 def _prefer_nesting(best: CandidateFit, ok: list[CandidateFit]) -> CandidateFit:
-    """`best`, or an equal candidate (within :data:`TIE_GAIN`) that holds it or its exact
-    alternative as a special case.
+    """`best`, or a candidate that holds it or its exact alternative as a special case and
+    is its equal in the weak form (within :data:`TIE_GAIN`) or beats its model held out
+    by multiple shooting (:attr:`CandidateFit.beats`).
 
     A nesting candidate passes its gates only with its extra part identified (backlash:
     its gap wins held out against the motor-side mass alone, by multiple shooting), so it
     explains all that the nested one does and more, which the weak-form gain cannot show
     (it scores the mass column alone). On plant2's backlash the force-constant scale came
-    first by 0.3 points of CV gain over that mass: a closed-loop current ``-K X / beta``
-    lets a gain take up part of the gap's misfit as spring and damping terms too.
+    first by 0.3 points of CV gain over that mass on the heavy rig (a closed-loop current
+    ``-K X / beta`` lets a gain take up part of the gap's misfit as spring and damping
+    terms too) and by 6 points on the light rig, whose command chatters, while the
+    scale's own k-step prediction was no better than the baseline's (466 against 462
+    counts^2 on light-1k seed 100; the gap's 304): the weak form cannot order them, the
+    shooting can.
     """
     family = {best.effect, *EFFECTS[best.effect].alternatives}
     for f in sorted(ok, key=lambda c: -c.gain):
-        if (f is not best and best.gain - f.gain <= TIE_GAIN
-                and family & set(EFFECTS[f.effect].nests)):
+        if (f is not best and family & set(EFFECTS[f.effect].nests)
+                and (best.gain - f.gain <= TIE_GAIN or best.effect in f.beats)):
             return f
     return best
 

@@ -105,6 +105,10 @@ class CandidateFit:
     #: lower 5 % bound of the held-out gain over a block bootstrap of the segments
     #: (shooting candidates only; None otherwise)
     ci_low: float | None = None
+    #: the candidates whose own model it beats held out by multiple shooting (backlash:
+    #: payload_mass and force_constant_error, which the weak form cannot order against
+    #: it; see :func:`fricq.diagnose.pipeline._prefer_nesting`)
+    beats: tuple[str, ...] = ()
 
     @property
     def physical(self) -> bool:
@@ -715,6 +719,7 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     """
     eff = EFFECTS["backlash"]
     X0, y0, rows = eq.cart_X, eq.cart_y, eq.cart_rows
+    mech = eq.ctx.mech
     X = np.column_stack([X0, wd.project(wd.x, "ddphi")])
     m_b = float(lsq(X[rows], y0[rows])[-1])
     c = eq.base_coef("cart")
@@ -732,33 +737,69 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     # (which is not measured on backlash yet)
     cap = max(SHOOT_CAP, 12.0 * float(np.median(raw)))
     solid = _segment_costs(wd, eq, solid_model, starts, horizon, q, cap)
+    # the weak form's held-out SSE of the motor-side mass alone (the width-0 case)
+    weak_solid = float(_fold_sse(X, y0, rows, eq).sum())
     rows_cost = []
     masses = []
+    weak_ok = []
     for w in grid:
         mw = m_b
         for _ in range(GAP_MASS_STEPS):
             cur = eff.design(wd, eq.ctx, (w, mw, friction))[1]
             assert cur is not None  # an input-path effect always gives its current
-            mw = max(float(lsq(X[rows], wd.cart_target(eq.ctx.mech, cur)[rows])[-1]), 0.0)
+            mw = max(float(lsq(X[rows], wd.cart_target(mech, cur)[rows])[-1]), 0.0)
         cur = eff.design(wd, eq.ctx, (w, mw, friction))[1]
         assert cur is not None
         masses.append(mw)
         model = replace(base_model, delta_M=base_model.delta_M + mw, current=cur)
         rows_cost.append(_segment_costs(wd, eq, model, starts, horizon, q, cap))
+        # a width whose gap current fits the weak form worse than no gap is contradicted
+        # by it: the weak form's timing column (build_equations) takes up an unstated
+        # current loop, which the shooting predictor does not have, so there the gap
+        # grows to stand in for that lag (plant2 light-1k S11 seed 100: 299 um for 200
+        # with the law's current, 179 um with the plant's own lagged drive; the weak
+        # form's gain fell from 0.68-0.73 up to 212 um to 0.38 at 299 um)
+        weak_ok.append(float(_fold_sse(X, wd.cart_target(mech, cur), rows, eq).sum())
+                       <= weak_solid)
     costs = np.array(rows_cost)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // starts.size)
+    # is there a gap: the whole profile against the motor-side mass alone, held out
     test_new, test_solid, held = _held_out(costs, solid, folds)
-    best = int(np.argmin(costs.sum(axis=1)))
     gap_gain = 1.0 - float(test_new.sum()) / max(float(test_solid.sum()), 1e-300)
     gap_won = int(np.count_nonzero(test_new < test_solid))
     gap_ci = _segment_ci_low(held, solid)
+    identified = bool(gap_gain >= MIN_CV_GAIN and gap_won >= MIN_FOLDS_WON and gap_ci > 0.0
+                      and any(weak_ok))
+    # its width: the shooting's pick among the widths the weak form does not contradict
+    total = np.where(weak_ok, costs.sum(axis=1), np.inf)
+    best = int(np.argmin(total))
     nl = (grid[best], masses[best], friction)
     params = eff.params(fit.coef, nl, wd, eq.ctx)
     size, floor, unit = eff.size(params, wd, eq.ctx)
+    beats: tuple[str, ...] = ()
+    if identified:
+        # the held-out k-step cost against the models the weak form ties it with: the
+        # motor-side mass alone is payload_mass's; a force-constant scale is refitted
+        # in the weak form and predicted on the same segments
+        X_s = np.column_stack([X0, wd.project(mech.beta * eq.ctx.current)])
+        scale = 1.0 - float(lsq(X_s[rows], y0[rows])[-1])
+        gain_model = replace(base_model, beta_scale=base_model.beta_scale * scale)
+        rivals = {"payload_mass": solid,
+                  "force_constant_error": _segment_costs(wd, eq, gain_model, starts, horizon,
+                                                         q, cap)}
+        beats = tuple(n for n, r in rivals.items() if _beats(held, r, folds))
     return replace(fit, nl=nl, params=params, size=size, floor=floor, unit=unit,
-                   at_edge=best in (0, len(grid) - 1),
-                   identified=bool(gap_gain >= MIN_CV_GAIN and gap_won >= MIN_FOLDS_WON
-                                   and gap_ci > 0.0))
+                   at_edge=best in (0, len(grid) - 1), identified=identified, beats=beats)
+
+
+def _beats(held: FloatArray, rival: FloatArray, folds: np.ndarray) -> bool:
+    """Held-out segment costs `held` beat `rival`'s: the gates of a shooting candidate
+    (gain >= MIN_CV_GAIN, >= MIN_FOLDS_WON folds, segment-bootstrap bound above 0)."""
+    new = np.array([held[folds == f].sum() for f in range(N_FOLDS)])
+    old = np.array([rival[folds == f].sum() for f in range(N_FOLDS)])
+    gain = 1.0 - float(new.sum()) / max(float(old.sum()), 1e-300)
+    return bool(gain >= MIN_CV_GAIN and np.count_nonzero(new < old) >= MIN_FOLDS_WON
+                and _segment_ci_low(held, rival) > 0.0)
 
 
 def _segment_ci_low(new: FloatArray, old: FloatArray, n_boot: int = 200) -> float:
