@@ -713,9 +713,14 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     coasts). So the width is profiled by multiple shooting on slide segments, like a
     delay, against the motor-side mass alone; the gap is identified when it wins there
     held out (every fold's own pick: gain >= MIN_CV_GAIN, >= MIN_FOLDS_WON folds won, and
-    the lower 5 % bound of the segment bootstrap above 0). The candidate is scored in the
-    weak form like its nested alternative ``payload_mass`` (the mass column: what the
-    weak form resolves of it).
+    the lower 5 % bound of the segment bootstrap above 0). Its width is the profile's
+    pick among the widths whose gap current fits the weak form no worse than the mass
+    alone (held-out SSE): the shooting predictor has no current loop, the weak form a
+    timing column that takes one up, and an unstated loop otherwise widened the gap.
+    The candidate is scored in the weak form like its nested alternative
+    ``payload_mass`` (the mass column: what the weak form resolves of it); ``beats``
+    names the rivals the weak form cannot order against it (the mass alone, a
+    force-constant scale) whose k-step prediction the gap's beats held out.
     """
     eff = EFFECTS["backlash"]
     X0, y0, rows = eq.cart_X, eq.cart_y, eq.cart_rows

@@ -79,7 +79,8 @@ def test_gap_stays_shut_while_a_decelerating_cart_carries_the_motor_side():
 def test_an_identified_backlash_is_named_before_an_equal_mass_or_gain():
     # backlash holds payload_mass (width 0), the exact alternative of a force-constant
     # error: within the tie it is named first, and neither follows it as a finding;
-    # outside the tie the better weak-form gain stays first
+    # outside the tie the better weak-form gain stays first unless the gap's k-step
+    # prediction beats its model
     from fricq.diagnose.pipeline import Finding, _confounded, _prefer_nesting
     from fricq.diagnose.select import CandidateFit
 
@@ -95,6 +96,16 @@ def test_an_identified_backlash_is_named_before_an_equal_mass_or_gain():
     assert _prefer_nesting(fce, [fce, mass, far]) is fce
     spring = fit("cable_spring", 0.99)
     assert _prefer_nesting(spring, [spring, gap]) is spring
+    # outside the tie, a backlash whose model beats the leader's own k-step prediction
+    # held out (CandidateFit.beats) is named first; beating the mass alone does not put
+    # it before a gain
+    from dataclasses import replace
+    both = replace(far, beats=("payload_mass", "force_constant_error"))
+    assert _prefer_nesting(fce, [fce, mass, both]) is both
+    only_mass = replace(far, beats=("payload_mass",))
+    assert _prefer_nesting(fce, [fce, mass, only_mass]) is fce
+    assert _prefer_nesting(mass, [mass, only_mass]) is only_mass
+    assert _prefer_nesting(spring, [spring, both]) is spring
     found = [Finding(effect="backlash", parameters={}, alternatives=(), where={},
                      fit_before={}, fit_after={}, evidence="")]
     assert _confounded("force_constant_error", found)
