@@ -59,6 +59,12 @@ PRESLIDE_POST_S = 0.05
 #: light rig's 0.19 kg behind a gap open a third of the time; its width, tied to the
 #: crossing time through m_b w, then came out 1.5-2x too wide).
 GAP_MASS_STEPS = 2
+#: How far [CV gain] a gap width's weak-form fit may fall below the motor-side mass
+#: alone before the weak form refutes that width (the 2-point tie of
+#: ``pipeline.TIE_GAIN``): on the heavy rig, where the mass alone leaves 1.9 % of the
+#: baseline's held-out SSE, the true width's gap current costs 0.7 points (0.974 against
+#: 0.981, plant2 heavy-500 S11 seed 103), and "no worse at all" refused it.
+GAP_WEAK_TIE = 0.02
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -715,8 +721,9 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     held out (every fold's own pick: gain >= MIN_CV_GAIN, >= MIN_FOLDS_WON folds won, and
     the lower 5 % bound of the segment bootstrap above 0). Its width is the profile's
     pick among the widths whose gap current fits the weak form no worse than the mass
-    alone (held-out SSE): the shooting predictor has no current loop, the weak form a
-    timing column that takes one up, and an unstated loop otherwise widened the gap.
+    alone (held-out SSE, within :data:`GAP_WEAK_TIE`): the shooting predictor has no
+    current loop, the weak form a timing column that takes one up, and an unstated loop
+    otherwise widened the gap.
     The candidate is scored in the weak form like its nested alternative
     ``payload_mass`` (the mass column: what the weak form resolves of it); ``beats``
     names the rivals the weak form cannot order against it (the mass alone, a
@@ -742,8 +749,10 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     # (which is not measured on backlash yet)
     cap = max(SHOOT_CAP, 12.0 * float(np.median(raw)))
     solid = _segment_costs(wd, eq, solid_model, starts, horizon, q, cap)
-    # the weak form's held-out SSE of the motor-side mass alone (the width-0 case)
+    # the weak form's held-out SSE of the motor-side mass alone (the width-0 case) and
+    # the tie a width's may exceed it by, in the baseline's CV-gain units
     weak_solid = float(_fold_sse(X, y0, rows, eq).sum())
+    weak_solid += GAP_WEAK_TIE * float(_fold_sse(X0, y0, rows, eq).sum())
     rows_cost = []
     masses = []
     weak_ok = []
@@ -758,12 +767,13 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
         masses.append(mw)
         model = replace(base_model, delta_M=base_model.delta_M + mw, current=cur)
         rows_cost.append(_segment_costs(wd, eq, model, starts, horizon, q, cap))
-        # a width whose gap current fits the weak form worse than no gap is contradicted
-        # by it: the weak form's timing column (build_equations) takes up an unstated
-        # current loop, which the shooting predictor does not have, so there the gap
-        # grows to stand in for that lag (plant2 light-1k S11 seed 100: 299 um for 200
-        # with the law's current, 179 um with the plant's own lagged drive; the weak
-        # form's gain fell from 0.68-0.73 up to 212 um to 0.38 at 299 um)
+        # a width whose gap current fits the weak form worse than no gap (beyond the
+        # tie) is contradicted by it: the weak form's timing column (build_equations)
+        # takes up an unstated current loop, which the shooting predictor does not
+        # have, so there the gap grows to stand in for that lag (plant2 light-1k S11
+        # seed 100: 299 um for 200 with the law's current, 179 um with the plant's own
+        # lagged drive; the weak form's gain, 0.676 for the mass alone, is 0.68-0.73 up
+        # to 212 um, 0.62 at 252 um, 0.38 at 299 um)
         weak_ok.append(float(_fold_sse(X, wd.cart_target(mech, cur), rows, eq).sum())
                        <= weak_solid)
     costs = np.array(rows_cost)

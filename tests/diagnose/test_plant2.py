@@ -131,6 +131,21 @@ def test_backlash_width_is_fitted_beside_the_motor_side_mass(tmp_path_factory):
     assert not later & {"payload_mass", "force_constant_error"}
 
 
+def test_backlash_on_the_light_rig_is_named_before_the_gain_it_beats(tmp_path_factory):
+    # the light rig's command chatters and a 0.3 ms current loop the rig file does not
+    # state lags it by a third of a sample: the shooting alone read the gap ~50 % wide
+    # and the force-constant scale led the weak form by 6 points. The weak form bounds
+    # the width, the k-step prediction orders the gap before the scale
+    res, truth = _diagnosis(tmp_path_factory, "light-1k-obs1", "S11")
+    assert res.findings, res.evidence
+    first = res.findings[0]
+    assert first.effect == "backlash", [first.effect, *first.alternatives]
+    assert first.parameters["width"] == pytest.approx(truth["parameters"]["width"], rel=0.3)
+    assert first.parameters["motor_mass"] == pytest.approx(0.2 * truth["rig"]["M"], rel=0.2)
+    later = {f.effect for f in res.findings[1:]}
+    assert not later & {"payload_mass", "force_constant_error"}
+
+
 def test_periodic_outside_force_is_unexplained_with_its_frequency(tmp_path_factory):
     res, truth = _diagnosis(tmp_path_factory, "heavy-2k-dec2-obs2", "X1")
     assert res.verdict == "unexplained", [f.effect for f in res.findings]
