@@ -877,14 +877,48 @@ def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
 #: the current's peaks (on the 200 Hz log of a 1 kHz loop it was "found" on 2 of 3 nulls
 #: once the force constant was refused).
 CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass", "current_saturation")
+#: Of them, those read with the logged current as the regressor (the force constant, a
+#: clip of the current), whose reading shrinks by the share of the current the baseline
+#: leaves unexplained (:func:`_current_gain_forward`); the payload is read off the motion.
+CURRENT_REGRESSOR_EFFECTS = ("force_constant_error", "current_saturation")
 
 
 def _current_gain(wd: WeakData, mech: Any, until: float) -> float:
-    """The force-constant scale the weak form reads off `wd` on top of the baseline [-]."""
+    """The force-constant scale the weak form reads off `wd` on top of the baseline [-]:
+    the logged current as a regressor, as the ``force_constant_error`` candidate reads it."""
     eq = build_equations(wd, mech, [], select_until=until)
     rows = eq.cart_rows
     X = np.column_stack([eq.cart_X[rows], wd.project(mech.beta * wd.i)[rows]])
     return float(1.0 - lsq(X, eq.cart_y[rows])[-1])
+
+
+def _current_gain_forward(wd: WeakData, mech: Any, until: float) -> float:
+    """The same scale read the other way round [-]: the current (as the weak form holds
+    it) as the target, one coefficient on the rest of the cart equation (inertia and
+    known forces; friction and timing columns free), the gain its inverse.
+
+    The two least-squares directions bracket the gain: the current-as-regressor reading
+    (:func:`_current_gain`) is the forward one times the share of the current's variance
+    (beyond friction and timing) that the baseline explains, an errors-in-variables
+    shrinkage. Measured: 0.998-0.9995 of the forward reading on EMPS and plant2's nulls,
+    0.85-0.90 on BAM's servo runs (the rigid joint explains 85-90 % of the duty), 0.92 on
+    plant2's 200 Hz log of a 1 kHz loop (aliased chatter).
+    """
+    eq = build_equations(wd, mech, [], select_until=until)
+    rows = eq.cart_rows
+    cur = (1.0 - wd.hold) * wd.i + wd.hold * np.concatenate([wd.i[:1], wd.i[:-1]])
+    drive = wd.project(mech.beta * cur)
+    X = np.column_stack([eq.cart_X[rows], (drive - eq.cart_y)[rows]])
+    return float(1.0 / lsq(X, drive[rows])[-1])
+
+
+#: Fewest samples in a weak-form window of the half-rate gain check. The window's bump
+#: ``(1 - s^2)^4`` sampled on 9 points (what 100 ms leaves of a 189 Hz log read at half
+#: rate) integrates ``phi'' t^2 / 2`` to 0.962 of ``phi`` and ``phi''`` to a non-zero sum:
+#: on BAM's smooth runs that alone moved the gain from 0.85 to 0.55, while on windows of 13
+#: or more samples (the same duration at both rates) it moved by 0.002-0.02. 15 samples
+#: integrate it to 0.996.
+HALF_RATE_MIN_WIDTH = 15
 
 
 def current_sampling(base: _Baseline) -> dict[str, Any]:
@@ -897,36 +931,51 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     with nothing wrong, and a log of every command read at half its rate 0.54 instead of
     1.00). The check reads the gain again on the log's two half-rate versions (even and odd
     samples); where it moves by more than gate G1's floor (3 %), the gain is not
-    identified from this log. A log that holds every command (decimation 1 with the
-    control period known) is not tested: halving it would add an aliasing it does not
-    have.
+    identified from this log. The half-rate windows last as long as the diagnosis' own or,
+    where that leaves them fewer than :data:`HALF_RATE_MIN_WIDTH` samples, as long as that
+    many half-rate samples: a coarser quadrature would move the gain by itself (BAM's
+    189 Hz runs: 0.85 -> 0.55 on 9 samples). The reference stays the gain the candidates
+    read, on the diagnosis' own windows: a gain that moves with the window length (aliased
+    chatter, which short windows pass) is refused as well (plant2's 200 Hz log of a 1 kHz
+    loop: 0.80 on its 100 ms windows, 0.93 on 150 ms ones at either rate). A log that
+    holds every command (decimation 1 with the control period known) is not tested:
+    halving it would add an aliasing it does not have.
     """
     ch, wd = base.chain, base.wd
+    floor = EFFECTS["force_constant_error"].size({"scale": 1.0}, wd, base.eq.ctx)[1]
+    bracket, short = _gain_bracket(base, floor)
     if ch.decimation <= 1.01 and ch.sources.get("control_period") != "assumed":
-        return {"checked": False, "reason": "the log holds every command"}
+        return {"checked": False, "reason": "the log holds every command", **bracket,
+                "not_identified": list(short)}
+    own = wd.width * wd.dt
+    window = max(own, HALF_RATE_MIN_WIDTH * 2.0 * wd.dt)
 
     def half_rate(w: WeakData, ph: int, dt: float | None) -> WeakData:
         half = Recording(t=w.t[ph::2], i=w.i[ph::2], x=w.x[ph::2], theta=w.theta[ph::2],
                          source=base.source)
         # a joint's half-rate weak form keeps its back-EMF and gravity load (without
         # them the drive alone explained BAM's swing: the gain read -0.26 for 0.85)
-        return with_known_forces(weak_data(half, hold=0.5 * w.hold, dt=dt), base.rig)
+        return with_known_forces(weak_data(half, hold=0.5 * w.hold, dt=dt,
+                                           window_s=window), base.rig)
+
+    def read(ph: int) -> float:
+        if len(base.record_wds) > 1:
+            # pooled records: each record read at half rate, pooled again
+            hwd, until = pool_records([half_rate(w, ph, 2.0 * w.dt)
+                                       for w in base.record_wds])
+        else:
+            hwd, until = half_rate(wd, ph, None), base.t_sel
+        return _current_gain(hwd, base.mech, until)
 
     try:
-        est = [_current_gain(wd, base.mech, base.t_sel)]
-        for ph in (0, 1):
-            if len(base.record_wds) > 1:
-                # pooled records: each record read at half rate, pooled again
-                hwd, until = pool_records([half_rate(w, ph, 2.0 * w.dt)
-                                           for w in base.record_wds])
-            else:
-                hwd, until = half_rate(wd, ph, None), base.t_sel
-            est.append(_current_gain(hwd, base.mech, until))
+        est = [_current_gain(wd, base.mech, base.t_sel), read(0), read(1)]
     except (InputError, np.linalg.LinAlgError) as err:
-        return {"checked": False, "reason": f"the half-rate log cannot be read ({err})"}
+        return {"checked": False, "reason": f"the half-rate log cannot be read ({err})",
+                **bracket, "not_identified": list(short)}
     moved = max(abs(e - est[0]) for e in est[1:])
-    floor = EFFECTS["force_constant_error"].size({"scale": 1.0}, wd, base.eq.ctx)[1]
+    refused = CURRENT_GAIN_EFFECTS if moved > floor else short
     return {"checked": True, "high_band_share": round(_high_band_share(wd.i, wd.dt), 5),
+            "half_rate_window_s": round(window, 4),
             "scale_log": round(est[0], 4),
             "scale_half_rate": [round(e, 4) for e in est[1:]], "moved": round(moved, 4),
             "allowed": floor, "stable": bool(moved <= floor),
@@ -935,7 +984,32 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
                 "stable under the log's own sampling (aliased chatter where the command has "
                 "power near a quarter of the log rate, else a gain the record hardly "
                 "determines), so neither a force-constant error, a payload mass nor a "
-                "current saturation is identified from it")}
+                "current saturation is identified from it"),
+            **bracket, "not_identified": list(refused)}
+
+
+def _gain_bracket(base: _Baseline, floor: float
+                  ) -> tuple[dict[str, Any], tuple[str, ...]]:
+    """The current's gain read both ways (:func:`_current_gain_forward`), and the effects
+    refused: where the current-as-regressor reading falls short of the other by more than
+    `floor`, those read that way (:data:`CURRENT_REGRESSOR_EFFECTS`): their
+    parameters would shrink by that ratio, and an untouched record would hold a gain
+    below 1 that any effect correlated with the current (a spring under a position loop)
+    raises past the gates."""
+    wd, mech, until = base.wd, base.mech, base.t_sel
+    try:
+        rev, fwd = _current_gain(wd, mech, until), _current_gain_forward(wd, mech, until)
+    except (np.linalg.LinAlgError, ZeroDivisionError):
+        return {"explained_share": None}, ()
+    share = rev / fwd if fwd != 0 else 0.0
+    short = bool(1.0 - share > floor)
+    return {"explained_share": round(share, 4), "scale_forward": round(fwd, 4),
+            "bracket_note": "" if not short else (
+                f"the baseline explains {100 * share:.0f} % of the current's variance (beyond "
+                "friction and timing): read with the current as regressor, its gain shrinks "
+                "by that share, so neither a force-constant error nor a current saturation "
+                "is identified from this record (a payload, read off the motion, is)")}, (
+                CURRENT_REGRESSOR_EFFECTS if short else ())
 
 
 def _high_band_share(i: FloatArray, dt: float) -> float:
@@ -1181,8 +1255,8 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
     pending: list[tuple[str, dict[str, float]]] | None = None
     for step in range(MAX_TERMS):
         fits = run_step(wd, eq, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
-        if not sampling.get("stable", True):
-            fits = {n: replace(f, identified=False) if n in CURRENT_GAIN_EFFECTS else f
+        if sampling.get("not_identified"):
+            fits = {n: replace(f, identified=False) if n in sampling["not_identified"] else f
                     for n, f in fits.items()}
         if step == 0:
             first = fits
