@@ -90,7 +90,7 @@ from scipy.signal import savgol_filter
 
 from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
-from fricq.diagnose.pipeline import SELECT_SHARE, pool_records
+from fricq.diagnose.pipeline import pool_records
 from fricq.diagnose.rigs import drive_gain, plant_mechanics, plant_weak_data
 from fricq.diagnose.select import build_equations, lsq
 from fricq.errors import FricqError
@@ -194,14 +194,15 @@ def calibrated(recs: list[Recording], rig: Rig, given: frozenset[str]
     chain = infer_sensor_chain(recs[0], zero, given)
     if len(recs) == 1:
         wd = plant_weak_data(recs[0], zero, hold=chain.hold_weight)
-        until = float(wd.t[0] + SELECT_SHARE * (wd.t[-1] - wd.t[0]))
     else:
         dt = float(np.median([r.sample_time for r in recs]))
-        wd, until = pool_records([plant_weak_data(r, zero, hold=chain.hold_weight, dt=dt)
-                                  for r in recs])
+        wd = pool_records([plant_weak_data(r, zero, hold=chain.hold_weight, dt=dt)
+                           for r in recs])[0]
     mech = replace(plant_mechanics(zero), M=0.0)
-    # the selection rows the diagnosis reads its gains on (not its held-out quarter)
-    eq = build_equations(wd, mech, [], select_until=until)
+    # every row, the held-out quarter too: on the selection rows alone (the first 4.5 s of
+    # a 6 s run) J moved by up to 26 % (kp 100 sin_time_square: 0.0033 -> 0.0025 kg m^2)
+    # and the untouched kp 100 and 200 sin_time_square runs named a 5-sample delay or lag
+    eq = build_equations(wd, mech, [], select_until=float(wd.t[-1]))
     X = np.column_stack([eq.cart_X, wd.project(wd.x, "ddphi"), wd.project(np.sin(wd.x))])
     c = lsq(X[eq.cart_rows], eq.cart_y[eq.cart_rows])
     J, mgl = float(c[-2]), float(c[-1])

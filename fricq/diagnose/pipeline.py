@@ -898,10 +898,11 @@ def _current_gain_forward(wd: WeakData, mech: Any, until: float) -> float:
     known forces; friction and timing columns free), the gain its inverse.
 
     The two least-squares directions bracket the gain: the current-as-regressor reading
-    (:func:`_current_gain`) is the forward one times the share of the current's variance
-    (beyond friction and timing) that the baseline explains, an errors-in-variables
+    (:func:`_current_gain`) is the forward one times the squared correlation of the
+    current and the rest of the equation (both beyond the friction and timing columns),
+    the share of the current's variance that the rest explains: an errors-in-variables
     shrinkage. Measured: 0.998-0.9995 of the forward reading on EMPS and plant2's nulls,
-    0.85-0.90 on BAM's servo runs (the rigid joint explains 85-90 % of the duty), 0.92 on
+    0.85-0.91 on BAM's servo runs (the rigid joint explains 85-91 % of the duty), 0.92 on
     plant2's 200 Hz log of a 1 kHz loop (aliased chatter).
     """
     eq = build_equations(wd, mech, [], select_until=until)

@@ -191,13 +191,66 @@ def test_half_rate_weak_form_of_a_joint_keeps_its_known_forces():
 
 def test_half_rate_gain_check_of_a_joint_reads_a_positive_gain():
     # without the back-EMF and gravity load in the half-rate weak form the drive alone had
-    # to explain BAM's swing and the gain read -0.26 (a drive pushing backwards); with
-    # them it reads about 0.55 against 0.85 at the full rate. The command is smooth
-    # (< 1 % of its variance above a quarter of the log rate), so that move is not
-    # aliasing: the record hardly determines the gain, and the check still refuses it
+    # to explain BAM's swing and the gain read -0.26 (a drive pushing backwards). On
+    # windows of at least 15 half-rate samples the smooth command (< 1 % of its variance
+    # above a quarter of the log rate) reads the same gain at both rates
     cs = _diagnosed("bam").evidence["current_sampling"]
     assert cs["checked"] and cs["high_band_share"] < 0.01, cs
-    assert min(cs["scale_half_rate"]) > 0.3, cs
+    assert cs["stable"] and min(cs["scale_half_rate"]) > 0.3, cs
+
+
+def test_bump_quadrature_of_the_half_rate_windows():
+    # the test function's own identity int phi'' t^2 / 2 = int phi (two integrations by
+    # parts; phi, phi' vanish at the ends): on 9 samples (100 ms of a 189 Hz log read at
+    # half rate) the sums miss it by 4 %, more than the gain check's 3 % allowance
+    from fricq.diagnose.pipeline import HALF_RATE_MIN_WIDTH
+    from fricq.diagnose.residuals import _bump
+
+    def moment(width):
+        phi, _dphi, ddphi = _bump(width, 0.01)
+        t = (np.arange(width) - 0.5 * (width - 1)) * 0.01
+        return float(np.sum(ddphi * t**2 / 2) / np.sum(phi))
+
+    assert abs(moment(9) - 1.0) > 0.03
+    assert abs(moment(HALF_RATE_MIN_WIDTH) - 1.0) < 0.005
+
+
+def test_gain_read_off_the_duty_shrinks_by_the_share_the_joint_explains():
+    # errors-in-variables: the force-constant scale read with the duty as regressor is the
+    # one read the other way round times the squared correlation between the duty and the
+    # joint's inertia and gravity terms (both beyond the friction and timing columns),
+    # computed here by an independent least squares
+    from fricq.diagnose.calibrate import infer_sensor_chain
+    from fricq.diagnose.pipeline import SELECT_SHARE
+    from fricq.diagnose.rigs import plant_mechanics, plant_weak_data
+    from fricq.diagnose.select import build_equations
+
+    rec, rig = _load("bam")
+    cs = _diagnosed("bam").evidence["current_sampling"]
+    wd = plant_weak_data(rec, rig, hold=infer_sensor_chain(rec, rig, None).hold_weight)
+    until = wd.t[0] + SELECT_SHARE * (wd.t[-1] - wd.t[0])
+    eq = build_equations(wd, plant_mechanics(rig), [], select_until=until)
+    rows = eq.cart_rows
+    F = eq.cart_X[rows]
+
+    def beyond(z):
+        return z - F @ np.linalg.lstsq(F, z, rcond=None)[0]
+
+    d = beyond(wd.project(wd.i)[rows])
+    m = beyond(rig.mechanics.J * wd.project(wd.x, "ddphi")[rows]
+               + rig.mechanics.mgl * wd.project(np.sin(wd.x))[rows])
+    share = float(d @ m) ** 2 / float(d @ d) / float(m @ m)
+    assert 0.5 < share < 0.97
+    assert cs["explained_share"] == pytest.approx(share, abs=2e-4)
+    assert cs["scale_log"] == pytest.approx(cs["scale_forward"] * share, abs=1e-3)
+    # so the effects read off the duty are not identified; the payload (off the motion) is
+    assert set(cs["not_identified"]) == {"force_constant_error", "current_saturation"}
+
+
+def test_gain_of_an_axis_that_explains_its_current_is_read_both_ways_alike():
+    cs = _diagnosed("emps").evidence["current_sampling"]
+    assert cs["explained_share"] > 0.97, cs
+    assert cs["not_identified"] == [], cs
 
 
 def test_planted_spring_on_a_bam_run_is_found_with_its_stiffness():
