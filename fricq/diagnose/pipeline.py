@@ -902,8 +902,8 @@ def _current_gain_forward(wd: WeakData, mech: Any, until: float) -> float:
     current and the rest of the equation (both beyond the friction and timing columns),
     the share of the current's variance that the rest explains: an errors-in-variables
     shrinkage. Measured: 0.998-0.9995 of the forward reading on EMPS and plant2's nulls,
-    0.85-0.91 on BAM's servo runs (the rigid joint explains 85-91 % of the duty), 0.92 on
-    plant2's 200 Hz log of a 1 kHz loop (aliased chatter).
+    0.80-0.93 on BAM's sinusoidal servo runs (the rigid joint explains 80-93 % of the
+    duty), 0.92 on plant2's 200 Hz log of a 1 kHz loop (aliased chatter).
     """
     eq = build_equations(wd, mech, [], select_until=until)
     rows = eq.cart_rows
