@@ -879,20 +879,23 @@ def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
 CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass", "current_saturation")
 #: Of them, those read with the logged current as the regressor (the force constant, a
 #: clip of the current), whose reading shrinks by the share of the current the baseline
-#: leaves unexplained (:func:`_current_gain_forward`); the payload is read off the motion.
+#: leaves unexplained (:func:`_gain_bracket`); the payload is read off the motion.
 CURRENT_REGRESSOR_EFFECTS = ("force_constant_error", "current_saturation")
 
 
-def _current_gain(wd: WeakData, mech: Any, until: float) -> float:
+def _current_gain(wd: WeakData, mech: Any, until: float,
+                  rows: np.ndarray | None = None) -> float:
     """The force-constant scale the weak form reads off `wd` on top of the baseline [-]:
-    the logged current as a regressor, as the ``force_constant_error`` candidate reads it."""
+    the logged current as a regressor, as the ``force_constant_error`` candidate reads it
+    (`rows`: a subset of the clean-slide selection windows, default all)."""
     eq = build_equations(wd, mech, [], select_until=until)
-    rows = eq.cart_rows
+    rows = eq.cart_rows if rows is None else eq.cart_rows & rows
     X = np.column_stack([eq.cart_X[rows], wd.project(mech.beta * wd.i)[rows]])
     return float(1.0 - lsq(X, eq.cart_y[rows])[-1])
 
 
-def _current_gain_forward(wd: WeakData, mech: Any, until: float) -> float:
+def _current_gain_forward(wd: WeakData, mech: Any, until: float,
+                          rows: np.ndarray | None = None) -> float:
     """The same scale read the other way round [-]: the current (as the weak form holds
     it) as the target, one coefficient on the rest of the cart equation (inertia and
     known forces; friction and timing columns free), the gain its inverse.
@@ -906,7 +909,7 @@ def _current_gain_forward(wd: WeakData, mech: Any, until: float) -> float:
     duty), 0.92 on plant2's 200 Hz log of a 1 kHz loop (aliased chatter).
     """
     eq = build_equations(wd, mech, [], select_until=until)
-    rows = eq.cart_rows
+    rows = eq.cart_rows if rows is None else eq.cart_rows & rows
     cur = (1.0 - wd.hold) * wd.i + wd.hold * np.concatenate([wd.i[:1], wd.i[:-1]])
     drive = wd.project(mech.beta * cur)
     X = np.column_stack([eq.cart_X[rows], (drive - eq.cart_y)[rows]])
@@ -989,28 +992,45 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
             **bracket, "not_identified": list(refused)}
 
 
+def _explained_share(wd: WeakData, mech: Any, until: float) -> tuple[float, float]:
+    """``(share, forward scale)``: :func:`_current_gain` over :func:`_current_gain_forward`."""
+    fwd = _current_gain_forward(wd, mech, until)
+    return (_current_gain(wd, mech, until) / fwd if fwd != 0 else 0.0), fwd
+
+
 def _gain_bracket(base: _Baseline, floor: float
                   ) -> tuple[dict[str, Any], tuple[str, ...]]:
     """The current's gain read both ways (:func:`_current_gain_forward`), and the effects
-    refused: where the current-as-regressor reading falls short of the other by more than
-    `floor`, those read that way (:data:`CURRENT_REGRESSOR_EFFECTS`): their
-    parameters would shrink by that ratio, and an untouched record would hold a gain
-    below 1 that any effect correlated with the current (a spring under a position loop)
-    raises past the gates."""
+    refused where the current-as-regressor reading falls short of the other by more than
+    `floor` (:data:`CURRENT_REGRESSOR_EFFECTS`): their parameters would shrink by that
+    ratio, and an untouched record would hold a gain below 1 that any effect correlated
+    with the current (a spring under a position loop) raises past the gates.
+
+    A real saturation lowers the share itself (plant2's S8, clipping 5-20 % of the
+    samples: 0.55-0.92), so ``current_saturation`` is refused only where no level of its
+    grid, clipping the current, brings the share back within `floor` (the best level is
+    reported as ``explained_share_clipped``).
+    """
     wd, mech, until = base.wd, base.mech, base.t_sel
     try:
-        rev, fwd = _current_gain(wd, mech, until), _current_gain_forward(wd, mech, until)
+        share, fwd = _explained_share(wd, mech, until)
+        clipped = share
+        if 1.0 - share > floor:
+            levels = EFFECTS["current_saturation"].grid(wd, base.eq.ctx)[::5]
+            clipped = max(_explained_share(replace(wd, i=np.clip(wd.i, -lv, lv)), mech,
+                                           until)[0] for lv in levels)
     except (np.linalg.LinAlgError, ZeroDivisionError):
         return {"explained_share": None}, ()
-    share = rev / fwd if fwd != 0 else 0.0
-    short = bool(1.0 - share > floor)
+    refused = tuple(n for n, sh in zip(CURRENT_REGRESSOR_EFFECTS, (share, clipped),
+                                       strict=True) if 1.0 - sh > floor)
     return {"explained_share": round(share, 4), "scale_forward": round(fwd, 4),
-            "bracket_note": "" if not short else (
+            "explained_share_clipped": round(clipped, 4),
+            "bracket_note": "" if not refused else (
                 f"the baseline explains {100 * share:.0f} % of the current's variance (beyond "
-                "friction and timing): read with the current as regressor, its gain shrinks "
-                "by that share, so neither a force-constant error nor a current saturation "
-                "is identified from this record (a payload, read off the motion, is)")}, (
-                CURRENT_REGRESSOR_EFFECTS if short else ())
+                f"friction and timing; {100 * clipped:.0f} % with the current clipped at the "
+                "best saturation level): read with the current as regressor, its gain shrinks "
+                f"by that share, so {' and '.join(refused)} is not identified from this "
+                "record (a payload, read off the motion, is)")}, refused
 
 
 def _high_band_share(i: FloatArray, dt: float) -> float:
