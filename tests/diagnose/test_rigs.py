@@ -271,3 +271,24 @@ def test_planted_spring_on_a_bam_run_is_found_with_its_stiffness():
     p = first.parameters_for("cable_spring")
     assert p is not None, (first.effect, first.alternatives)
     assert p["k"] == pytest.approx(truth["k"], rel=0.30)
+
+
+@pytest.mark.parametrize(("case", "saturated"), [("N0", False), ("S8", True)])
+def test_gain_bracket_keeps_a_real_saturation_identifiable(tmp_path, case, saturated):
+    # on the independent plant (benchmarks/plant2, shares no code with fricq) a drive that
+    # really saturates lowers the explained share itself; clipped at a level of the
+    # saturation grid the command is explained again, so the saturation stays open (the
+    # force constant, read off the unclipped command, does not); the null refuses nothing
+    from benchmarks.plant2 import write
+    from fricq.diagnose.pipeline import _baseline, current_sampling
+    from fricq.rig import stated_keys
+
+    csv, _truth, rig_path = write(tmp_path, "heavy-500-obs1", case, seed=100, duration=20.0)
+    base = _baseline(read_log(csv), load_rig(rig_path), None, stated_keys(rig_path))
+    cs = current_sampling(base)
+    if saturated:
+        assert cs["explained_share"] < 0.97 < cs["explained_share_clipped"], cs
+        assert cs["not_identified"] == ["force_constant_error"], cs
+    else:
+        assert cs["explained_share"] > 0.99, cs
+        assert cs["not_identified"] == [], cs
