@@ -199,6 +199,9 @@ def calibrated(recs: list[Recording], rig: Rig, given: frozenset[str]
         wd = pool_records([plant_weak_data(r, zero, hold=chain.hold_weight, dt=dt)
                            for r in recs])[0]
     mech = replace(plant_mechanics(zero), M=0.0)
+    # every row, the held-out quarter too: on the selection rows alone (the first 4.5 s of
+    # a 6 s run) J moved by up to 26 % (kp 100 sin_time_square: 0.0033 -> 0.0025 kg m^2)
+    # and the untouched kp 100 and 200 sin_time_square runs named a 5-sample delay or lag
     eq = build_equations(wd, mech, [], select_until=float(wd.t[-1]))
     X = np.column_stack([eq.cart_X, wd.project(wd.x, "ddphi"), wd.project(np.sin(wd.x))])
     c = lsq(X[eq.cart_rows], eq.cart_y[eq.cart_rows])
