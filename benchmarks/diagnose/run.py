@@ -129,6 +129,8 @@ def main() -> None:
     ap.add_argument("--append", action="store_true",
                     help="add the rows to --out instead of replacing it")
     ap.add_argument("--null-seeds", type=int, default=None, help="seeds of the null case")
+    ap.add_argument("--first-seed", type=int, default=100,
+                    help="first seed of every case (a table is extended by later seeds)")
     ap.add_argument("--boot", type=int, default=None, help="bootstrap replicates")
     ap.add_argument("--cases", default=",".join(CASES), help="comma-separated case names")
     ap.add_argument("--duration", type=float, default=60.0, help="record length [s]")
@@ -145,7 +147,7 @@ def main() -> None:
     jobs = []
     for name in args.cases.split(","):
         n = null_seeds if CASES[name].effect is None else seeds
-        jobs += [(name, 100 + s, n_boot, args.duration) for s in range(n)]
+        jobs += [(name, args.first_seed + s, n_boot, args.duration) for s in range(n)]
     rows = json.loads(args.out.read_text()) if args.append and args.out.exists() else []
     done = {(r["case"], r["seed"]) for r in rows}
     jobs = [j for j in jobs if (j[0], j[1]) not in done]
