@@ -656,6 +656,12 @@ def _held_out(costs: FloatArray, base: FloatArray, folds: np.ndarray
     return test_new, test_old, held
 
 
+def _fold_gain(test_new: FloatArray, test_old: FloatArray) -> tuple[float, int]:
+    """Held-out gain [-] of per-fold costs `test_new` over `test_old`, and the folds won."""
+    gain = 1.0 - float(test_new.sum()) / max(float(test_old.sum()), 1e-300)
+    return gain, int(np.count_nonzero(test_new < test_old))
+
+
 def _presliding_costs(wd: WeakData, eq: Equations, base_model: CartModel,
                       starts: np.ndarray, horizon: int, q: float, grid: Sequence[Any]
                       ) -> tuple[FloatArray, FloatArray]:
@@ -698,8 +704,7 @@ def presliding_given_input(pre: CandidateFit, fits: dict[str, CandidateFit], wd:
                                     horizon, q, grid)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // starts.size)
     test_new, test_old, _held = _held_out(costs, base, folds)
-    gain = 1.0 - float(test_new.sum()) / max(float(test_old.sum()), 1e-300)
-    won = int(np.count_nonzero(test_new < test_old))
+    gain, won = _fold_gain(test_new, test_old)
     best = int(np.argmin(costs.sum(axis=1)))
     size, floor, _unit = eff.size(eff.params(np.zeros(0), grid[best], wd, eq.ctx), wd,
                                   eq.ctx)
@@ -745,9 +750,9 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
     dbic = -n_seg * np.log(max(sse, 1e-300) / max(sse0, 1e-300)) - np.log(n_seg)
     params = eff.params(np.zeros(0), grid[best], wd, eq.ctx)
     size, floor, unit = eff.size(params, wd, eq.ctx)
+    gain, won = _fold_gain(test_new, test_old)
     return CandidateFit(effect=name, nl=grid[best], params=params, coef=np.zeros(0),
-                        gain=1.0 - float(test_new.sum()) / max(float(test_old.sum()), 1e-300),
-                        folds_won=int(np.count_nonzero(test_new < test_old)),
+                        gain=gain, folds_won=won,
                         dbic=float(dbic), size=size, floor=floor, unit=unit,
                         ci_low=_segment_ci_low(held, base))
 
@@ -827,8 +832,7 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // starts.size)
     # is there a gap: the whole profile against the motor-side mass alone, held out
     test_new, test_solid, held = _held_out(costs, solid, folds)
-    gap_gain = 1.0 - float(test_new.sum()) / max(float(test_solid.sum()), 1e-300)
-    gap_won = int(np.count_nonzero(test_new < test_solid))
+    gap_gain, gap_won = _fold_gain(test_new, test_solid)
     gap_ci = _segment_ci_low(held, solid)
     identified = bool(gap_gain >= MIN_CV_GAIN and gap_won >= MIN_FOLDS_WON and gap_ci > 0.0
                       and any(weak_ok))
@@ -857,10 +861,9 @@ def _fit_backlash(wd: WeakData, eq: Equations, *, select_until: float, q: float,
 def _beats(held: FloatArray, rival: FloatArray, folds: np.ndarray) -> bool:
     """Held-out segment costs `held` beat `rival`'s: the gates of a shooting candidate
     (gain >= MIN_CV_GAIN, >= MIN_FOLDS_WON folds, segment-bootstrap bound above 0)."""
-    new = np.array([held[folds == f].sum() for f in range(N_FOLDS)])
-    old = np.array([rival[folds == f].sum() for f in range(N_FOLDS)])
-    gain = 1.0 - float(new.sum()) / max(float(old.sum()), 1e-300)
-    return bool(gain >= MIN_CV_GAIN and np.count_nonzero(new < old) >= MIN_FOLDS_WON
+    new, old, _ = _held_out(held[None, :], rival, folds)  # one model: its own costs
+    gain, won = _fold_gain(new, old)
+    return bool(gain >= MIN_CV_GAIN and won >= MIN_FOLDS_WON
                 and _segment_ci_low(held, rival) > 0.0)
 
 
