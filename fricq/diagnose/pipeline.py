@@ -883,19 +883,19 @@ CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass", "current_saturat
 CURRENT_REGRESSOR_EFFECTS = ("force_constant_error", "current_saturation")
 
 
-def _current_gain(wd: WeakData, mech: Any, until: float,
-                  rows: np.ndarray | None = None) -> float:
+def _current_gain(wd: WeakData, mech: Any, until: float, eq: Equations | None = None
+                  ) -> float:
     """The force-constant scale the weak form reads off `wd` on top of the baseline [-]:
     the logged current as a regressor, as the ``force_constant_error`` candidate reads it
-    (`rows`: a subset of the clean-slide selection windows, default all)."""
-    eq = build_equations(wd, mech, [], select_until=until)
-    rows = eq.cart_rows if rows is None else eq.cart_rows & rows
+    (`eq`: the equations of `wd` without findings up to `until`, when already built)."""
+    eq = build_equations(wd, mech, [], select_until=until) if eq is None else eq
+    rows = eq.cart_rows
     X = np.column_stack([eq.cart_X[rows], wd.project(mech.beta * wd.i)[rows]])
     return float(1.0 - lsq(X, eq.cart_y[rows])[-1])
 
 
 def _current_gain_forward(wd: WeakData, mech: Any, until: float,
-                          rows: np.ndarray | None = None) -> float:
+                          eq: Equations | None = None) -> float:
     """The same scale read the other way round [-]: the current (as the weak form holds
     it) as the target, one coefficient on the rest of the cart equation (inertia and
     known forces; friction and timing columns free), the gain its inverse.
@@ -908,8 +908,8 @@ def _current_gain_forward(wd: WeakData, mech: Any, until: float,
     0.80-0.93 on BAM's sinusoidal servo runs (the rigid joint explains 80-93 % of the
     duty), 0.92 on plant2's 200 Hz log of a 1 kHz loop (aliased chatter).
     """
-    eq = build_equations(wd, mech, [], select_until=until)
-    rows = eq.cart_rows if rows is None else eq.cart_rows & rows
+    eq = build_equations(wd, mech, [], select_until=until) if eq is None else eq
+    rows = eq.cart_rows
     cur = (1.0 - wd.hold) * wd.i + wd.hold * np.concatenate([wd.i[:1], wd.i[:-1]])
     drive = wd.project(mech.beta * cur)
     X = np.column_stack([eq.cart_X[rows], (drive - eq.cart_y)[rows]])
@@ -993,9 +993,11 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
 
 
 def _explained_share(wd: WeakData, mech: Any, until: float) -> tuple[float, float]:
-    """``(share, forward scale)``: :func:`_current_gain` over :func:`_current_gain_forward`."""
-    fwd = _current_gain_forward(wd, mech, until)
-    return (_current_gain(wd, mech, until) / fwd if fwd != 0 else 0.0), fwd
+    """``(share, forward scale)``: :func:`_current_gain` over :func:`_current_gain_forward`
+    (one set of equations for both readings)."""
+    eq = build_equations(wd, mech, [], select_until=until)
+    fwd = _current_gain_forward(wd, mech, until, eq)
+    return (_current_gain(wd, mech, until, eq) / fwd if fwd != 0 else 0.0), fwd
 
 
 def _gain_bracket(base: _Baseline, floor: float
