@@ -115,20 +115,28 @@ def test_force_constant_error_is_named_without_a_spurious_spring(tmp_path_factor
     assert "backlash" not in first.alternatives
 
 
+def _backlash_first(res, truth, *, mass_rel):
+    """The first finding, checked to be plant2's backlash: width within 30 %, motor-side
+    mass (0.2 M) within `mass_rel`, and no mass or gain after it."""
+    assert res.findings, res.evidence
+    first = res.findings[0]
+    assert first.effect == "backlash", [first.effect, *first.alternatives]
+    assert first.parameters["width"] == pytest.approx(truth["parameters"]["width"], rel=0.3)
+    assert first.parameters["motor_mass"] == pytest.approx(0.2 * truth["rig"]["M"],
+                                                           rel=mass_rel)
+    later = {f.effect for f in res.findings[1:]}
+    assert not later & {"payload_mass", "force_constant_error"}
+    return first
+
+
 def test_backlash_width_is_fitted_beside_the_motor_side_mass(tmp_path_factory):
     # plant2's backlash: a motor-side mass (0.2 M, beyond the rig file's M) behind a
     # 0.2 mm gap. Engaged it is an inertia (payload_mass, force_constant_error); its gap
     # identified by the shooting profile, it holds the mass and is named before both,
     # which stay its equal alternatives and do not follow it
-    res, truth = _diagnosis(tmp_path_factory, "heavy-500-obs1", "S11")
-    assert res.findings, res.evidence
-    first = res.findings[0]
-    assert first.effect == "backlash", [first.effect, *first.alternatives]
+    first = _backlash_first(*_diagnosis(tmp_path_factory, "heavy-500-obs1", "S11"),
+                            mass_rel=0.1)
     assert {"payload_mass", "force_constant_error"} <= set(first.alternatives)
-    assert first.parameters["width"] == pytest.approx(truth["parameters"]["width"], rel=0.3)
-    assert first.parameters["motor_mass"] == pytest.approx(0.2 * truth["rig"]["M"], rel=0.1)
-    later = {f.effect for f in res.findings[1:]}
-    assert not later & {"payload_mass", "force_constant_error"}
 
 
 def test_backlash_on_the_light_rig_is_named_before_the_gain_it_beats(tmp_path_factory):
@@ -136,14 +144,7 @@ def test_backlash_on_the_light_rig_is_named_before_the_gain_it_beats(tmp_path_fa
     # state lags it by a third of a sample: the shooting alone read the gap ~50 % wide
     # and the force-constant scale led the weak form by 6 points. The weak form bounds
     # the width, the k-step prediction orders the gap before the scale
-    res, truth = _diagnosis(tmp_path_factory, "light-1k-obs1", "S11")
-    assert res.findings, res.evidence
-    first = res.findings[0]
-    assert first.effect == "backlash", [first.effect, *first.alternatives]
-    assert first.parameters["width"] == pytest.approx(truth["parameters"]["width"], rel=0.3)
-    assert first.parameters["motor_mass"] == pytest.approx(0.2 * truth["rig"]["M"], rel=0.2)
-    later = {f.effect for f in res.findings[1:]}
-    assert not later & {"payload_mass", "force_constant_error"}
+    _backlash_first(*_diagnosis(tmp_path_factory, "light-1k-obs1", "S11"), mass_rel=0.2)
 
 
 def test_periodic_outside_force_is_unexplained_with_its_frequency(tmp_path_factory):
