@@ -348,12 +348,15 @@ def _diagnosed(rec: list[Recording], rig: Rig, n_boot: int, given: frozenset[str
     return s, err, round(time.time() - t0, 1)
 
 
-def run(names: list[str], n_boot: int, force: bool) -> dict[str, Any]:
-    results: dict[str, Any] = json.loads(OUT.read_text()) if OUT.exists() else {}
+def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
+        effects: frozenset[str] | None = None) -> dict[str, Any]:
+    """Diagnose the untouched and planted records of ``names`` (only the planted ``effects``
+    when given; the untouched record always), storing each case in ``out`` as it ends."""
+    results: dict[str, Any] = json.loads(out.read_text()) if out.exists() else {}
 
     def store(cid: str, entry: dict[str, Any]) -> None:
         results[cid] = entry
-        OUT.write_text(json.dumps(results, indent=1, default=float))
+        out.write_text(json.dumps(results, indent=1, default=float))
         s = entry["summary"]
         what = entry["error"] if s is None else (
             f"{s['verdict']}, first {s['findings'][0]['effect'] if s['findings'] else '-'}")
@@ -386,7 +389,8 @@ def run(names: list[str], n_boot: int, force: bool) -> dict[str, Any]:
             given = given | {"rig.J", "rig.mgl"}
         untouched = results.get(f"{name}/untouched", {}).get("summary")
         for cid, effect, level in cases(name):
-            if cid in results and not force:
+            if (cid in results and not force) or (effect and effects is not None
+                                                  and effect not in effects):
                 continue
             if effect and untouched is None:
                 break  # the untouched record was refused: nothing to plant into
@@ -491,13 +495,17 @@ def main() -> int:
                     action="append", help="a record, or a set (emps, bam, dfki)")
     ap.add_argument("--force", action="store_true", help="re-run cases already stored")
     ap.add_argument("--table", action="store_true", help="print the stored table only")
+    ap.add_argument("--out", type=Path, default=OUT, help="results file (default %(default)s)")
+    ap.add_argument("--effects", help="comma-separated planted effects to run (default all;"
+                    " the untouched record is always run)")
     args = ap.parse_args()
     if args.table:
-        results = json.loads(OUT.read_text()) if OUT.exists() else {}
+        results = json.loads(args.out.read_text()) if args.out.exists() else {}
     else:
         only = args.only or list(RECORDS)
+        effects = frozenset(args.effects.split(",")) if args.effects else None
         results = run([n for n in RECORDS if n in only or family(n) in only], args.boot,
-                      args.force)
+                      args.force, args.out, effects)
     print(table(results))
     return 0
 
