@@ -113,17 +113,21 @@ BAM_KP_PER_REGISTER = (4096 / (2 * np.pi)) / (256 * 885)
 #: BAM trajectories planted into: every run with the motor driving (``lift_and_drop``
 #: switches the torque off, so its logged duty is not the applied command).
 BAM_TRAJECTORIES = ("sin_sin", "up_and_down", "sin_time_square")
-#: The runs of one servo gain pooled (``bampool-<kp>``): those whose rigid-joint
-#: calibration agrees (see the module docstring).
+#: The runs of one servo gain pooled (``bampool-<kp>``), and of every gain
+#: (:data:`BAM_ALL`): those whose rigid-joint calibration agrees (see the module docstring).
 BAM_POOLED = ("sin_sin", "sin_time_square")
+#: The pool of the :data:`BAM_POOLED` runs of all servo gains, each under its own gain.
+BAM_ALL = "bampool-all"
 
 
-Entry = tuple[tuple[Path, ...], Path, Path, bool, float | None]
+#: logs, mapping, rig file, calibrate, the controller's kp per log (or None: the rig file's)
+Entry = tuple[tuple[Path, ...], Path, Path, bool, tuple[float, ...] | None]
 
 
 def _bam_records() -> dict[str, Entry]:
     """BAM runs with the motor on: the 12 of ``../shared`` or, without it, the fixture's 2;
-    each alone, and the runs of one servo gain pooled (``bampool-<kp>``)."""
+    each alone, the runs of one servo gain pooled (``bampool-<kp>``) and those of every
+    gain pooled (:data:`BAM_ALL`, when there are several gains)."""
     logs = sorted(BAM_RAW.glob("*.json")) if BAM_RAW.is_dir() else []
     if not logs:
         logs = sorted((FIX / "bam").glob("*.json"))
@@ -135,18 +139,24 @@ def _bam_records() -> dict[str, Entry]:
             continue
         name = f"bam-{meta['kp']}-{meta['trajectory']}"
         out[name] = ((log,), FIX / "bam" / "map.toml", FIX / "bam" / "rig.toml", True,
-                     float(meta["kp"]) * BAM_KP_PER_REGISTER)
+                     (float(meta["kp"]) * BAM_KP_PER_REGISTER,))
         if meta["trajectory"] in BAM_POOLED:
             pools.setdefault(int(meta["kp"]), []).append(log)
     for kp, group in sorted(pools.items()):
         if len(group) > 1:
             out[f"bampool-{kp}"] = (tuple(group), FIX / "bam" / "map.toml",
-                                    FIX / "bam" / "rig.toml", True, kp * BAM_KP_PER_REGISTER)
+                                    FIX / "bam" / "rig.toml", True,
+                                    (kp * BAM_KP_PER_REGISTER,) * len(group))
+    if len(pools) > 1:  # in time order, each run under its own gain
+        every = sorted((log, kp) for kp, group in pools.items() for log in group)
+        out[BAM_ALL] = (tuple(log for log, _kp in every), FIX / "bam" / "map.toml",
+                        FIX / "bam" / "rig.toml", True,
+                        tuple(kp * BAM_KP_PER_REGISTER for _log, kp in every))
     return out
 
 
 #: Records: name -> (logs diagnosed together, mapping, rig file, calibrate J and mgl on the
-#: untouched record, the controller's kp to state instead of the rig file's, or None)
+#: untouched record, per log the controller's kp to state instead of the rig file's, or None)
 RECORDS: dict[str, Entry] = {
     "emps": ((ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat",), FIX / "emps" / "map.toml",
              FIX / "emps" / "rig.toml", False, None),
@@ -336,10 +346,11 @@ def score(effect: str, truth: dict[str, float], s: dict[str, Any],
             "value": value, "truth": truth[key], "error_pct": err, "kept": kept}
 
 
-def _diagnosed(rec: list[Recording], rig: Rig, n_boot: int, given: frozenset[str]
-               ) -> tuple[dict[str, Any] | None, str, float]:
-    """``(summary, error, seconds)`` of one diagnosis; a record fricq refuses keeps its
-    one-line error (``summary`` None) and is reported, not dropped."""
+def _diagnosed(rec: list[Recording], rig: Rig | list[Rig], n_boot: int,
+               given: frozenset[str]) -> tuple[dict[str, Any] | None, str, float]:
+    """``(summary, error, seconds)`` of one diagnosis (`rig`: one, or one per log); a
+    record fricq refuses keeps its one-line error (``summary`` None) and is reported, not
+    dropped."""
     t0 = time.time()
     try:
         s, err = summary(diagnose(rec, rig, n_boot=n_boot, given=given).to_dict()), ""
@@ -369,18 +380,23 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
             continue
         rec = [read_log(log, mapping) for log in logs]
         rig = load_rig(rig_path)
-        if kp is not None:  # the run's own servo gain (the rig file states kp 400's)
-            rig = replace(rig, controller=replace(rig.controller, kp=kp))
+        # each run's own servo gain (the rig file states kp 400's); one rig when they agree
+        rigs = [rig] if kp is None else [replace(rig, controller=replace(rig.controller, kp=k))
+                                         for k in kp]
+        if all(g == rigs[0] for g in rigs):
+            rigs = rigs[:1]
+        rig = rigs[0]
         given = stated_keys(rig_path)
         meta: dict[str, Any] = {}
         if calib:
             if force or f"{name}_published/untouched" not in results:
-                s, err, sec = _diagnosed(rec, rig, n_boot, given)
+                s, err, sec = _diagnosed(rec, rigs if len(rigs) > 1 else rig, n_boot, given)
                 store(f"{name}_published/untouched",
                       {"effect": "", "level": 0.0, "truth": {}, "summary": s, "error": err,
                        "seconds": sec})
             try:
-                rig, meta = calibrated(rec, rig, given)
+                rig, meta = calibrated(rec, rig, given)  # J, mgl: not the controller's
+                rigs = [replace(g, mechanics=rig.mechanics) for g in rigs]
             except FricqError as e:
                 store(f"{name}/untouched", {"effect": "", "level": 0.0, "truth": {},
                                             "summary": None, "seconds": 0.0,
@@ -396,10 +412,11 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                 break  # the untouched record was refused: nothing to plant into
             r, truth = (rec, {}) if not effect else plant(rec, rig, effect, level,
                                                          untouched["fc_weak"], name)
-            s, err, sec = _diagnosed(r, rig, n_boot, given)
+            s, err, sec = _diagnosed(r, rigs if len(rigs) > 1 else rig, n_boot, given)
+            kps = [g.controller.kp for g in rigs]
             entry = {"effect": effect, "level": level, "truth": truth, "summary": s,
                      "error": err, "seconds": sec, "n_boot": n_boot,
-                     "rig": {"kind": rig.kind, "kp": rig.controller.kp, **meta}}
+                     "rig": {"kind": rig.kind, "kp": kps[0] if len(kps) == 1 else kps, **meta}}
             if effect and s is not None:
                 entry["score"] = score(effect, truth, s, untouched)
             elif effect:
@@ -445,7 +462,9 @@ def table(results: dict[str, Any]) -> str:
         within = sc["error_pct"] is not None and abs(sc["error_pct"]) <= 30.0
         ok += bool(sc["named_first_new"] and within)
         kept += sc["kept"]
-        tally = per.setdefault((family(rec), e["effect"]), [0, 0, 0])
+        # the pool of every gain is its own set (bampool's tally stays the single gains')
+        tally = per.setdefault((rec if rec == BAM_ALL else family(rec), e["effect"]),
+                               [0, 0, 0])
         tally[0] += 1
         tally[1] += sc["named_first_new"]
         tally[2] += bool(sc["named_first_new"] and within)

@@ -12,7 +12,6 @@ from fricq.cli._common import (
     plots_option,
     progress_bar,
     report_option,
-    rig_option,
     write_json,
     write_text,
 )
@@ -20,7 +19,7 @@ from fricq.diagnose import diagnose
 from fricq.diagnose.pipeline import NULL_KINDS
 from fricq.diagnose.rigs import check_diagnosable
 from fricq.diagnose.text import format_diagnosis, markdown_diagnosis
-from fricq.errors import ExitCode, RigError
+from fricq.errors import ExitCode, RigError, UsageError
 from fricq.io import read_log
 from fricq.rig import load_rig, stated_keys
 from fricq.validate import load_models
@@ -30,7 +29,10 @@ __all__ = ["register"]
 
 @click.command("diagnose")
 @click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=Path))
-@rig_option
+@click.option("--rig", "rig_paths", multiple=True,
+              type=click.Path(dir_okay=False, path_type=Path),
+              help="Rig TOML file (default: the seed's rig); or one per LOG, in order, for "
+                   "logs of one rig under different controller settings (servo gains).")
 @map_option
 @click.option("--model", "model_path", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="Baseline friction model (identify JSON or rig TOML).")
@@ -43,7 +45,7 @@ __all__ = ["register"]
 @json_option()
 @plots_option()
 @report_option()
-def diagnose_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path | None,
+def diagnose_cmd(logs: tuple[Path, ...], rig_paths: tuple[Path, ...], map_path: Path | None,
                  model_path: Path | None, n_boot: int, null: str, json_path: str | None,
                  plots_dir: Path | None, report_path: Path | None) -> int:
     """Locate where the identified model and the log disagree and name the missing physics.
@@ -51,11 +53,19 @@ def diagnose_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path |
     Several LOGS of one rig (short runs of the same joint, say) are diagnosed together:
     each keeps its own windows and segments, the selection sees the first three quarters
     of every log and the held-out check the last quarter, and gate G4's null is the block
-    bootstrap. The logs must share one sample rate (within 5 %).
+    bootstrap. The logs must share one sample rate (within 5 %). Logs run under different
+    controller settings take one ``--rig`` each (the rigs may differ in their controller
+    only).
     """
-    rig = load_rig(rig_path)
-    check_diagnosable(rig)  # before the log is read and the progress bar drawn
-    given = stated_keys(rig_path)
+    paths: tuple[Path | None, ...] = rig_paths or (None,)
+    if len(paths) not in (1, len(logs)):
+        msg = f"{len(paths)} rig files for {len(logs)} logs: give one, or one per log"
+        raise UsageError(msg, key="--rig")
+    rigs = [load_rig(p) for p in paths]
+    for rig in rigs:
+        check_diagnosable(rig)  # before the log is read and the progress bar drawn
+    # a key counts as stated only where every rig file states it
+    given = frozenset.intersection(*(stated_keys(p) for p in paths))
     recs = [read_log(log, map_path) for log in logs]
     model = None
     if model_path is not None:
@@ -65,8 +75,8 @@ def diagnose_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path |
             raise RigError(msg, key=str(model_path))
         model = next(iter(models.values()))
     with progress_bar("diagnosing", enabled=json_path != "-") as bar:
-        result = diagnose(recs, rig, model=model, n_boot=n_boot, progress=bar, given=given,
-                          null=null)
+        result = diagnose(recs, rigs[0] if len(rigs) == 1 else rigs, model=model,
+                          n_boot=n_boot, progress=bar, given=given, null=null)
     data = result.to_dict()
     figures: list[str] = []
     if plots_dir is not None:

@@ -66,7 +66,7 @@ from fricq.diagnose.select import (
     stick_breakaway_segments,
 )
 from fricq.diagnose.shooting import fit_percent_kstep, kstep_errors
-from fricq.errors import FricqError, InputError, MethodError, UsageError
+from fricq.errors import FricqError, InputError, MethodError, RigError, UsageError
 from fricq.identify import identify
 from fricq.io.recording import Recording, check_recording
 from fricq.physics.simulate import simulate_batch
@@ -289,6 +289,8 @@ class _Baseline:
     record_wds: tuple[WeakData, ...] = ()
     #: per record: its source and whether its Karnopp regression succeeded
     record_info: tuple[dict[str, Any], ...] = ()
+    #: each record's rig (pooled records: one rig, each record under its own controller)
+    record_rigs: tuple[Rig, ...] = ()
 
 
 def _identify(rec: Recording, rig: Rig) -> tuple[FrictionParams, dict[str, Any]]:
@@ -380,7 +382,8 @@ def _baseline(rec: Recording, rig: Rig, model: FrictionParams | None,
     eq = build_equations(wd, mech, [], select_until=t_sel)
     return _Baseline(source=rec.source, wd=wd, mech=mech, q=q, Fs=Fs, t_sel=t_sel, eq=eq,
                      model=base_model, chain=chain, rig=rig, sanity=_sanity(eq, reg, units(rig)),
-                     fit=_heldout_fit(wd, eq, Fs, t_sel, q), records=(rec,), record_wds=(wd,))
+                     fit=_heldout_fit(wd, eq, Fs, t_sel, q), records=(rec,), record_wds=(wd,),
+                     record_rigs=(rig,))
 
 
 def _record_wd(rec: Recording, rig: Rig, chain: SensorChain, dt: float | None = None
@@ -417,17 +420,49 @@ def pool_records(wds: Sequence[WeakData]) -> tuple[WeakData, float]:
     return pooled, float(pooled.t[pooled.pieces[len(wds)]])
 
 
-def _pooled_model(recs: Sequence[Recording], rig: Rig
+def _record_rigs(recs: Sequence[Recording], rig: Rig | Sequence[Rig]) -> tuple[Rig, ...]:
+    """One rig per record: `rig` for every record, or one each (logs of one rig whose
+    controller settings differ, a servo run at several gains). The weak form, the windows
+    and the baseline are the rig's mechanics, actuator and sensors, so those must agree;
+    the controller only re-creates each record (its closed loop) and may differ.
+
+    Raises
+    ------
+    InputError
+        If the number of rigs is neither one nor the number of records.
+    RigError
+        If the rigs differ in more than their controller, or one is not diagnosable.
+    """
+    rigs = (rig,) * len(recs) if isinstance(rig, Rig) else tuple(rig)
+    if len(rigs) != len(recs):
+        msg = (f"{len(rigs)} rigs for {len(recs)} recordings: give one rig, or one per "
+               "recording")
+        raise InputError(msg, source=recs[0].source)
+    for g in rigs:
+        check_diagnosable(g)
+        for part in ("mechanics", "actuator", "sensors"):
+            if getattr(g, part) != getattr(rigs[0], part):
+                msg = ("differs from the first record's rig: pooled records are of one "
+                       "rig, only its controller may differ")
+                raise RigError(msg, key=part, source=g.source)
+    return rigs
+
+
+def _pooled_model(recs: Sequence[Recording], rigs: Sequence[Rig]
                   ) -> tuple[FrictionParams, dict[str, Any], list[dict[str, Any]]]:
     """The Karnopp baseline of records pooled: each record's regression (as for one
-    record), the median of each parameter and of each interval bound over the records
-    whose regression succeeds (a run that moves one way only has none; it still
-    contributes its weak-form rows)."""
+    record, under its own rig), the median of each parameter and of each interval bound
+    over the records whose regression succeeds (a run that moves one way only has none;
+    it still contributes its weak-form rows)."""
     fits, info = [], []
-    for r in recs:
+    for r, rig in zip(recs, rigs, strict=True):
         try:
             fits.append(_identify(r, rig))
-            info.append({"source": r.source, "identified": True})
+            # each record's own Coulomb levels: logs whose friction differs show it here,
+            # not in the median (BAM's runs at four servo gains: 0.01 to 0.13 N m)
+            m = fits[-1][0]
+            info.append({"source": r.source, "identified": True,
+                         "Fc_pos": round(float(m.Fc_pos), 6), "Fc_neg": round(float(m.Fc_neg), 6)})
         except MethodError as err:
             info.append({"source": r.source, "identified": False, "reason": str(err)})
     if not fits:
@@ -446,16 +481,17 @@ def _pooled_model(recs: Sequence[Recording], rig: Rig
     return model, {"params": params, "intervals": intervals}, info
 
 
-def _pooled(recs: Sequence[Recording], rig: Rig, model: FrictionParams | None,
+def _pooled(recs: Sequence[Recording], rigs: Sequence[Rig], model: FrictionParams | None,
             given: Collection[str] | None) -> _Baseline:
-    """The baseline of several records of one rig diagnosed together.
+    """The baseline of several records of one rig diagnosed together, each under its own
+    rig (:func:`_record_rigs`).
 
     Every record keeps its own windows, sensor-chain reading and smoothed motion; they
     are resampled onto their median sample interval (refused beyond
     :data:`POOL_DT_REL`) and pooled by :func:`pool_records`. The sensor chain reported
     is the first record's.
     """
-    check_diagnosable(rig)
+    rig = rigs[0]
     dts = [r.sample_time for r in recs]
     dt = float(np.median(dts))
     for r, d in zip(recs, dts, strict=True):
@@ -464,13 +500,13 @@ def _pooled(recs: Sequence[Recording], rig: Rig, model: FrictionParams | None,
                    f"{1e3 * dt:.4g} ms by more than {100 * POOL_DT_REL:.0f} %: pool records "
                    "of one log rate")
             raise InputError(msg, source=r.source)
-    chains = [infer_sensor_chain(r, rig, given) for r in recs]
+    chains = [infer_sensor_chain(r, g, given) for r, g in zip(recs, rigs, strict=True)]
     chain = chains[0]
-    wds = tuple(_record_wd(r, rig, chain, dt) for r in recs)
+    wds = tuple(_record_wd(r, g, chain, dt) for r, g in zip(recs, rigs, strict=True))
     wd, t_sel = pool_records(wds)
     mech = plant_mechanics(rig) if is_plant(rig) else rig.mechanics
     if model is None:
-        base_model, reg, info = _pooled_model(recs, rig)
+        base_model, reg, info = _pooled_model(recs, rigs)
     else:
         base_model, reg = model, None
         info = [{"source": r.source, "identified": None} for r in recs]
@@ -481,7 +517,7 @@ def _pooled(recs: Sequence[Recording], rig: Rig, model: FrictionParams | None,
                      Fs=Fs, t_sel=t_sel, eq=eq, model=base_model, chain=chain, rig=rig,
                      sanity=_sanity(eq, reg, units(rig)),
                      fit=_heldout_fit(wd, eq, Fs, t_sel, q), records=tuple(recs),
-                     record_wds=wds, record_info=tuple(info))
+                     record_wds=wds, record_info=tuple(info), record_rigs=tuple(rigs))
 
 
 def _null_model(eq: Equations, model: FrictionParams) -> FrictionParams:
@@ -763,10 +799,10 @@ def _pooled_closed_loop(base: _Baseline, friction: FrictionParams,
                         effects: list[tuple[str, dict[str, float]]], seed: int
                         ) -> dict[str, Any]:
     """The closed-loop check of pooled records: each record re-created on its own
-    (``records``); on a one-coordinate rig the position RMSE is the rms over the records'
-    samples and the fit % their mean."""
-    per = [_closed_loop(r, replace(base, records=(r,)), friction, effects, seed)
-           for r in base.records]
+    (``records``) under its own controller; on a one-coordinate rig the position RMSE is
+    the rms over the records' samples and the fit % their mean."""
+    per = [_closed_loop(r, replace(base, records=(r,), rig=g), friction, effects, seed)
+           for r, g in zip(base.records, base.record_rigs, strict=True)]
     out: dict[str, Any] = {"records": per}
     ok = [(r, p) for r, p in zip(base.records, per, strict=True) if "position_rmse" in p]
     if ok:
@@ -1563,7 +1599,7 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
                            sensor_chain=base.chain.to_dict())
 
 
-def diagnose(rec: Recording | Sequence[Recording], rig: Rig, *,
+def diagnose(rec: Recording | Sequence[Recording], rig: Rig | Sequence[Rig], *,
              model: FrictionParams | None = None,
              n_boot: int = 19, seed: int = 0, closed_loop: bool = True,
              progress: Callable[[float], None] | None = None,
@@ -1580,9 +1616,11 @@ def diagnose(rec: Recording | Sequence[Recording], rig: Rig, *,
         selection sees the first three quarters of every log and the held-out check the
         last quarter; the baseline regression is the median of the logs' own; the null
         is the block bootstrap; the closed loop re-creates each log.
-    rig : Rig
+    rig : Rig or sequence of Rig
         Mechanics, sensors and controller of the rig that wrote it (a kind in
-        :data:`fricq.diagnose.rigs.DIAGNOSABLE_KINDS`).
+        :data:`fricq.diagnose.rigs.DIAGNOSABLE_KINDS`); or one per log of `rec` when the
+        logs ran under different controller settings (a servo at several gains): the
+        rigs must agree on mechanics, actuator and sensors.
     model : FrictionParams, optional
         The baseline model (default: identified from `rec`).
     n_boot : int
@@ -1612,7 +1650,8 @@ def diagnose(rec: Recording | Sequence[Recording], rig: Rig, *,
         If the log is unusable (no rod, too short, the cart hardly slides) or an option
         is out of range.
     RigError
-        For a rig kind the diagnosis does not handle.
+        For a rig kind the diagnosis does not handle, or per-log rigs that differ in more
+        than their controller.
     UsageError
         For ``null="replicates"`` on a plain axis or rotary joint.
     MethodError
@@ -1630,9 +1669,10 @@ def diagnose(rec: Recording | Sequence[Recording], rig: Rig, *,
     if null not in NULL_KINDS:
         msg = f"null must be one of {', '.join(NULL_KINDS)}, got {null!r}"
         raise InputError(msg, source=recs[0].source)
+    rigs = _record_rigs(recs, rig)
     report = progress or (lambda _f: None)
-    base = (_baseline(recs[0], rig, model, given) if len(recs) == 1
-            else _pooled(recs, rig, model, given))
+    base = (_baseline(recs[0], rigs[0], model, given) if len(recs) == 1
+            else _pooled(recs, rigs, model, given))
     report(0.1)
     nul = _make_null(base, recs[0], n_boot, seed, null)
     report(0.3)

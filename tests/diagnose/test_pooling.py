@@ -21,7 +21,7 @@ from fricq.diagnose.pipeline import SELECT_SHARE, pool_records
 from fricq.diagnose.residuals import weak_data, within_pieces
 from fricq.diagnose.rigs import drive_gain
 from fricq.diagnose.select import SEGMENT_LEAD, slide_segments
-from fricq.errors import InputError
+from fricq.errors import InputError, RigError
 from fricq.io import read_log
 from fricq.io.recording import Recording
 from fricq.rig import load_rig, stated_keys
@@ -115,6 +115,49 @@ def test_pooled_runs_find_a_spring_concealed_in_both_with_its_stiffness():
     assert len(cl["records"]) == 2 and "fit_pct" in cl
 
 
+def test_one_rig_per_log_is_the_one_rig_when_they_agree():
+    recs, rig = _bam()
+    a = diagnose(recs, rig, n_boot=0, closed_loop=False).to_dict()
+    b = diagnose(recs, [rig, rig], n_boot=0, closed_loop=False).to_dict()
+    assert a["baseline"] == b["baseline"] and a["candidates"] == b["candidates"]
+    assert a["verdict"] == b["verdict"]
+
+
+def test_each_log_is_re_created_under_its_own_servo_gain():
+    # both fixture runs were logged at register gain 400 (the log's top-level kp): stating
+    # a wrong gain for the second one leaves the weak form (the logged duty is the applied
+    # one) and the first run's closed loop as they are, and re-creates the second worse
+    planted_bench = pytest.importorskip("benchmarks.diagnose.planted")
+    recs, rig = _bam()
+    assert [json.loads(p.read_text())["kp"] for p in BAM_LOGS] == [400, 400]
+    given_keys = stated_keys(BAM / "rig.toml")
+    rig, _meta = planted_bench.calibrated(recs, rig, given_keys)
+    given_keys = given_keys | {"rig.J", "rig.mgl"}
+    x0 = float(np.median(np.concatenate([r.x for r in recs])))
+    k = 0.17  # N m/rad: about twice the runs' Coulomb level over their rms swing
+    planted = [replace(r, i=r.i + k * (r.x - x0) / drive_gain(rig)) for r in recs]
+    per_kp = planted_bench.BAM_KP_PER_REGISTER
+    cl = {}
+    for kp in (400, 100):
+        other = replace(rig, controller=replace(rig.controller, kp=kp * per_kp))
+        res = diagnose(planted, [rig, other], n_boot=N_BOOT, given=given_keys)
+        assert res.findings and res.findings[0].effect == "cable_spring", res.verdict
+        assert res.findings[0].parameters["k"] == pytest.approx(k, rel=0.30)
+        cl[kp] = [r["fit_pct"]["sim"] for r in res.findings[0].fit_after["closed_loop"]
+                  ["records"]]
+    assert cl[100][0] == cl[400][0]
+    assert cl[400][1] > 50.0 > cl[100][1] + 30.0, cl
+
+
+def test_rigs_that_differ_beyond_their_controller_are_refused():
+    recs, rig = _bam()
+    heavier = replace(rig, mechanics=replace(rig.mechanics, J=2.0 * rig.mechanics.J))
+    with pytest.raises(RigError, match="mechanics: differs from the first .* only its controller may differ"):
+        diagnose(recs, [rig, heavier], n_boot=0, closed_loop=False)
+    with pytest.raises(InputError, match="3 rigs for 2 recordings"):
+        diagnose(recs, [rig, rig, rig], n_boot=0, closed_loop=False)
+
+
 def test_pooled_records_of_different_rates_are_refused():
     recs, rig = _bam()
     slow = replace(recs[1], t=recs[1].t[0] + 2.0 * (recs[1].t - recs[1].t[0]),
@@ -136,9 +179,28 @@ def test_cli_diagnoses_several_logs_together(tmp_path, capsys):
     assert BAM_LOGS[1].name in text
 
 
+def test_cli_takes_one_rig_per_log(tmp_path, capsys):
+    # the second run's rig file states its gain again (the fixture's kp 400): the same
+    # diagnosis as one --rig for both
+    _bam()
+    rig2 = tmp_path / "rig400.toml"
+    rig2.write_text((BAM / "rig.toml").read_text())
+    outs = []
+    for rigs in ([BAM / "rig.toml"], [BAM / "rig.toml", rig2]):
+        out = tmp_path / f"d{len(rigs)}.json"
+        code = main(["diagnose", *map(str, BAM_LOGS), "--map", str(BAM / "map.toml"),
+                     *[a for r in rigs for a in ("--rig", str(r))], "--boot", "0",
+                     "--json", str(out)])
+        assert code == 0, capsys.readouterr().err
+        outs.append(json.loads(out.read_text()))
+    assert outs[0]["candidates"] == outs[1]["candidates"]
+    assert outs[0]["verdict"] == outs[1]["verdict"]
+
+
 @pytest.mark.parametrize(("extra", "args", "code", "says"), [
     ("missing.json", ("--boot", "0"), 2, "missing.json"),
     (None, ("--boot", "4", "--null", "replicates"), 3, "--null"),
+    (None, ("--boot", "0", *("--rig", str(BAM / "rig.toml")) * 2), 3, "3 rig files for 2 logs"),
 ])
 def test_cli_refuses_a_bad_pool_in_one_line(tmp_path, capsys, extra, args, code, says):
     # a second log that does not exist is a bad file (2); replicates cannot stand for
