@@ -56,8 +56,12 @@ planted into both runs with one anchor, band and size over their samples (relati
 pooled baseline's Fc). Those two trajectories calibrate alike at each gain (J 0.0046 and
 0.0033, mgl 0.262 and 0.266 kg m^2, N m at kp 100; 0.0050/0.0052, 0.407/0.399 at kp 800);
 ``up_and_down``, a one-way lift, does not (J 0.0004-0.0017, mgl 0.44-0.63), and pooled
-with them its misfit left a friction patch in two untouched pools. A record fricq refuses
-keeps its one-line error in the table. DFKI: the fixture's 3.9 s system-identification
+with them its misfit left a friction patch in two untouched pools. ``bampool-all``
+(:data:`BAM_ALL`): the same two trajectories at all four gains (8 runs of one servo, 48 s),
+each run under its own gain (``diagnose(recs, [rig_1, ...])``, ``fricq diagnose LOG1 ...
+--rig R1 ...``), J and mgl calibrated on all eight, each effect planted into all eight
+with one anchor, band and size; the table counts it as a set of its own. A record fricq
+refuses keeps its one-line error in the table. DFKI: the fixture's 3.9 s system-identification
 run, rig file as is.
 
 Scores per planted record: ``named`` when the first finding (the first the untouched

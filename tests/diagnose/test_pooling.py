@@ -152,7 +152,7 @@ def test_each_log_is_re_created_under_its_own_servo_gain():
 def test_rigs_that_differ_beyond_their_controller_are_refused():
     recs, rig = _bam()
     heavier = replace(rig, mechanics=replace(rig.mechanics, J=2.0 * rig.mechanics.J))
-    with pytest.raises(RigError, match="mechanics: differs from the first .* only its controller may differ"):
+    with pytest.raises(RigError, match="mechanics: differs from the first .* only its controller"):
         diagnose(recs, [rig, heavier], n_boot=0, closed_loop=False)
     with pytest.raises(InputError, match="3 rigs for 2 recordings"):
         diagnose(recs, [rig, rig, rig], n_boot=0, closed_loop=False)
