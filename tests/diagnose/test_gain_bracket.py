@@ -1,0 +1,99 @@
+"""The drive gain read both ways (``evidence.current_sampling``: ``scale_log`` with the
+current as the regressor, as the ``force_constant_error`` candidate reads it;
+``scale_forward`` with the current as the target) and the bracket that refuses the force
+constant where they differ (issue 14; docs/realdata.md, "The force constant on a joint").
+
+Truth: the planted scale on BAM's two fixture runs (kp 400, pooled as the benchmark pools
+them, J and mgl calibrated on them), and the independent plant's own scale
+(benchmarks/plant2, which shares no code with fricq). Each test takes seconds.
+"""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from fricq.diagnose import diagnose
+from fricq.io import read_log
+from fricq.rig import load_rig
+
+ROOT = Path(__file__).resolve().parents[2]
+BAM = ROOT / "fixtures" / "realdata" / "bam"
+#: kp 400: sin_sin and sin_time_square (the benchmark's bampool-400)
+BAM_RUNS = ("2026-01-15_10h29m14.json", "2026-01-15_10h29m37.json")
+
+_CACHE: dict = {}
+
+
+def _bam_pool():
+    planted = pytest.importorskip("benchmarks.diagnose.planted")
+    if not all((BAM / r).exists() for r in BAM_RUNS):
+        pytest.skip("BAM fixture runs absent")
+    if "pool" not in _CACHE:
+        recs = [read_log(BAM / r, BAM / "map.toml") for r in BAM_RUNS]
+        rig = load_rig(BAM / "rig.toml")
+        given = planted.stated_keys(BAM / "rig.toml")
+        rig, _meta = planted.calibrated(recs, rig, given)
+        given = given | {"rig.J", "rig.mgl"}
+        _CACHE["pool"] = (planted, recs, rig, given,
+                          diagnose(recs, rig, n_boot=0, given=given))
+    return _CACHE["pool"]
+
+
+def test_untouched_bam_pool_reads_one_forward_and_less_with_the_duty_as_regressor():
+    # J and mgl were fitted on these runs with the duty as the target (planted.calibrated,
+    # every row): read the same way the untouched pool's gain is 1 within 3 % on the
+    # diagnosis' selection rows (measured 0.986); read as the candidate reads it, it is
+    # that times the share of the duty the rigid joint explains (0.90): 0.89
+    _planted, _recs, _rig, _given, res = _bam_pool()
+    cs = res.evidence["current_sampling"]
+    assert cs["scale_forward"] == pytest.approx(1.0, abs=0.03)
+    assert cs["scale_log"] == pytest.approx(cs["scale_forward"] * cs["explained_share"],
+                                            abs=2e-3)
+    assert cs["scale_log"] < 0.95
+    cand = res.candidates["force_constant_error"]["parameters"]["scale"]
+    assert cand == pytest.approx(cs["scale_log"], abs=1e-3)
+    assert not res.findings
+
+
+@pytest.mark.parametrize("s", [0.9, 0.8])
+def test_planted_force_constant_on_bam_is_bracketed_and_not_identified(s):
+    # u' = u / s in both runs: the drive applies s times what the log says. Both readings
+    # scale with s exactly (the explained share does not move), so the untouched reading
+    # decides: forward, 1 - scale is within 30 % of 1 - s (measured +12 %, +5 %); with the
+    # duty as the regressor it is not (+98 %, +44 %). Where the two readings differ by
+    # more than G1's floor the force constant is not identified (a spring under the P loop
+    # rides on the unexplained duty): no finding, the candidate's reading not reported
+    planted, recs, rig, given, untouched = _bam_pool()
+    planted_recs, truth = planted.plant(recs, rig, "force_constant_error", s, 1.0, "bampool")
+    res = diagnose(planted_recs, rig, n_boot=0, given=given)
+    cs, cs0 = res.evidence["current_sampling"], untouched.evidence["current_sampling"]
+    assert cs["explained_share"] == pytest.approx(cs0["explained_share"], abs=1e-3)
+    assert cs["scale_forward"] == pytest.approx(s * cs0["scale_forward"], rel=2e-3)
+    assert cs["scale_log"] == pytest.approx(s * cs0["scale_log"], rel=2e-3)
+    assert 1.0 - cs["scale_forward"] == pytest.approx(truth["one_minus_scale"], rel=0.30)
+    assert abs(1.0 - cs["scale_log"] - truth["one_minus_scale"]) > 0.30 * (1.0 - s)
+    assert cs["explained_share"] < 0.97
+    assert "force_constant_error" in cs["not_identified"], cs
+    assert all(f.effect != "force_constant_error" for f in res.findings)
+
+
+def test_independent_plant_gain_reads_alike_both_ways_and_is_not_refused(tmp_path):
+    # the independent plant's 8 % force-constant error (S9, heavy rig, 500 Hz): the rigid
+    # cart explains 99.9 % of the current, so the two readings agree to 0.1 % and both are
+    # within 30 % of the truth in 1 - scale (measured 0.915 for 0.92); nothing is refused
+    from benchmarks.plant2 import write
+    from fricq.diagnose.pipeline import _baseline, _current_gain, current_sampling
+    from fricq.rig import stated_keys
+
+    csv, truth_path, rig_path = write(tmp_path, "heavy-500-obs1", "S9", seed=100,
+                                      duration=20.0)
+    s = json.loads(truth_path.read_text())["parameters"]["scale"]
+    base = _baseline(read_log(csv), load_rig(rig_path), None, stated_keys(rig_path))
+    cs = current_sampling(base)  # a log of every command: no half-rate reading
+    regressor = _current_gain(base.wd, base.mech, base.t_sel)
+    assert cs["explained_share"] > 0.99, cs
+    assert regressor == pytest.approx(cs["scale_forward"], rel=2e-3)
+    for scale in (regressor, cs["scale_forward"]):
+        assert 1.0 - scale == pytest.approx(1.0 - s, rel=0.30)
+    assert cs["not_identified"] == [], cs
