@@ -879,7 +879,12 @@ def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
 CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass", "current_saturation")
 #: Of them, those read with the logged current as the regressor (the force constant, a
 #: clip of the current), whose reading shrinks by the share of the current the baseline
-#: leaves unexplained (:func:`_gain_bracket`); the payload is read off the motion.
+#: leaves unexplained (:func:`_gain_bracket`); the payload is read off the motion. Read
+#: forward instead (the rest of the equation as the force constant's column) the scale
+#: does not shrink, but its residual is then in drive units, right only where the
+#: unexplained part is on the current: measured, it lost plant2's light-rig S9 to the
+#: payload (CV gain 0.706 against 0.741) and, unrefused, named BAM's kp 100 1 Fc spring
+#: a force constant (docs/realdata.md, "The force constant on a joint").
 CURRENT_REGRESSOR_EFFECTS = ("force_constant_error", "current_saturation")
 
 
