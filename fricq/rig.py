@@ -5,7 +5,8 @@ rig, METHODS.md section 1)::
 
     [rig]         kind, M, m, L, J, g, beta, pivot_viscous, pivot_coulomb, mgl
     [actuator]    kind, input, kt, R, supply
-    [sensors]     x_resolution, theta_resolution, velocity_filter_hz, current_noise
+    [sensors]     x_resolution, theta_resolution, velocity_filter_hz, current_noise,
+                  command_delay
     [controller]  kind, K = [kx, ktheta, kxdot, kthetadot], kp, ki, kd, sample_time,
                   current_limit
     [friction]    model, Fs_pos, Fs_neg, Fc_pos, Fc_neg, Fv_pos, Fv_neg, DV, vs,
@@ -39,6 +40,7 @@ from fricq.errors import RigError
 __all__ = [
     "ACTUATOR_INPUTS",
     "ACTUATOR_KINDS",
+    "COMMAND_DELAY_MAX",
     "CONTROLLER_KINDS",
     "FRICTION_MODELS",
     "MAX_TICKS",
@@ -69,6 +71,9 @@ CONTROLLER_KINDS = ("state_feedback", "pid", "none")
 #: Shortest and longest controller period [s] (1 MHz; one tick per minute): a sample
 #: time outside asks a simulation for absurd numbers of ticks.
 SAMPLE_TIME_RANGE = (1e-6, 60.0)
+#: Largest ``[sensors] command_delay`` either way [s]: a stated timing offset of a second
+#: would be a misread unit (ms for s), not a logging latency.
+COMMAND_DELAY_MAX = 1.0
 #: Most controller ticks one simulation may hold (12 float64 channels: about 2 GB).
 MAX_TICKS = 20_000_000
 
@@ -179,12 +184,19 @@ class Sensors:
         Bandwidth of the filtered-derivative velocity observer [Hz]; 0 = true velocities.
     current_noise : float
         Standard deviation of white noise on the logged current [A]; 0 = none.
+    command_delay : float
+        The logged command's timing against the logged position [s]: the command acts
+        this long after its time stamp (negative: before it, e.g. a position read late).
+        ``fricq diagnose`` reads the command shifted by it before anything is fitted, so
+        an ``actuator_delay`` is what lies beyond it. At most :data:`COMMAND_DELAY_MAX`
+        either way; 0 = on time (default).
     """
 
     x_resolution: float = 2.275e-5
     theta_resolution: float = 2.0 * math.pi / 4096.0
     velocity_filter_hz: float = 50.0
     current_noise: float = 0.0
+    command_delay: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -419,6 +431,9 @@ def _check_number(table: str, key: str, value: Any) -> float:
         if not lo <= value <= hi:
             msg = f"must be between {lo:g} and {hi:g} s, got {value!r}"
             raise RigError(msg, key="controller.sample_time")
+    if table == "sensors" and key == "command_delay" and abs(value) > COMMAND_DELAY_MAX:
+        msg = f"must be between -{COMMAND_DELAY_MAX:g} and {COMMAND_DELAY_MAX:g} s, got {value!r}"
+        raise RigError(msg, key="sensors.command_delay")
     return float(value)
 
 

@@ -42,6 +42,7 @@ from fricq.diagnose.calibrate import (
 from fricq.diagnose.catalogue import EFFECTS, SHOOTING, count_of
 from fricq.diagnose.residuals import WeakData, pool_pieces, slice_samples, weak_data
 from fricq.diagnose.rigs import (
+    applied_command,
     check_diagnosable,
     is_plant,
     plant_closed_loop,
@@ -391,9 +392,10 @@ def _record_wd(rec: Recording, rig: Rig, chain: SensorChain, dt: float | None = 
         # back-EMF and gravity beside it, the inertia as the mass (fricq.diagnose.rigs)
         return plant_weak_data(rec, rig, hold=chain.hold_weight, dt=dt)
     law = control_law(rec, rig) if chain.command_from_law else None
-    # the noise-free command where the log's own state explains it (see SensorChain)
-    return weak_data(rec if law is None else replace(rec, i=law), hold=chain.hold_weight,
-                     dt=dt)
+    # the noise-free command where the log's own state explains it (see SensorChain),
+    # as applied (the rig's stated command timing)
+    return weak_data(applied_command(rec if law is None else replace(rec, i=law), rig),
+                     hold=chain.hold_weight, dt=dt)
 
 
 def pool_records(wds: Sequence[WeakData]) -> tuple[WeakData, float]:
@@ -1560,7 +1562,8 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
     return DiagnosisResult(source=base.source, verdict=verdict, baseline=baseline,
                            findings=tuple(sel.findings), minimum_detectable=minimum,
                            evidence=evidence, candidates=candidates, maps=maps,
-                           sensor_chain=base.chain.to_dict())
+                           sensor_chain={**base.chain.to_dict(),
+                                         "command_delay_s": base.rig.sensors.command_delay})
 
 
 def diagnose(rec: Recording | Sequence[Recording], rig: Rig, *,

@@ -46,8 +46,8 @@ from fricq.physics.plant import measured_velocity
 from fricq.rig import FrictionParams, Mechanics, Rig
 from fricq.units import axis_units
 
-__all__ = ["DIAGNOSABLE_KINDS", "PlantWeakData", "check_diagnosable", "drive_command",
-           "is_plant", "known_force", "plant_closed_loop", "plant_mechanics",
+__all__ = ["DIAGNOSABLE_KINDS", "PlantWeakData", "applied_command", "check_diagnosable",
+           "drive_command", "is_plant", "known_force", "plant_closed_loop", "plant_mechanics",
            "plant_weak_data", "simulate_plant_effects", "units", "with_known_forces",
            "without_rod"]
 
@@ -146,11 +146,23 @@ class PlantWeakData(WeakData):
         return y + self.project(self.known) if self.known is not None else y
 
 
+def applied_command(rec: Recording, rig: Rig) -> Recording:
+    """`rec` with its command as applied: ``u(t - d)`` for the rig's ``[sensors]
+    command_delay`` ``d`` [s] (linear between samples, the first and last value held
+    beyond the log); `rec` itself for ``d = 0``."""
+    d = rig.sensors.command_delay
+    if d == 0.0:
+        return rec
+    t = np.asarray(rec.t, dtype=float)
+    return replace(rec, i=np.interp(t - d, t, np.asarray(rec.i, dtype=float)))
+
+
 def plant_recording(rec: Recording, rig: Rig) -> Recording:
-    """`rec` with the drive command [N or N m] as its current and a zero rod angle."""
+    """`rec` with the drive command [N or N m] as its current (as applied:
+    :func:`applied_command`) and a zero rod angle."""
     zero = np.zeros_like(np.asarray(rec.x, dtype=float))
-    return replace(rec, i=np.ascontiguousarray(drive_command(rig, np.asarray(rec.i)),
-                                               dtype=np.float64),
+    u = np.asarray(applied_command(rec, rig).i)
+    return replace(rec, i=np.ascontiguousarray(drive_command(rig, u), dtype=np.float64),
                    theta=zero, thetadot=zero)
 
 

@@ -24,11 +24,15 @@ from fricq.rig import Mechanics
 
 __all__ = ["CandidateFit", "Equations", "N_FOLDS", "build_equations", "cart_model",
            "fit_candidate_multi", "fit_one", "lsq",
-           "presliding_given_input", "run_step", "slide_segments",
+           "presliding_given_input", "run_step", "shooting_horizon", "slide_segments",
            "stick_breakaway_segments"]
 
 #: Multiple-shooting horizon for the delay and lag profiles [samples at 1 kHz: 60 ms].
 SHOOT_S = 0.06
+#: ... and at least this many log samples (see :func:`shooting_horizon`). Not longer on a
+#: slow log: on BAM's 189 Hz records 20 or 30 samples (106, 159 ms) left a planted 2-3
+#: sample delay below gates G2/G3 as 11 did (fewer segments: 26-31 against 55-62).
+SHOOT_MIN_SAMPLES = 10
 #: Per-segment cost cap [counts^2]: one mispredicted stop must not decide a profile.
 COST_CAP = 25.0
 #: The delay and lag profiles' cap [counts^2] (12 x the quantisation floor): on an
@@ -583,6 +587,12 @@ def slide_segments(wd: WeakData, horizon: int, *, t0: float, t1: float,
     return st[np.asarray(keep, dtype=bool)]
 
 
+def shooting_horizon(wd: WeakData) -> int:
+    """Samples of the delay and lag profiles' shooting segments: :data:`SHOOT_S`, at least
+    :data:`SHOOT_MIN_SAMPLES`."""
+    return max(SHOOT_MIN_SAMPLES, int(round(SHOOT_S / wd.dt)))
+
+
 def _segment_costs(wd: WeakData, eq: Equations, model: CartModel, starts: np.ndarray,
                    horizon: int, q: float, cap: float = COST_CAP) -> FloatArray:
     y, y_hat = kstep_errors(wd, eq.ctx.mech, model, starts, horizon)
@@ -722,7 +732,7 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
         base_model = cart_model(eq, wd, Fs=Fs)
         models = []
     else:
-        horizon = max(10, int(round(SHOOT_S / wd.dt)))
+        horizon = shooting_horizon(wd)
         starts = slide_segments(wd, horizon, t0=0.0, t1=select_until)
         base_model = cart_model(eq, wd, Fs=Fs)
         models = [cart_model(eq, wd, Fs=Fs, current=eff.design(wd, eq.ctx, nl)[1])

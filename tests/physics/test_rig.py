@@ -33,6 +33,10 @@ def test_dumped_rig_loads_back_identical(tmp_path):
         ({"rig": {"M": math.nan}}, "rig.M"),
         ({"rig": {"m": math.inf}}, "rig.m"),
         ({"sensors": {"x_resolution": -1e-5}}, "sensors.x_resolution"),
+        ({"sensors": {"command_delay": 2.0}}, "sensors.command_delay"),
+        ({"sensors": {"command_delay": -1.5}}, "sensors.command_delay"),
+        ({"sensors": {"command_delay": "5 ms"}}, "sensors.command_delay"),
+        ({"sensors": {"command_delay": math.nan}}, "sensors.command_delay"),
         ({"controller": {"K": [1, 2, 3]}}, "controller.K"),
         ({"controller": {"sample_time": 0.0}}, "controller.sample_time"),
         ({"friction": {"model": "dahl"}}, "friction.model"),
@@ -45,6 +49,17 @@ def test_bad_rig_values_are_rejected_naming_the_key(data, key):
         rig_from_dict(data, source="bad.toml")
     assert info.value.key == key
     assert "\n" not in str(info.value)
+
+
+def test_command_delay_takes_either_sign_and_loads_back(tmp_path):
+    # the logged command's timing [s]: late (> 0) or early (< 0, a position read late)
+    assert Rig().sensors.command_delay == 0.0
+    for d in (-0.0159, 0.003, -1.0, 1.0):
+        rig = rig_from_dict({"sensors": {"command_delay": d}})
+        assert rig.sensors.command_delay == d
+        path = tmp_path / "rig.toml"
+        path.write_text(dump_rig(rig))
+        assert load_rig(path).sensors.command_delay == d
 
 
 def test_unknown_table_is_rejected():
