@@ -90,9 +90,17 @@ from scipy.signal import savgol_filter
 
 from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
-from fricq.diagnose.pipeline import pool_records
+from fricq.diagnose.pipeline import SELECT_SHARE, pool_records
 from fricq.diagnose.rigs import drive_gain, plant_mechanics, plant_weak_data
-from fricq.diagnose.select import build_equations, lsq
+from fricq.diagnose.select import (
+    _segment_costs,
+    _shooting_cap,
+    build_equations,
+    cart_model,
+    lsq,
+    shooting_horizon,
+    slide_segments,
+)
 from fricq.errors import FricqError
 from fricq.identify import identify
 from fricq.io import read_log
@@ -189,6 +197,11 @@ def calibrated(recs: list[Recording], rig: Rig, given: frozenset[str]
     J = 0.00455 kg m^2, mgl = 0.283 N m on this record, the weak form 0.00501 and 0.361;
     with identify's values the diagnosis of the untouched record finds a 34 %
     force-constant error. Both are stored in the results.)
+
+    With :data:`CALIBRATE_TIMING` (``--no-timing`` turns it off) the command's own timing
+    too, as ``[sensors] command_delay`` (:func:`command_timing`): a planted delay is then
+    read relative to the record's own timing, as a planted mass is read relative to the
+    calibrated inertia (docs/realdata.md, "Delays on a slow log").
     """
     zero = replace(rig, mechanics=replace(rig.mechanics, mgl=0.0))
     chain = infer_sensor_chain(recs[0], zero, given)
@@ -206,15 +219,50 @@ def calibrated(recs: list[Recording], rig: Rig, given: frozenset[str]
     X = np.column_stack([eq.cart_X, wd.project(wd.x, "ddphi"), wd.project(np.sin(wd.x))])
     c = lsq(X[eq.cart_rows], eq.cart_y[eq.cart_rows])
     J, mgl = float(c[-2]), float(c[-1])
+    rig = replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl))
+    meta = {"J": J, "mgl": mgl}
+    if CALIBRATE_TIMING:
+        d = command_timing(recs, rig, chain.hold_weight, chain.x_step_m
+                           or chain.x_step_log_m or 1e-6)
+        rig = replace(rig, sensors=replace(rig.sensors, command_delay=d))
+        meta["command_delay"] = d
     if len(recs) > 1:
-        return (replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl)),
-                {"J": J, "mgl": mgl})
+        return rig, meta
     rep = identify(recs[0], zero, methods=("karnopp_ls",),
                    options={"karnopp_ls": {"estimate_mass": True, "gravity": True}})
     p = rep.methods["karnopp_ls"].params  # empty where identify finds no model
-    return (replace(rig, mechanics=replace(rig.mechanics, J=J, mgl=mgl)),
-            {"J": J, "mgl": mgl, "identify_J": float(p.get("M", np.nan)),
-             "identify_mgl": float(p.get("mgl", np.nan))})
+    return rig, {**meta, "identify_J": float(p.get("M", np.nan)),
+                 "identify_mgl": float(p.get("mgl", np.nan))}
+
+
+#: Calibrate the command's timing on the untouched record (:func:`command_timing`).
+CALIBRATE_TIMING = True
+#: The command shifts [log samples] the timing calibration tries.
+TIMING_SHIFTS = np.arange(-6.0, 6.25, 0.25)
+
+
+def command_timing(recs: list[Recording], rig: Rig, hold: float, q: float) -> float:
+    """The untouched record's own command timing [s]: the ``[sensors] command_delay`` whose
+    shifted command the delay profile's multiple shooting (:func:`fricq.diagnose.select.
+    shooting_horizon`, its capped costs) predicts best, over :data:`TIMING_SHIFTS`, with
+    the calibrated inertia and gravity load; pooled records are pooled as the diagnosis
+    pools them. 0 where the best shift is at the grid's end (nothing resolved)."""
+    dt = float(np.median([r.sample_time for r in recs]))
+    wds = [plant_weak_data(r, rig, hold=hold, dt=dt) for r in recs]
+    wd, t_sel = pool_records(wds) if len(wds) > 1 else (wds[0], float(
+        wds[0].t[0] + SELECT_SHARE * (wds[0].t[-1] - wds[0].t[0])))
+    eq = build_equations(wd, plant_mechanics(rig), [], select_until=t_sel)
+    horizon = shooting_horizon(wd)
+    starts = slide_segments(wd, horizon, t0=0.0, t1=t_sel)
+    t = wd.t - wd.t[0]
+    cur = eq.ctx.current
+    raw = np.array([_segment_costs(wd, eq, cart_model(eq, wd, Fs=(0.0, 0.0),
+                                                      current=np.interp(t - s * dt, t, cur)),
+                                   starts, horizon, q, np.inf) for s in TIMING_SHIFTS])
+    costs = np.minimum(raw, _shooting_cap(raw[TIMING_SHIFTS.size // 2], raw))
+    best = int(np.argmin(costs.sum(axis=1)))
+    # a minimum at the grid's end is no timing the profile resolves (G6's rule): on time
+    return 0.0 if best in (0, TIMING_SHIFTS.size - 1) else float(TIMING_SHIFTS[best] * dt)
 
 
 def smoothed(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
@@ -498,7 +546,11 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=OUT, help="results file (default %(default)s)")
     ap.add_argument("--effects", help="comma-separated planted effects to run (default all;"
                     " the untouched record is always run)")
+    ap.add_argument("--no-timing", action="store_true", help="do not calibrate the "
+                    "command timing on the untouched record (command_delay 0)")
     args = ap.parse_args()
+    global CALIBRATE_TIMING
+    CALIBRATE_TIMING = not args.no_timing
     if args.table:
         results = json.loads(args.out.read_text()) if args.out.exists() else {}
     else:
