@@ -93,6 +93,11 @@ from fricq.diagnose.calibrate import infer_sensor_chain
 from fricq.diagnose.pipeline import SELECT_SHARE, pool_records
 from fricq.diagnose.rigs import drive_gain, plant_mechanics, plant_weak_data
 from fricq.diagnose.select import (
+    MIN_CV_GAIN,
+    MIN_FOLDS_WON,
+    N_FOLDS,
+    _fold_gain,
+    _held_out,
     _segment_costs,
     _shooting_cap,
     build_equations,
@@ -246,7 +251,9 @@ def command_timing(recs: list[Recording], rig: Rig, hold: float, q: float) -> fl
     shifted command the delay profile's multiple shooting (:func:`fricq.diagnose.select.
     shooting_horizon`, its capped costs) predicts best, over :data:`TIMING_SHIFTS`, with
     the calibrated inertia and gravity load; pooled records are pooled as the diagnosis
-    pools them. 0 where the best shift is at the grid's end (nothing resolved)."""
+    pools them. 0 where the profile does not resolve it: the best shift at the grid's end,
+    or not winning held out against no shift as a delay must (gate G2: a gain of
+    ``MIN_CV_GAIN`` in ``MIN_FOLDS_WON`` of ``N_FOLDS`` folds, each fold's own pick)."""
     dt = float(np.median([r.sample_time for r in recs]))
     wds = [plant_weak_data(r, rig, hold=hold, dt=dt) for r in recs]
     wd, t_sel = pool_records(wds) if len(wds) > 1 else (wds[0], float(
@@ -259,10 +266,16 @@ def command_timing(recs: list[Recording], rig: Rig, hold: float, q: float) -> fl
     raw = np.array([_segment_costs(wd, eq, cart_model(eq, wd, Fs=(0.0, 0.0),
                                                       current=np.interp(t - s * dt, t, cur)),
                                    starts, horizon, q, np.inf) for s in TIMING_SHIFTS])
-    costs = np.minimum(raw, _shooting_cap(raw[TIMING_SHIFTS.size // 2], raw))
+    zero = TIMING_SHIFTS.size // 2
+    costs = np.minimum(raw, _shooting_cap(raw[zero], raw))
     best = int(np.argmin(costs.sum(axis=1)))
-    # a minimum at the grid's end is no timing the profile resolves (G6's rule): on time
-    return 0.0 if best in (0, TIMING_SHIFTS.size - 1) else float(TIMING_SHIFTS[best] * dt)
+    # a timing the profile does not resolve is not stated: on time unless the shift wins
+    # held out as a delay must (G2: every fold's own pick), off the grid's ends (G6)
+    folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // max(starts.size, 1))
+    gain, won = _fold_gain(*_held_out(costs, costs[zero], folds)[:2])
+    if best in (0, TIMING_SHIFTS.size - 1) or gain < MIN_CV_GAIN or won < MIN_FOLDS_WON:
+        return 0.0
+    return float(TIMING_SHIFTS[best] * dt)
 
 
 def smoothed(rec: Recording) -> tuple[np.ndarray, np.ndarray]:

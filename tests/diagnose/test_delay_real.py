@@ -5,7 +5,9 @@ command shifted by it, so an ``actuator_delay`` is what lies beyond it. Checked 
 fixtures' real records (``fixtures/realdata``, see its ATTRIBUTION.md; skipped when
 absent): BAM's ``sin_time_square`` run at servo gain 400 (189 Hz log) and EMPS (1 kHz),
 each with a delay planted as ``benchmarks/diagnose/planted.py`` plants it, ``u'(t) =
-u(t + d)``; the truth is the planted ``d``.
+u(t + d)``; the truth is the planted ``d``. (On the 6 s BAM runs the shooting profile
+does not resolve 2-4 samples held out, docs/realdata.md "Delays on a slow log"; EMPS's
+does, to the sample.)
 """
 
 from dataclasses import replace
@@ -75,41 +77,35 @@ def test_stated_command_delay_undoes_a_delay_planted_in_a_bam_run():
     assert c_late[4] - c0[4] == pytest.approx(-3.0, abs=0.5)
 
 
-def test_calibrated_timing_reads_a_planted_bam_delay_to_the_sample():
-    # the benchmark's construction: J, mgl and the command timing calibrated on the
-    # untouched run; the delay profile of each planted run then picks the planted delay
-    # (2 and 3 samples of 5.3 ms) exactly. It stays below gates G2/G3 on a 6 s, 189 Hz
-    # run (docs/realdata.md, "Delays on a slow log"): the untouched run gains nothing.
+def _emps_piece() -> tuple[Recording, Rig]:
+    rec, rig = _load(EMPS_MAT, FIX / "emps")
+    k = rec.t <= rec.t[0] + 8.0
+    return replace(rec, t=rec.t[k], i=rec.i[k], x=rec.x[k],
+                   xdot=None if rec.xdot is None else rec.xdot[k],
+                   x_ref=None if rec.x_ref is None else rec.x_ref[k]), rig
+
+
+@pytest.mark.parametrize("d", [0.0, 0.003, -0.002])
+def test_benchmark_timing_calibration_reads_a_planted_timing_on_emps(d):
+    # the planted-effect benchmark's calibration of the command's own timing
+    # (planted.command_timing) on EMPS logged d late (early for d < 0): d to the sample;
+    # the untouched axis is on time (its weak-form timing column reads -0.07 samples)
     planted = pytest.importorskip("benchmarks.diagnose.planted")
-    rec, rig = _load(BAM_LOG, FIX / "bam")
-    given = stated_keys(FIX / "bam" / "rig.toml")
-    rig, meta = planted.calibrated([rec], rig, given)
-    given = given | {"rig.J", "rig.mgl"}
-    dt = rec.sample_time
-    # the run's own timing: its duty acts 1-3 samples after its stamp (1.25 measured)
-    assert 0.5 * dt <= meta["command_delay"] <= 3.0 * dt
-    assert rig.sensors.command_delay == meta["command_delay"]
-    res = diagnose(rec, rig, n_boot=N_BOOT, given=given, closed_loop=False).to_dict()
-    assert res["findings"] == []
-    assert res["sensor_chain"]["command_delay_s"] == meta["command_delay"]
-    for n in (2, 3):
-        (rec_n,), truth = planted.plant([rec], rig, "actuator_delay", n, 1.0, "bam-400")
-        assert truth["delay"] == pytest.approx(n * dt, rel=1e-3)
-        cand = diagnose(rec_n, rig, n_boot=N_BOOT, given=given,
-                        closed_loop=False).to_dict()["candidates"]["actuator_delay"]
-        assert cand["parameters"]["delay"] == pytest.approx(truth["delay"], abs=0.5 * dt)
+    rec, rig = _emps_piece()
+    given = stated_keys(FIX / "emps" / "rig.toml")
+    chain = infer_sensor_chain(rec, rig, given)
+    got = planted.command_timing([_late(rec, d)], rig, chain.hold_weight,
+                                 chain.x_step_m or chain.x_step_log_m)
+    assert got == pytest.approx(d, abs=0.25 * rec.sample_time)
 
 
 def test_emps_delay_beyond_the_stated_timing_is_found_and_the_stated_part_is_not():
     # EMPS (1 kHz) logged 6 ms late: with 3 ms stated the diagnosis names the 3 ms beyond
     # them, to the sample; with all 6 ms stated it names no delay
-    rec, rig = _load(EMPS_MAT, FIX / "emps")
-    k = rec.t <= rec.t[0] + 8.0
-    rec = replace(rec, t=rec.t[k], i=rec.i[k], x=rec.x[k],
-                  xdot=None if rec.xdot is None else rec.xdot[k],
-                  x_ref=None if rec.x_ref is None else rec.x_ref[k])
+    rec, rig = _emps_piece()
     late = _late(rec, 0.006)
     res = diagnose(late, _stated(rig, 0.003), n_boot=N_BOOT, closed_loop=False)
+    assert res.to_dict()["sensor_chain"]["command_delay_s"] == 0.003
     assert res.findings, res.verdict
     assert res.findings[0].effect == "actuator_delay"
     assert res.findings[0].parameters["delay"] == pytest.approx(0.003, abs=0.0005)
