@@ -61,6 +61,7 @@ from fricq.diagnose.select import (
     fit_candidate_multi,
     fit_one,
     lsq,
+    rod_free_params,
     run_step,
     slide_segments,
     stick_breakaway_segments,
@@ -1286,13 +1287,16 @@ def _finding(base: _Baseline, rec: Recording, best: CandidateFit,
              done: list[tuple[str, dict[str, float]]], null_max: float, n_null: int,
              closed_loop: bool, seed: int) -> Finding:
     wd, Fs, t_sel, q = base.wd, base.Fs, base.t_sel, base.q
+    # the drive gain and the mass are reported off the rod-free cart equation (the
+    # counted angle's edges are in the current too: select.rod_free_target)
+    params = rod_free_params(best, wd, eq)
     before = _heldout_fit(wd, eq, Fs, t_sel, q)
     after = _heldout_fit(wd, new_eq, Fs, t_sel, q)
     if closed_loop:
         before["closed_loop"] = _closed_loop(rec, base, _null_model(eq, base.model), done,
                                              seed)
         after["closed_loop"] = _closed_loop(rec, base, _null_model(new_eq, base.model),
-                                            [*done, (best.effect, best.params)], seed)
+                                            [*done, (best.effect, params)], seed)
     alts = _alternatives(best, fits)
     gates = {"cv_gain": round(best.gain, 4), "folds_won": best.folds_won,
              "dbic": round(best.dbic, 1), "bootstrap_null_max": round(null_max, 4),
@@ -1300,9 +1304,10 @@ def _finding(base: _Baseline, rec: Recording, best: CandidateFit,
     if best.ci_low is not None:
         gates["segment_ci_low"] = round(best.ci_low, 4)
     return Finding(
-        effect=best.effect, parameters={k: float(v) for k, v in best.params.items()},
+        effect=best.effect, parameters={k: float(v) for k, v in params.items()},
         alternatives=alts, where=_where(best, wd, eq),
-        alternative_parameters={a: {k: float(v) for k, v in fits[a].params.items()}
+        alternative_parameters={a: {k: float(v) for k, v in
+                                    rod_free_params(fits[a], wd, eq).items()}
                                 for a in alts if a in fits},
         fit_before=before, fit_after=after, evidence=_evidence_text(best, null_max, n_null),
         gates=gates, experiment=EFFECTS[best.effect].experiment)

@@ -24,8 +24,8 @@ from fricq.rig import Mechanics
 
 __all__ = ["CandidateFit", "Equations", "N_FOLDS", "build_equations", "cart_model",
            "fit_candidate_multi", "fit_one", "lsq",
-           "presliding_given_input", "run_step", "slide_segments",
-           "stick_breakaway_segments"]
+           "presliding_given_input", "rod_free_params", "rod_free_target", "run_step",
+           "slide_segments", "stick_breakaway_segments"]
 
 #: Multiple-shooting horizon for the delay and lag profiles [samples at 1 kHz: 60 ms].
 SHOOT_S = 0.06
@@ -519,6 +519,56 @@ def _score(name: str, nl: Any, X0: FloatArray, y0: FloatArray, X: FloatArray, y:
     return CandidateFit(effect=name, nl=nl, params=params, coef=extra, gain=gain,
                         folds_won=won, dbic=float(dbic), size=size, floor=floor, unit=unit,
                         at_edge=bool(edge))
+
+
+#: Effects whose reported parameter is read on the rod-free cart equation
+#: (:func:`rod_free_params`): the drive gain and the mass, the two read against the inertia.
+ROD_FREE_EFFECTS = ("force_constant_error", "payload_mass")
+
+
+def rod_free_target(wd: WeakData, mech: Mechanics, current: FloatArray) -> FloatArray:
+    """The cart target with the rod's acceleration eliminated through the rod equation [N s].
+
+    The cart equation's coupling ``-m L d^2 sin(theta) / dt^2`` reaches the weak form as
+    ``int phi'' sin(theta)`` of the *counted* angle, where each count edge is a step; the
+    control law steps at the same edges (its ``K_theta theta + K_omega omega``), so that
+    error is correlated with the current and moves every gain read against the inertia.
+    The rod equation ``a theta'' = m L (g sin(theta) + cos(theta) x'') - B_p omega`` gives
+    ``theta''`` from the cart's acceleration instead, which leaves the angle only
+    undifferentiated (gravity) or once (the pivot's viscous term)::
+
+        y = int phi beta i - M_r int phi'' x + (m L)^2 g / a int phi sin cos theta
+            + (m L / a) B_p int phi' sin(theta),   M_r = M + m - (m L)^2 / a
+
+    (``cos^2 theta ~ 1`` in ``M_r`` and the centripetal ``m L sin(theta) omega^2`` dropped:
+    both below 1e-5 of the terms kept near upright). Measured on the replicate plant's
+    force-constant records (scale 0.88-1.08): the timing column's coefficient 5 samples ->
+    0-0.06 (0.01-0.09 with ideal encoders), the scale within 0.0008 (was -0.0045..+0.0063);
+    benchmarks/diagnose/gain_reading.py. Rigs without a rod: the cart target itself.
+    """
+    y = wd.cart_target(mech, current)
+    if not mech.has_rod:
+        return y
+    a = mech.J + mech.m * mech.L**2
+    mL = mech.m * mech.L
+    s = np.sin(wd.theta)
+    return np.asarray(y - mL * wd.project(s, "ddphi") + mL**2 / a * wd.project(wd.x, "ddphi")
+                      + mL**2 * mech.g / a * wd.project(s * np.cos(wd.theta))
+                      + mL / a * mech.pivot_viscous * wd.project(s, "dphi"), dtype=np.float64)
+
+
+def rod_free_params(fit: CandidateFit, wd: WeakData, eq: Equations) -> dict[str, float]:
+    """`fit`'s parameters read again on :func:`rod_free_target` (the same columns and rows
+    of the step's equations `eq`); the selection's own for effects outside
+    :data:`ROD_FREE_EFFECTS` or rigs without a rod. The gates stay the selection's: this
+    only reports the parameter without the rod encoder's share in it."""
+    mech = eq.ctx.mech
+    if fit.effect not in ROD_FREE_EFFECTS or not mech.has_rod:
+        return dict(fit.params)
+    cols, _cur = _design(fit.effect, wd, eq.ctx, fit.nl)
+    X, rows = np.column_stack([eq.cart_X, *cols]), eq.cart_rows
+    coef = lsq(X[rows], rod_free_target(wd, mech, eq.ctx.current)[rows])
+    return EFFECTS[fit.effect].params(coef[eq.cart_X.shape[1]:], fit.nl, wd, eq.ctx)
 
 
 def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0.0),
