@@ -2,8 +2,10 @@
 
 For each record: the scale read with the current as the regressor (what the
 ``force_constant_error`` candidate reports, ``pipeline._current_gain``), read forward
-(``_current_gain_forward``), their ratio (the explained share) and the coefficient of the
-baseline's timing column (``-beta di``, in samples) in the same fit. Replicate-plant
+(``_current_gain_forward``), their ratio (the explained share), the coefficient of the
+baseline's timing column (``-beta di``, in samples) in the same fit, and the scale and
+timing coefficient on the rod-free cart equation (``select.rod_free_target``, what the
+finding reports). Replicate-plant
 records (``fricq.diagnose.generator``) are read with the benchmark rig's encoders and with
 ideal ones (1e-9 m and rad: a measurement of the encoders' part, not a benchmark case);
 independent-plant records (``benchmarks/plant2``) as the CLI reads them.
@@ -30,21 +32,25 @@ if str(ROOT) not in sys.path:
 from benchmarks.plant2 import write  # noqa: E402
 from fricq.diagnose import pipeline  # noqa: E402
 from fricq.diagnose.generator import benchmark_rig, generate  # noqa: E402
-from fricq.diagnose.select import lsq  # noqa: E402
+from fricq.diagnose.select import lsq, rod_free_target  # noqa: E402
 from fricq.io import read_log  # noqa: E402
 from fricq.rig import load_rig, stated_keys  # noqa: E402
 
 
 def readings(base: Any) -> dict[str, float]:
-    """Regressor and forward scale, explained share, timing coefficient [samples]."""
+    """Regressor and forward scale, explained share, timing coefficient [samples], and
+    the regressor scale and timing coefficient on the rod-free cart equation."""
     wd, mech, eq = base.wd, base.mech, base.eq
     rows = eq.cart_rows
-    coef = lsq(np.column_stack([eq.cart_X[rows], wd.project(mech.beta * wd.i)[rows]]),
-               eq.cart_y[rows])
+    X = np.column_stack([eq.cart_X[rows], wd.project(mech.beta * wd.i)[rows]])
+    coef = lsq(X, eq.cart_y[rows])
+    free = lsq(X, rod_free_target(wd, mech, wd.i)[rows])
     share, fwd = pipeline._explained_share(wd, mech, base.t_sel)  # noqa: SLF001
     return {"scale_regressor": round(1.0 - float(coef[-1]), 6),
             "scale_forward": round(fwd, 6), "explained_share": round(share, 6),
-            "timing_coef_samples": round(float(coef[4]), 4)}
+            "timing_coef_samples": round(float(coef[4]), 4),
+            "scale_rod_free": round(1.0 - float(free[-1]), 6),
+            "timing_coef_rod_free": round(float(free[4]), 4)}
 
 
 def replicate(seeds: list[int], scales: list[float]) -> list[dict[str, Any]]:
