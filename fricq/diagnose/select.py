@@ -543,8 +543,9 @@ def rod_free_target(wd: WeakData, mech: Mechanics, current: FloatArray) -> Float
     (``cos^2 theta ~ 1`` in ``M_r`` and the centripetal ``m L sin(theta) omega^2`` dropped:
     both below 1e-5 of the terms kept near upright). Measured on the replicate plant's
     force-constant records (scale 0.88-1.08): the timing column's coefficient 5 samples ->
-    0-0.06 (0.01-0.09 with ideal encoders), the scale within 0.0008 (was -0.0045..+0.0063);
-    benchmarks/diagnose/gain_reading.py. Rigs without a rod: the cart target itself.
+    at most 0.06 (-0.01..0.09 with ideal encoders), the scale within 0.0009 (was
+    -0.0045..+0.0063); benchmarks/diagnose/gain_reading.py. Rigs without a rod: the cart
+    target itself.
     """
     y = wd.cart_target(mech, current)
     if not mech.has_rod:
