@@ -106,6 +106,10 @@ CASES: dict[str, Case] = {c.name: c for c in (
     Case("S10", "cogging", {"amplitude": 1.5, "pitch": 0.0127},
          {"amplitude": 0.12, "pitch": 0.0127}, {"amplitude": 0.3, "pitch": 0.05}),
     Case("S11", "backlash", {"width": 2e-4}, {"width": 2e-4}, {"width": 0.3}),
+    # friction that grows with the force the pinion transmits, mu |F_drive| on top of the
+    # Coulomb level: mu rms(F_drive) about 0.4 Fc on the heavy rig (rms 9.7 N, Fc 7 N),
+    # 0.5 Fc on the light one (rms 2.5 N, Fc 0.5 N), as on BAM's servo
+    Case("S12", "load_dependent_friction", {"mu": 0.3}, {"mu": 0.1}, {"mu": 0.3}),
     # outside the catalogue: a periodic force from outside the rig (a fan, a vibrating
     # table), to come out `unexplained` with its frequency
     Case("X1", "periodic_force", {"amplitude": 1.5, "frequency": 1.7},

@@ -116,7 +116,7 @@ def lqr(M: float, m: float, L: float, J: float, beta: float, g: float = 9.81,
 EFFECT_SLOTS = ("stribeck_dF", "stribeck_vs", "patch_lo", "patch_hi", "patch_gain",
                 "spring_k", "spring_x0", "tilt", "pivot_c", "delay", "lag", "i_max",
                 "scale", "delta_M", "cog_a", "cog_p", "sigma0", "backlash", "ext_a",
-                "ext_f", "ext_phase")
+                "ext_f", "ext_phase", "load_mu")
 _S = {k: j for j, k in enumerate(EFFECT_SLOTS)}
 
 
@@ -154,6 +154,8 @@ def effect_vector(effect: str | None, params: dict[str, float]) -> np.ndarray:
         e[_S["sigma0"]] = p["sigma0"]
     elif effect == "backlash":
         e[_S["backlash"]] = p["width"]
+    elif effect == "load_dependent_friction":
+        e[_S["load_mu"]] = p["mu"]
     elif effect == "periodic_force":
         e[_S["ext_a"]], e[_S["ext_f"]] = p["amplitude"], p["frequency"]
         e[_S["ext_phase"]] = p.get("phase", 0.0)
@@ -211,7 +213,7 @@ def _run(rp: np.ndarray, K: np.ndarray, cp: np.ndarray, ev: np.ndarray, n: int,
     dF, vs, p_lo, p_hi, p_gain = ev[0], ev[1], ev[2], ev[3], ev[4]
     k_sp, x0_sp, tilt, piv_c, delay, lag = ev[5], ev[6], ev[7], ev[8], ev[9], ev[10]
     i_max, scale, dM, cog_a, cog_p, sigma0 = ev[11], ev[12], ev[13], ev[14], ev[15], ev[16]
-    gap, ext_a, ext_f, ext_ph = ev[17], ev[18], ev[19], ev[20]
+    gap, ext_a, ext_f, ext_ph, load_mu = ev[17], ev[18], ev[19], ev[20], ev[21]
     Mc = M + dM
     h = Tc / n_sub
     a = J + m * L * L
@@ -289,6 +291,9 @@ def _run(rp: np.ndarray, K: np.ndarray, cp: np.ndarray, ev: np.ndarray, n: int,
                 F_push = F_c
             else:
                 F_push = F_drive
+            # load-dependent friction: the Coulomb and break-away levels rise by mu times
+            # the force the pinion transmits to the cart (gear-mesh friction under load)
+            lf = load_mu * abs(F_push)
             tau = Bp * om + piv_c * math.tanh(om / 2e-3)
             f1 = F_push + F_ext - mL * sn * om * om
             f2 = mL * g * sn - tau
@@ -304,7 +309,7 @@ def _run(rp: np.ndarray, K: np.ndarray, cp: np.ndarray, ev: np.ndarray, n: int,
                 s1 = 2.0 * math.sqrt(sigma0 * (Mc + m))
                 F_t = sigma0 * (x - anchor) + s1 * v
                 v_new = v + h * (xdd0 - c * F_t)
-                lim = (Fs_p if F_t > 0.0 else Fs_n) * patch
+                lim = (Fs_p if F_t > 0.0 else Fs_n) * patch + lf
                 if abs(F_t) > lim:
                     stuck = False
                 F = F_t
@@ -312,7 +317,7 @@ def _run(rp: np.ndarray, K: np.ndarray, cp: np.ndarray, ev: np.ndarray, n: int,
                 v_free = v + h * xdd0
                 if stuck:
                     F_hold = v_free / (h * c)
-                    lim = (Fs_n if F_hold < 0.0 else Fs_p) * patch
+                    lim = (Fs_n if F_hold < 0.0 else Fs_p) * patch + lf
                     if abs(F_hold) <= lim:
                         v_new = 0.0
                         F = F_hold
@@ -323,8 +328,8 @@ def _run(rp: np.ndarray, K: np.ndarray, cp: np.ndarray, ev: np.ndarray, n: int,
                         v_new = v_free - h * c * F
                 else:
                     sg = 1.0 if v > 0.0 else -1.0
-                    fc = (Fc_p if sg > 0.0 else Fc_n) * patch
-                    fs = (Fs_p if sg > 0.0 else Fs_n) * patch
+                    fc = (Fc_p if sg > 0.0 else Fc_n) * patch + lf
+                    fs = (Fs_p if sg > 0.0 else Fs_n) * patch + lf
                     fv = Fv_p if sg > 0.0 else Fv_n
                     av = abs(v)
                     Fcoul = fc + (fs - fc) * math.exp(-av / 5e-4)

@@ -279,6 +279,33 @@ def _sat_size(p: dict[str, float], wd: WeakData, ctx: Context) -> tuple[float, f
     return float(np.sqrt(np.mean(lost**2))), 0.01, "N rms"
 
 
+def drive_force(wd: WeakData, ctx: Context) -> FloatArray:
+    """The force [N] or torque [N m] the drive transmits at each sample.
+
+    ``beta i`` of the accepted model's current (after its input-path effects), plus the
+    back-EMF torque of a voltage drive (:attr:`fricq.diagnose.rigs.PlantWeakData.emf`),
+    so that on a duty-driven servo it is ``kt (duty vin - kt w) / R``, the motor torque,
+    not the voltage command alone.
+    """
+    drive = ctx.mech.beta * ctx.current
+    emf = getattr(wd, "emf", None)
+    return np.asarray(drive + emf if emf is not None else drive, dtype=np.float64)
+
+
+def _load_design(wd: WeakData, ctx: Context, _nl: Any) -> Design:
+    return [np.abs(drive_force(wd, ctx)) * np.sign(wd.v)], None
+
+
+def _load_size(p: dict[str, float], wd: WeakData, ctx: Context) -> tuple[float, float, str]:
+    # G1: only the part of mu |F_drive| that varies over the sliding record; its mean is a
+    # raised Coulomb level, which the baseline already holds
+    if p["mu"] <= 0:
+        return -1.0, 0.0, "N rms"
+    moving = np.abs(wd.v) > 0
+    load = np.abs(drive_force(wd, ctx))[moving]
+    return float(p["mu"] * np.std(load)) if load.size else 0.0, _floor_force(ctx), "N rms"
+
+
 def _gain_design(wd: WeakData, ctx: Context, _nl: Any) -> Design:
     return [ctx.mech.beta * ctx.current], None
 
@@ -567,6 +594,14 @@ _ENTRIES = (
            "a second encoder on the motor side",
            _backlash_grid, _backlash_design, _backlash_params, _backlash_size,
            ("presliding",), nests=("payload_mass",)),
+    Effect("load_dependent_friction", "cart", ("mu",), {"mu": (0.0, 1.0)},
+           "Coulomb friction that grows with the force the drive transmits (gear teeth, "
+           "ball screw or bearings under load)",
+           "F += mu |F_drive| sgn(v), F_drive = beta i (a voltage drive: kt (V - kt w) / R)",
+           "a friction residual, odd in v, that grows with |current|: high where the drive "
+           "pushes hard, low where it coasts",
+           "constant-speed passes under several loads (an opposing force or a payload)",
+           _none, _load_design, _lin("mu"), _load_size),
 )
 
 #: Registry: name -> Effect (public contract, SI parameters).

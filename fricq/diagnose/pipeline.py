@@ -1121,7 +1121,8 @@ def _evidence_text(f: CandidateFit, null_max: float, n_boot: int) -> str:
 _MDE_UNITS = {"stribeck": ("delta_F", "N"), "position_dependent_friction": ("gain", "-"),
               "cable_spring": ("k", "N/m"), "payload_mass": ("delta_M", "kg"),
               "force_constant_error": ("one_minus_scale", "-"),
-              "cogging": ("amplitude", "N"), "pivot_friction": ("c", "N m")}
+              "cogging": ("amplitude", "N"), "pivot_friction": ("c", "N m"),
+              "load_dependent_friction": ("mu", "-")}
 
 
 def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, dict[str, Any]]:

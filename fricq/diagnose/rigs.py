@@ -108,13 +108,19 @@ def drive_gain(rig: Rig) -> float:
     return float(drive_command(rig, 1.0))
 
 
+def back_emf(rig: Rig, v: Any) -> Any:
+    """The back-EMF torque ``-kt^2 v / R`` of a voltage drive [N m] (zero otherwise)."""
+    act = rig.actuator
+    if act.kind == "voltage":
+        return -act.kt * act.kt / act.R * np.asarray(v, dtype=float)
+    return np.zeros_like(np.asarray(v, dtype=float))
+
+
 def known_force(rig: Rig, x: Any, v: Any) -> Any:
     """The modelled forces besides drive command and friction [N or N m]: the back-EMF
     ``-kt^2 v / R`` of a voltage drive and the gravity load ``-mgl sin(x)`` of a joint."""
-    f = np.zeros_like(np.asarray(x, dtype=float))
-    act, mech = rig.actuator, rig.mechanics
-    if act.kind == "voltage":
-        f = f - act.kt * act.kt / act.R * np.asarray(v, dtype=float)
+    mech = rig.mechanics
+    f = np.zeros_like(np.asarray(x, dtype=float)) + back_emf(rig, v)
     if mech.kind == "rotary" and mech.mgl != 0.0:
         f = f - mech.mgl * np.sin(np.asarray(x, dtype=float))
     return f
@@ -139,6 +145,9 @@ class PlantWeakData(WeakData):
     """
 
     known: FloatArray | None = None
+    #: The back-EMF part of ``known`` [N m] (:func:`back_emf`): with the drive command the
+    #: torque the motor transmits (``load_dependent_friction``)
+    emf: FloatArray | None = None
 
     def cart_target(self, mech: Mechanics, i: FloatArray | None = None) -> FloatArray:
         """``y_k = int phi (D + K) - int phi'' inertia x`` [N s or N m s]."""
@@ -166,7 +175,8 @@ def plant_weak_data(rec: Recording, rig: Rig, *, hold: float, dt: float | None =
     """
     wd = weak_data(plant_recording(rec, rig), hold=hold, dt=dt)
     return PlantWeakData(**{f.name: getattr(wd, f.name) for f in fields(WeakData)},
-                         known=np.asarray(known_force(rig, wd.x, wd.v), dtype=np.float64))
+                         known=np.asarray(known_force(rig, wd.x, wd.v), dtype=np.float64),
+                         emf=np.asarray(back_emf(rig, wd.v), dtype=np.float64))
 
 
 def with_known_forces(wd: WeakData, rig: Rig) -> WeakData:
@@ -180,7 +190,8 @@ def with_known_forces(wd: WeakData, rig: Rig) -> WeakData:
     if not is_plant(rig):
         return wd
     return PlantWeakData(**{f.name: getattr(wd, f.name) for f in fields(WeakData)},
-                         known=np.asarray(known_force(rig, wd.x, wd.v), dtype=np.float64))
+                         known=np.asarray(known_force(rig, wd.x, wd.v), dtype=np.float64),
+                         emf=np.asarray(back_emf(rig, wd.v), dtype=np.float64))
 
 
 # --- closed-loop re-simulation with the accepted effects --------------------------------
@@ -201,7 +212,7 @@ def _effect_forces(effects: list[tuple[str, dict[str, float]]], Fc: float
         elif name == "cable_spring":
             terms.append(lambda x, v, p=p: p["k"] * (x - p["x0"]))
         elif name in ("actuator_delay", "actuator_lag", "current_saturation",
-                      "payload_mass", "force_constant_error"):
+                      "payload_mass", "force_constant_error", "load_dependent_friction"):
             act[name] = float(next(iter(p.values())))
         else:
             skipped.append(name)
@@ -217,7 +228,8 @@ def simulate_plant_effects(rig: Rig, rec: Recording, friction: FrictionParams,
     on the logged ``x_ref`` with its limit, or the logged command replayed for ``none``,
     held for one controller period); the effects enter where the catalogue puts them
     (forces along the axis, a changed inertia, the drive command delayed, lagged, clipped
-    or scaled). Python loop: about a second for 25 000 ticks.
+    or scaled, Coulomb levels raised by the transmitted torque). Python loop: about a
+    second for 25 000 ticks.
 
     Parameters
     ----------
@@ -253,6 +265,7 @@ def simulate_plant_effects(rig: Rig, rec: Recording, friction: FrictionParams,
     tau = act.get("actuator_lag", 0.0)
     a_lag = math.exp(-T / tau) if tau > 0 else 0.0
     d_max = act.get("current_saturation", math.inf)
+    mu_load = act.get("load_dependent_friction", 0.0)
     gain, vt = drive_gain(rig), rig.actuator
     bemf = vt.kt * vt.kt / vt.R if vt.kind == "voltage" else 0.0
     mgl = mech.mgl if mech.kind == "rotary" else 0.0
@@ -291,14 +304,17 @@ def simulate_plant_effects(rig: Rig, rec: Recording, friction: FrictionParams,
         for _ in range(n_sub):
             extra = sum(f(x, v) for f in terms) if terms else 0.0
             f_req = drive - bemf * v - mgl * math.sin(x) - extra
+            # a load-dependent friction raises the Coulomb and break-away levels by mu
+            # times the torque the motor transmits (drive command and back-EMF)
+            c_load = mu_load * abs(drive - bemf * v)
             if v == 0.0 or abs(v) < band:
                 # stick: the contact holds up to the break-away force of that direction
                 hold = f_req + inertia * v / h
-                lim_s = fs[0] if hold > 0 else fs[1]
+                lim_s = (fs[0] if hold > 0 else fs[1]) + c_load
                 F = hold if abs(hold) <= lim_s else math.copysign(lim_s, hold)
             else:
                 j = 0 if v > 0 else 1
-                F = math.copysign(fc[j], v) + fv[j] * v
+                F = math.copysign(fc[j] + c_load, v) + fv[j] * v
             v_new = v + h * (f_req - F) / inertia
             if v * v_new < 0.0:
                 v_new = 0.0

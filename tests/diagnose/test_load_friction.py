@@ -1,0 +1,110 @@
+"""``load_dependent_friction``: a Coulomb level that grows with the transmitted drive force.
+
+Truth is the independent plant's (benchmarks/plant2, case S12: mu |F_drive| on top of its
+Coulomb levels, shares no code with fricq) and, for the drive torque of a voltage-driven
+servo, BAM's own torque law on its fixture runs (fixtures/realdata/bam, ATTRIBUTION.md).
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks.plant2 import write
+from fricq.diagnose import diagnose
+from fricq.diagnose.catalogue import EFFECTS, Context, drive_force
+from fricq.diagnose.rigs import plant_mechanics, plant_weak_data, simulate_plant_effects
+from fricq.io import read_log
+from fricq.io.recording import Recording
+from fricq.rig import (
+    Actuator,
+    Controller,
+    FrictionParams,
+    Mechanics,
+    Rig,
+    Sensors,
+    load_rig,
+    stated_keys,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+BAM = ROOT / "fixtures" / "realdata" / "bam"
+BAM_LOG = BAM / "2026-01-15_10h29m14.json"
+DURATION = 20.0
+N_BOOT = 9
+_CACHE: dict = {}
+
+
+def _diagnosis(tmp_path_factory, combo, case, seed=7):
+    key = (combo, case, seed)
+    if key not in _CACHE:
+        d = tmp_path_factory.mktemp(f"{combo}_{case}")
+        csv, truth, rig_path = write(d, combo, case, seed=seed, duration=DURATION)
+        res = diagnose(read_log(csv), load_rig(rig_path), n_boot=N_BOOT, seed=seed,
+                       given=stated_keys(rig_path), closed_loop=False)
+        _CACHE[key] = (res, json.loads(truth.read_text()))
+    return _CACHE[key]
+
+
+def test_catalogue_entry_is_a_dimensionless_positive_coefficient():
+    eff = EFFECTS["load_dependent_friction"]
+    assert eff.parameters == ("mu",)
+    lo, hi = eff.ranges["mu"]
+    assert lo == 0.0 and hi == 1.0
+
+
+def test_load_friction_on_the_independent_plant_is_named_with_mu_within_30_percent(
+        tmp_path_factory):
+    res, truth = _diagnosis(tmp_path_factory, "heavy-500-obs1", "S12")
+    assert res.findings, res.evidence
+    first = res.findings[0]
+    assert first.effect == "load_dependent_friction", [f.effect for f in res.findings]
+    assert first.parameters["mu"] == pytest.approx(truth["parameters"]["mu"], rel=0.3)
+
+
+def test_null_of_the_independent_plant_names_no_load_friction(tmp_path_factory):
+    res, _truth = _diagnosis(tmp_path_factory, "heavy-500-obs1", "N0")
+    assert res.verdict == "nothing_missing", res.evidence
+    named = {n for f in res.findings for n in (f.effect, *f.alternatives)}
+    assert "load_dependent_friction" not in named
+
+
+@pytest.mark.skipif(not BAM_LOG.exists(), reason="BAM fixture absent")
+def test_drive_force_of_a_duty_servo_is_bams_motor_torque():
+    # BAM's torque law (bam/dynamixel/actuator.py): kt (duty vin - kt w) / R, with w the
+    # weak form's own smoothed speed; the load the friction grows with is this torque, not
+    # the voltage command alone
+    rig = load_rig(BAM / "rig.toml")
+    rec = read_log(BAM_LOG, BAM / "map.toml")
+    wd = plant_weak_data(rec, rig, hold=0.5)
+    act = rig.actuator
+    ctx = Context(mech=plant_mechanics(rig), Fc=0.01, current=wd.i)
+    duty = np.interp(wd.t, rec.t, np.asarray(rec.i))
+    expected = act.kt * (duty * act.supply - act.kt * wd.v) / act.R
+    assert np.allclose(drive_force(wd, ctx), expected, rtol=1e-9, atol=1e-9)
+    # the back-EMF is a sizeable part of it on these swings (not a rounding term)
+    emf = np.abs(expected - act.kt * duty * act.supply / act.R)
+    assert np.sqrt(np.mean(emf**2)) > 0.1 * np.sqrt(np.mean(expected**2))
+
+
+def test_closed_loop_resimulation_holds_the_load_friction():
+    # an open-loop replay (controller none) of a constant drive F against Coulomb Fc and
+    # viscous Fv: the steady speed is (F - Fc) / Fv, and with the load friction
+    # (F - Fc - mu F) / Fv (a current drive: no back-EMF)
+    rig = Rig(mechanics=Mechanics(kind="axis", M=0.1, m=0.0, beta=2.0),
+              sensors=Sensors(x_resolution=0.0, velocity_filter_hz=0.0),
+              controller=Controller(kind="none", sample_time=0.001),
+              actuator=Actuator(kind="current"))
+    t = np.arange(3000) * 0.001
+    rec = Recording(t=t, i=np.full(t.size, 1.5), x=np.zeros_like(t), theta=np.zeros_like(t))
+    fr = FrictionParams(model="coulomb", Fc_pos=0.5, Fc_neg=0.5, Fs_pos=0.5, Fs_neg=0.5,
+                        Fv_pos=1.0, Fv_neg=1.0)
+    F, mu = 3.0, 0.2
+    speeds = []
+    for eff in ([], [("load_dependent_friction", {"mu": mu})]):
+        tk, x, skipped = simulate_plant_effects(rig, rec, fr, eff, Fc=0.5)
+        assert not skipped
+        speeds.append((x[-1] - x[-1001]) / (tk[-1] - tk[-1001]))
+    assert speeds[0] == pytest.approx(F - 0.5, rel=1e-3)
+    assert speeds[1] == pytest.approx(F - 0.5 - mu * F, rel=1e-3)
