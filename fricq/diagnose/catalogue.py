@@ -601,7 +601,12 @@ _ENTRIES = (
            "a friction residual, odd in v, that grows with |current|: high where the drive "
            "pushes hard, low where it coasts",
            "constant-speed passes under several loads (an opposing force or a payload)",
-           _none, _load_design, _lin("mu"), _load_size),
+           _none, _load_design, _lin("mu"), _load_size,
+           # near confounds under closed loop: where the drive pushes along the motion
+           # |F| sgn(v) is F itself (a gain), and any extra friction makes the loop push
+           # harder where it acts (plant2 heavy-500 S3: a patch read 23 % low left mu
+           # 0.25-0.27 as a second finding; S12: a 5 % gain error after mu)
+           ("force_constant_error", "position_dependent_friction")),
 )
 
 #: Registry: name -> Effect (public contract, SI parameters).

@@ -33,7 +33,7 @@ __all__ = ["CASES", "HOOKS", "BenchmarkCase", "benchmark_rig", "generate", "simu
 _P = {name: k for k, name in enumerate((
     "M", "m", "L", "J", "g", "beta", "Bp", "Fc_pos", "Fc_neg", "Fs", "vs", "b", "sigma0",
     "spring_k", "spring_x0", "tilt", "patch_lo", "patch_hi", "patch_gain", "piv_b", "piv_c",
-    "delay", "lag", "i_max", "cog_a", "cog_p", "scale"))}
+    "delay", "lag", "i_max", "cog_a", "cog_p", "scale", "load_mu"))}
 
 
 def benchmark_rig() -> Rig:
@@ -150,6 +150,8 @@ def _add_effect(p: FloatArray, fr: FrictionParams, effect: str | None,
         p[_P["cog_a"]], p[_P["cog_p"]] = params["amplitude"], params["pitch"]
     elif effect == "presliding":
         p[_P["sigma0"]] = params["sigma0"]
+    elif effect == "load_dependent_friction":
+        p[_P["load_mu"]] = params["mu"]
     elif effect is not None:
         msg = f"the generator has no hook for {effect!r}"
         raise ValueError(msg)
@@ -159,7 +161,8 @@ def _add_effect(p: FloatArray, fr: FrictionParams, effect: str | None,
 #: Effects the plant has a hook for.
 HOOKS = ("stribeck", "position_dependent_friction", "cable_spring", "rail_tilt",
          "pivot_friction", "actuator_delay", "actuator_lag", "current_saturation",
-         "force_constant_error", "payload_mass", "cogging", "presliding")
+         "force_constant_error", "payload_mass", "cogging", "presliding",
+         "load_dependent_friction")
 
 
 def simulate_effects(rig: Rig, effects: list[tuple[str, dict[str, float]]], *,
@@ -206,7 +209,9 @@ def _deriv(p: np.ndarray, s: np.ndarray, i_app: float, out: np.ndarray) -> None:
         w = 0.5 * (math.tanh((x - p[16]) / 1e-3) - math.tanh((x - p[17]) / 1e-3))
         fc *= 1.0 + p[18] * w
     fs = p[9] * fc / (0.5 * (p[7] + p[8]))
-    gv = fc + (fs - fc) * math.exp(-(v / p[10]) ** 2)
+    # load-dependent friction: the Coulomb and break-away levels rise by mu |beta i|
+    lf = p[27] * abs(beta * i_app)
+    gv = fc + lf + (fs - fc) * math.exp(-(v / p[10]) ** 2)
     sigma0 = p[12]
     sigma1 = 2.0 * math.sqrt(sigma0 * M)
     zdot = v - sigma0 * abs(v) * z / gv
