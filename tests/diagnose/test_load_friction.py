@@ -31,6 +31,15 @@ from fricq.rig import (
 ROOT = Path(__file__).resolve().parents[2]
 BAM = ROOT / "fixtures" / "realdata" / "bam"
 BAM_LOG = BAM / "2026-01-15_10h29m14.json"
+#: The fixture's two kp-400 runs (sin_sin, sin_time_square)
+BAM_LOGS = (BAM_LOG, BAM / "2026-01-15_10h29m37.json")
+#: BAM's published m4 for the XL330 (Rhoban/bam ``params/xl330/m4.json`` at HEAD
+#: 1b5a1ce, Apache-2.0; ../shared/realdata/rhoban-bam-xl330/SOURCE.md): its motor
+#: constants and load-dependent terms
+M4 = {"kt": 0.3861709980035537, "R": 3.402572641173151, "q_offset": 0.02807245876562081,
+      "load_friction_base": 0.06803357334088644,
+      "load_friction_stribeck": 0.07381180834784251,
+      "dtheta_stribeck": 2.5577016869227474, "alpha": 0.7601158768377835}
 DURATION = 20.0
 N_BOOT = 9
 _CACHE: dict = {}
@@ -108,3 +117,43 @@ def test_closed_loop_resimulation_holds_the_load_friction():
         speeds.append((x[-1] - x[-1001]) / (tk[-1] - tk[-1001]))
     assert speeds[0] == pytest.approx(F - 0.5, rel=1e-3)
     assert speeds[1] == pytest.approx(F - 0.5 - mu * F, rel=1e-3)
+
+
+def _m4_mu(recs, rig):
+    """BAM m4's load term as fricq's mu: its ``(load_friction_base + load_friction_stribeck
+    e^-|w/w_s|^alpha) |tau_ext - tau_motor|`` (bam/model.py, compute_frictions; tau_motor
+    from m4's own kt and R, tau_ext the 0.49 kg, 0.1 m pendulum's gravity) regressed
+    through the origin on |fricq's drive torque| (the rig file's kt, R) over the moving
+    samples."""
+    act, m4 = rig.actuator, M4
+    load, ours = [], []
+    for rec in recs:
+        duty, w, q = (np.asarray(a, dtype=float) for a in (rec.i, rec.xdot, rec.x))
+        motor = m4["kt"] * (duty * act.supply - m4["kt"] * w) / m4["R"]
+        ext = -0.49 * 9.81 * 0.1 * np.sin(q + m4["q_offset"])
+        st = np.exp(-np.abs(w / m4["dtheta_stribeck"]) ** m4["alpha"])
+        gear = np.abs(ext - motor)
+        moving = np.abs(w) > 0.05
+        load.append(((m4["load_friction_base"] + m4["load_friction_stribeck"] * st)
+                     * gear)[moving])
+        ours.append(np.abs(act.kt * (duty * act.supply - act.kt * w) / act.R)[moving])
+    L, T = np.concatenate(load), np.concatenate(ours)
+    return float(L @ T / (T @ T))
+
+
+@pytest.mark.skipif(not all(p.exists() for p in BAM_LOGS), reason="BAM fixture absent")
+def test_bam_servo_names_load_friction_near_the_published_m4():
+    # the two kp-400 runs pooled, J and mgl calibrated as the planted benchmark does: BAM's
+    # own friction rises with the servo's load (its m4-m6 models); mu against m4's load
+    # term in fricq's torque units (0.242 on these runs)
+    from benchmarks.diagnose.planted import calibrated
+
+    rig_path = BAM / "rig.toml"
+    recs = [read_log(p, BAM / "map.toml") for p in BAM_LOGS]
+    given = stated_keys(rig_path)
+    rig, _meta = calibrated(recs, load_rig(rig_path), given)
+    res = diagnose(recs, rig, n_boot=19, given=given | {"rig.J", "rig.mgl"})
+    assert res.findings, res.evidence
+    first = res.findings[0]
+    assert first.effect == "load_dependent_friction", [f.effect for f in res.findings]
+    assert first.parameters["mu"] == pytest.approx(_m4_mu(recs, rig), rel=0.3)
