@@ -292,17 +292,34 @@ def drive_force(wd: WeakData, ctx: Context) -> FloatArray:
     return np.asarray(drive + emf if emf is not None else drive, dtype=np.float64)
 
 
+def gear_load(wd: WeakData, ctx: Context) -> FloatArray:
+    """The load the friction of ``load_dependent_friction`` grows with [N or N m].
+
+    ``|F_ext - F_drive|`` as BAM's m4 model reads the gearbox torque (bam/model.py,
+    ``compute_frictions``): `F_drive` from :func:`drive_force`, `F_ext` the known
+    external load, a joint's gravity torque ``-mgl sin(x)`` (the known force of
+    :class:`fricq.diagnose.rigs.PlantWeakData` without its back-EMF part); none on a cart
+    or a plain axis, where the load is ``|F_drive|``. Holding a joint against gravity
+    loads the gear with both torques: on BAM's pooled runs this form raised the
+    candidate's held-out CV gain from 0.53 to 0.60 and kept a planted 1 Fc spring as a
+    later finding (``docs/realdata.md``).
+    """
+    known, emf = getattr(wd, "known", None), getattr(wd, "emf", None)
+    ext = known - emf if known is not None and emf is not None else 0.0
+    return np.asarray(np.abs(ext - drive_force(wd, ctx)), dtype=np.float64)
+
+
 def _load_design(wd: WeakData, ctx: Context, _nl: Any) -> Design:
-    return [np.abs(drive_force(wd, ctx)) * np.sign(wd.v)], None
+    return [gear_load(wd, ctx) * np.sign(wd.v)], None
 
 
 def _load_size(p: dict[str, float], wd: WeakData, ctx: Context) -> tuple[float, float, str]:
-    # G1: only the part of mu |F_drive| that varies over the sliding record; its mean is a
+    # G1: only the part of mu |F_ext - F_drive| that varies over the sliding record; its mean is a
     # raised Coulomb level, which the baseline already holds
     if p["mu"] <= 0:
         return -1.0, 0.0, "N rms"
     moving = np.abs(wd.v) > 0
-    load = np.abs(drive_force(wd, ctx))[moving]
+    load = gear_load(wd, ctx)[moving]
     return float(p["mu"] * np.std(load)) if load.size else 0.0, _floor_force(ctx), "N rms"
 
 
@@ -597,7 +614,8 @@ _ENTRIES = (
     Effect("load_dependent_friction", "cart", ("mu",), {"mu": (0.0, 1.0)},
            "Coulomb friction that grows with the force the drive transmits (gear teeth, "
            "ball screw or bearings under load)",
-           "F += mu |F_drive| sgn(v), F_drive = beta i (a voltage drive: kt (V - kt w) / R)",
+           "F += mu |F_ext - F_drive| sgn(v), F_drive = beta i (a voltage drive: "
+           "kt (V - kt w) / R), F_ext a joint's gravity load (none on a cart or axis)",
            "a friction residual, odd in v, that grows with |current|: high where the drive "
            "pushes hard, low where it coasts",
            "constant-speed passes under several loads (an opposing force or a payload)",

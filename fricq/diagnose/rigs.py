@@ -305,8 +305,9 @@ def simulate_plant_effects(rig: Rig, rec: Recording, friction: FrictionParams,
             extra = sum(f(x, v) for f in terms) if terms else 0.0
             f_req = drive - bemf * v - mgl * math.sin(x) - extra
             # a load-dependent friction raises the Coulomb and break-away levels by mu
-            # times the torque the motor transmits (drive command and back-EMF)
-            c_load = mu_load * abs(drive - bemf * v)
+            # times the gear load |F_ext - F_drive| (catalogue.gear_load): the motor's
+            # torque (drive command and back-EMF) against a joint's gravity load
+            c_load = mu_load * abs(-mgl * math.sin(x) - drive + bemf * v)
             if v == 0.0 or abs(v) < band:
                 # stick: the contact holds up to the break-away force of that direction
                 hold = f_req + inertia * v / h

@@ -123,8 +123,8 @@ def _m4_mu(recs, rig):
     """BAM m4's load term as fricq's mu: its ``(load_friction_base + load_friction_stribeck
     e^-|w/w_s|^alpha) |tau_ext - tau_motor|`` (bam/model.py, compute_frictions; tau_motor
     from m4's own kt and R, tau_ext the 0.49 kg, 0.1 m pendulum's gravity) regressed
-    through the origin on |fricq's drive torque| (the rig file's kt, R) over the moving
-    samples."""
+    through the origin on fricq's gear load ``|-mgl sin(x) - tau_drive|`` (`rig`'s kt, R
+    and mgl) over the moving samples."""
     act, m4 = rig.actuator, M4
     load, ours = [], []
     for rec in recs:
@@ -136,7 +136,8 @@ def _m4_mu(recs, rig):
         moving = np.abs(w) > 0.05
         load.append(((m4["load_friction_base"] + m4["load_friction_stribeck"] * st)
                      * gear)[moving])
-        ours.append(np.abs(act.kt * (duty * act.supply - act.kt * w) / act.R)[moving])
+        drive = act.kt * (duty * act.supply - act.kt * w) / act.R
+        ours.append(np.abs(-rig.mechanics.mgl * np.sin(q) - drive)[moving])
     L, T = np.concatenate(load), np.concatenate(ours)
     return float(L @ T / (T @ T))
 
@@ -145,7 +146,7 @@ def _m4_mu(recs, rig):
 def test_bam_servo_names_load_friction_near_the_published_m4():
     # the two kp-400 runs pooled, J and mgl calibrated as the planted benchmark does: BAM's
     # own friction rises with the servo's load (its m4-m6 models); mu against m4's load
-    # term in fricq's torque units (0.242 on these runs)
+    # term in fricq's torque units
     from benchmarks.diagnose.planted import calibrated
 
     rig_path = BAM / "rig.toml"
