@@ -300,9 +300,10 @@ def gear_load(wd: WeakData, ctx: Context) -> FloatArray:
     external load, a joint's gravity torque ``-mgl sin(x)`` (the known force of
     :class:`fricq.diagnose.rigs.PlantWeakData` without its back-EMF part); none on a cart
     or a plain axis, where the load is ``|F_drive|``. Holding a joint against gravity
-    loads the gear with both torques: on BAM's pooled runs this form raised the
-    candidate's held-out CV gain from 0.53 to 0.60 and kept a planted 1 Fc spring as a
-    later finding (``docs/realdata.md``).
+    loads the gear with both torques: on BAM's pool of all gains this form raised the
+    candidate's held-out CV gain from 0.53 (``|F_drive|`` alone) to 0.60, and on its four
+    single-gain pools a planted 1 Fc spring came after it in 4 of 4 (0 of 4 after the
+    motor torque alone; ``docs/realdata.md``).
     """
     known, emf = getattr(wd, "known", None), getattr(wd, "emf", None)
     ext = known - emf if known is not None and emf is not None else 0.0
