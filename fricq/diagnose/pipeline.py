@@ -911,8 +911,11 @@ def _locate(contrib: FloatArray, rows: np.ndarray, wd: WeakData, equation: str
 #: and the mass (exact alternatives on cart data, ``beta i`` against ``M xdd``), so a
 #: misread gain of the logged current misreads either; and saturation, a gain below 1 at
 #: the current's peaks (on the 200 Hz log of a 1 kHz loop it was "found" on 2 of 3 nulls
-#: once the force constant was refused).
-CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass", "current_saturation")
+#: once the force constant was refused); and the load-dependent friction, whose column is
+#: the current's magnitude (where the drive pushes along the motion, the current itself):
+#: on that log it was named on 3 of 3 nulls, mu 0.20-0.26.
+CURRENT_GAIN_EFFECTS = ("force_constant_error", "payload_mass", "current_saturation",
+                        "load_dependent_friction")
 #: Of them, those read with the logged current as the regressor (the force constant, a
 #: clip of the current), whose reading shrinks by the share of the current the baseline
 #: leaves unexplained (:func:`_gain_bracket`); the payload is read off the motion.
@@ -1023,8 +1026,8 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
                 "the current's gain moves when the log is read at half its rate: it is not "
                 "stable under the log's own sampling (aliased chatter where the command has "
                 "power near a quarter of the log rate, else a gain the record hardly "
-                "determines), so neither a force-constant error, a payload mass nor a "
-                "current saturation is identified from it"),
+                "determines), so neither a force-constant error, a payload mass, a "
+                "current saturation nor a load-dependent friction is identified from it"),
             **bracket, "not_identified": list(refused)}
 
 
