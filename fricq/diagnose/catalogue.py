@@ -315,8 +315,8 @@ def _load_design(wd: WeakData, ctx: Context, _nl: Any) -> Design:
 
 
 def _load_size(p: dict[str, float], wd: WeakData, ctx: Context) -> tuple[float, float, str]:
-    # G1: only the part of mu |F_ext - F_drive| that varies over the sliding record; its mean is a
-    # raised Coulomb level, which the baseline already holds
+    # G1: only the part of mu |F_ext - F_drive| that varies over the sliding record; its
+    # mean is a raised Coulomb level, which the baseline already holds
     if p["mu"] <= 0:
         return -1.0, 0.0, "N rms"
     moving = np.abs(wd.v) > 0
