@@ -279,6 +279,51 @@ def _sat_size(p: dict[str, float], wd: WeakData, ctx: Context) -> tuple[float, f
     return float(np.sqrt(np.mean(lost**2))), 0.01, "N rms"
 
 
+def drive_force(wd: WeakData, ctx: Context) -> FloatArray:
+    """The force [N] or torque [N m] the drive transmits at each sample.
+
+    ``beta i`` of the accepted model's current (after its input-path effects), plus the
+    back-EMF torque of a voltage drive (:attr:`fricq.diagnose.rigs.PlantWeakData.emf`),
+    so that on a duty-driven servo it is ``kt (duty vin - kt w) / R``, the motor torque,
+    not the voltage command alone.
+    """
+    drive = ctx.mech.beta * ctx.current
+    emf = getattr(wd, "emf", None)
+    return np.asarray(drive + emf if emf is not None else drive, dtype=np.float64)
+
+
+def gear_load(wd: WeakData, ctx: Context) -> FloatArray:
+    """The load the friction of ``load_dependent_friction`` grows with [N or N m].
+
+    ``|F_ext - F_drive|`` as BAM's m4 model reads the gearbox torque (bam/model.py,
+    ``compute_frictions``): `F_drive` from :func:`drive_force`, `F_ext` the known
+    external load, a joint's gravity torque ``-mgl sin(x)`` (the known force of
+    :class:`fricq.diagnose.rigs.PlantWeakData` without its back-EMF part); none on a cart
+    or a plain axis, where the load is ``|F_drive|``. Holding a joint against gravity
+    loads the gear with both torques: on BAM's pool of all gains this form raised the
+    candidate's held-out CV gain from 0.53 (``|F_drive|`` alone) to 0.60, and on its four
+    single-gain pools a planted 1 Fc spring came after it in 4 of 4 (0 of 4 after the
+    motor torque alone; ``docs/realdata.md``).
+    """
+    known, emf = getattr(wd, "known", None), getattr(wd, "emf", None)
+    ext = known - emf if known is not None and emf is not None else 0.0
+    return np.asarray(np.abs(ext - drive_force(wd, ctx)), dtype=np.float64)
+
+
+def _load_design(wd: WeakData, ctx: Context, _nl: Any) -> Design:
+    return [gear_load(wd, ctx) * np.sign(wd.v)], None
+
+
+def _load_size(p: dict[str, float], wd: WeakData, ctx: Context) -> tuple[float, float, str]:
+    # G1: only the part of mu |F_ext - F_drive| that varies over the sliding record; its
+    # mean is a raised Coulomb level, which the baseline already holds
+    if p["mu"] <= 0:
+        return -1.0, 0.0, "N rms"
+    moving = np.abs(wd.v) > 0
+    load = gear_load(wd, ctx)[moving]
+    return float(p["mu"] * np.std(load)) if load.size else 0.0, _floor_force(ctx), "N rms"
+
+
 def _gain_design(wd: WeakData, ctx: Context, _nl: Any) -> Design:
     return [ctx.mech.beta * ctx.current], None
 
@@ -567,6 +612,20 @@ _ENTRIES = (
            "a second encoder on the motor side",
            _backlash_grid, _backlash_design, _backlash_params, _backlash_size,
            ("presliding",), nests=("payload_mass",)),
+    Effect("load_dependent_friction", "cart", ("mu",), {"mu": (0.0, 1.0)},
+           "Coulomb friction that grows with the force the drive transmits (gear teeth, "
+           "ball screw or bearings under load)",
+           "F += mu |F_ext - F_drive| sgn(v), F_drive = beta i (a voltage drive: "
+           "kt (V - kt w) / R), F_ext a joint's gravity load (none on a cart or axis)",
+           "a friction residual, odd in v, that grows with |current|: high where the drive "
+           "pushes hard, low where it coasts",
+           "constant-speed passes under several loads (an opposing force or a payload)",
+           _none, _load_design, _lin("mu"), _load_size,
+           # near confounds under closed loop: where the drive pushes along the motion
+           # |F| sgn(v) is F itself (a gain), and any extra friction makes the loop push
+           # harder where it acts (plant2 heavy-500 S3: a patch read 23 % low left mu
+           # 0.25-0.27 as a second finding; S12: a 5 % gain error after mu)
+           ("force_constant_error", "position_dependent_friction")),
 )
 
 #: Registry: name -> Effect (public contract, SI parameters).
