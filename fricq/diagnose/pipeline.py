@@ -351,16 +351,53 @@ def _sanity(eq: Equations, reg: dict[str, Any] | None, u: dict[str, str]) -> dic
             lo, hi = ci.get(k, (p[k], p[k]))
             se_r = (hi - lo) / 3.92
             allow = max(2.0 * float(np.hypot(se_r, weak_se[k])), floor)
-            diff = float(p[k]) - weak[k]
             comparison[k] = {"weak_form": round(weak[k], 4), "regression": round(p[k], 4),
                              "allowed": round(allow, 4)}
-            if abs(diff) > allow:
-                flags.append(f"{k} differs between the weak form ({weak[k]:.3g} {u['force']}) "
-                             f"and the regression ({p[k]:.3g} {u['force']}) by more than their "
-                             "intervals allow")
+    flags += _coulomb_flags(comparison, u)
     return {"weak_form": {k: round(v, 5) for k, v in weak.items()},
             "weak_form_se": {k: round(v, 5) for k, v in weak_se.items()},
             "coulomb_comparison": comparison, "flags": flags, "ok": not flags}
+
+
+def _coulomb_flags(comparison: dict[str, dict[str, float]], u: dict[str, str],
+                   gain_uncertainty: float = 0.0) -> list[str]:
+    """The Coulomb levels that differ between the weak form and the regression by more
+    than allowed, the allowance widened by ``gain_uncertainty`` [-] times the level: both
+    read the level off the current (``beta i - M a``), each with its own weighting of the
+    samples, so a current whose gain the log does not fix to better than that share
+    (:func:`current_sampling`) lets them differ by that share of the level."""
+    flags = []
+    for k, c in comparison.items():
+        w, r = c["weak_form"], c["regression"]
+        if abs(r - w) > c["allowed"] + gain_uncertainty * max(abs(w), abs(r)):
+            flags.append(f"{k} differs between the weak form ({w:.3g} {u['force']}) and "
+                         f"the regression ({r:.3g} {u['force']}) by more than their "
+                         "intervals allow")
+    return flags
+
+
+def _sanity_under_sampling(sanity: dict[str, Any], sampling: dict[str, Any],
+                           u: dict[str, str]) -> dict[str, Any]:
+    """:func:`_sanity` judged again where the current's gain is not identified from the
+    log (``current_sampling`` refused the gain): the Coulomb comparison allows the gain's
+    measured uncertainty on this log (a 1 kHz loop logged at 200 Hz: the gain moves by
+    0.13-0.16, the two Coulomb readings differ by 0.02-0.07 N at levels of 0.45-0.6 N)."""
+    if not sampling.get("checked") or not set(CURRENT_GAIN_EFFECTS) <= set(
+            sampling.get("not_identified", ())):
+        return sanity
+    cmp, unc = sanity["coulomb_comparison"], float(sampling["gain_uncertainty"])
+    before = _coulomb_flags(cmp, u)
+    flags = [f for f in sanity["flags"] if f not in before] + _coulomb_flags(cmp, u, unc)
+    longer = sampling.get("scale_long_windows")
+    if longer is not None and abs(1.0 - longer) > sampling["allowed"]:
+        # the gain-type effects are not identified, but the band where the log does not
+        # alias still reads a gain off 1 (plant2's 200 Hz log of a 1 kHz loop: 0.99-1.00
+        # with nothing wrong, 0.91 with an 8 % force-constant error): something the
+        # current carries is missing, though not which
+        flags.append(f"the current's gain reads {longer:.3g} on windows of "
+                     f"{sampling['long_window_s']:.3g} s (a force-constant error, a payload "
+                     "or a saturation the log cannot tell apart)")
+    return {**sanity, "gain_uncertainty": unc, "flags": flags, "ok": not flags}
 
 
 def _baseline(rec: Recording, rig: Rig, model: FrictionParams | None,
@@ -709,9 +746,15 @@ def ljung_box(resid: FloatArray, *, lags: int = 10, model_df: int = 0) -> tuple[
 
 
 def _heldout_fit(wd: WeakData, eq: Equations, Fs: tuple[float, float], t0: float,
-                 q: float) -> dict[str, Any]:
+                 q: float, *, interpolate: bool = False) -> dict[str, Any]:
+    """Held-out k-step fit of `eq`'s model; `interpolate`: the applied command between
+    two logged samples taken as their linear interpolation instead of the sample held
+    (the interval's mean, ``(i_k + i_k+1) / 2``)."""
     out: dict[str, Any] = {}
     model = cart_model(eq, wd, Fs=Fs)
+    if interpolate:
+        c = model.current
+        model = replace(model, current=0.5 * (c + np.concatenate([c[1:], c[-1:]])))
     for h in HORIZONS_S:
         n = max(5, int(round(h / wd.dt)))
         starts = slide_segments(wd, n, t0=t0, t1=float(wd.t[-1]))
@@ -941,9 +984,15 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     189 Hz runs: 0.85 -> 0.55 on 9 samples). The reference stays the gain the candidates
     read, on the diagnosis' own windows: a gain that moves with the window length (aliased
     chatter, which short windows pass) is refused as well (plant2's 200 Hz log of a 1 kHz
-    loop: 0.80 on its 100 ms windows, 0.93 on 150 ms ones at either rate). A log that
-    holds every command (decimation 1 with the control period known) is not tested:
-    halving it would add an aliasing it does not have.
+    loop: 0.80 on its 100 ms windows, 0.93 on 150 ms ones at either rate). The gain is
+    also read at the log's own rate on windows twice the diagnosis' own (an octave lower
+    band): a drive's gain error is there in every band, so where those windows read a
+    gain within G1's floor of 1 and the diagnosis' own windows do not, the gain is the
+    band's misreading (plant2's 500 Hz log of a 2 kHz loop: 0.92 on 100 ms windows, 1.01
+    on 200 ms ones, with nothing wrong; with the 8 % error concealed 0.84 and 0.93).
+    The largest of the moves is reported as ``gain_uncertainty``. A log that holds every
+    command (decimation 1 with the control period known) is not tested: halving it would
+    add an aliasing it does not have.
     """
     ch, wd = base.chain, base.wd
     floor = EFFECTS["force_constant_error"].size({"scale": 1.0}, wd, base.eq.ctx)[1]
@@ -954,39 +1003,56 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     own = wd.width * wd.dt
     window = max(own, HALF_RATE_MIN_WIDTH * 2.0 * wd.dt)
 
-    def half_rate(w: WeakData, ph: int, dt: float | None) -> WeakData:
-        half = Recording(t=w.t[ph::2], i=w.i[ph::2], x=w.x[ph::2], theta=w.theta[ph::2],
-                         source=base.source)
+    def reread(w: WeakData, step: int, ph: int, dt: float | None, win: float) -> WeakData:
+        half = Recording(t=w.t[ph::step], i=w.i[ph::step], x=w.x[ph::step],
+                         theta=w.theta[ph::step], source=base.source)
         # a joint's half-rate weak form keeps its back-EMF and gravity load (without
         # them the drive alone explained BAM's swing: the gain read -0.26 for 0.85)
-        return with_known_forces(weak_data(half, hold=0.5 * w.hold, dt=dt,
-                                           window_s=window), base.rig)
+        return with_known_forces(weak_data(half, hold=w.hold / step, dt=dt,
+                                           window_s=win), base.rig)
 
-    def read(ph: int) -> float:
+    def read(step: int, ph: int, win: float) -> float:
         if len(base.record_wds) > 1:
-            # pooled records: each record read at half rate, pooled again
-            hwd, until = pool_records([half_rate(w, ph, 2.0 * w.dt)
+            # pooled records: each record read again, pooled again
+            hwd, until = pool_records([reread(w, step, ph, step * w.dt, win)
                                        for w in base.record_wds])
         else:
-            hwd, until = half_rate(wd, ph, None), base.t_sel
+            hwd, until = reread(wd, step, ph, None, win), base.t_sel
         return _current_gain(hwd, base.mech, until)
 
     try:
-        est = [_current_gain(wd, base.mech, base.t_sel), read(0), read(1)]
+        est = [_current_gain(wd, base.mech, base.t_sel), read(2, 0, window),
+               read(2, 1, window)]
     except (InputError, np.linalg.LinAlgError) as err:
         return {"checked": False, "reason": f"the half-rate log cannot be read ({err})",
                 **bracket, "not_identified": list(short)}
+    try:
+        # the same log on windows twice the diagnosis' own: an octave lower band
+        longer: float | None = read(1, 0, 2.0 * own)
+    except (InputError, np.linalg.LinAlgError):
+        longer = None  # a log too short for the longer windows keeps the half-rate test
     moved = max(abs(e - est[0]) for e in est[1:])
-    refused = CURRENT_GAIN_EFFECTS if moved > floor else short
+    moved_window = None if longer is None else abs(longer - est[0])
+    worst = max(moved, moved_window or 0.0)
+    # a drive's gain error is there in every band: one the longer windows do not see (their
+    # gain within G1's floor of 1) is the band's misreading, not the drive's. A gain off 1
+    # in both bands stays open (BAM's duty: 1.13 on 100 ms windows, 1.09 on 200 ms)
+    unseen = moved_window is not None and moved_window > floor and abs(1.0 - longer) <= floor
+    refused = CURRENT_GAIN_EFFECTS if moved > floor or unseen else short
     return {"checked": True, "high_band_share": round(_high_band_share(wd.i, wd.dt), 5),
             "half_rate_window_s": round(window, 4),
             "scale_log": round(est[0], 4),
             "scale_half_rate": [round(e, 4) for e in est[1:]], "moved": round(moved, 4),
+            "scale_long_windows": None if longer is None else round(longer, 4),
+            "long_window_s": round(2.0 * own, 4),
+            "moved_window": None if moved_window is None else round(moved_window, 4),
+            "gain_uncertainty": round(worst, 4), "longer_windows_see_no_error": unseen,
             "allowed": floor, "stable": bool(moved <= floor),
-            "note": "" if moved <= floor else (
-                "the current's gain moves when the log is read at half its rate: it is not "
-                "stable under the log's own sampling (aliased chatter where the command has "
-                "power near a quarter of the log rate, else a gain the record hardly "
+            "note": "" if not (moved > floor or unseen) else (
+                "the current's gain moves when the log is read at half its rate, or the "
+                "windows twice as long see no gain error: it is not one constant of this "
+                "log (aliased chatter where the command has power near a quarter of the "
+                "log rate, a gain that depends on the band, or one the record hardly "
                 "determines), so neither a force-constant error, a payload mass nor a "
                 "current saturation is identified from it"),
             **bracket, "not_identified": list(refused)}
@@ -1436,6 +1502,18 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
     lb_q, lb_p = ljung_box(resid, lags=10, model_df=eq.cart_X.shape[1])
     final_fit = _heldout_fit(wd, eq, base.Fs, base.t_sel, base.q)
     floor_ratio = final_fit.get("floor_ratio")
+    interpolated = None
+    if sel.current_sampling.get("checked") and floor_ratio is not None:
+        # a log decimated from its loop (or of an unknown control period) does not say
+        # what was applied between its samples: the sample held and the interpolation
+        # between samples are both readings of it, and the model is at the floor if it is
+        # with either. Measured: plant2's 200 Hz log of a 1 kHz loop, nothing missing,
+        # 1.18-1.41x the floor held, 0.92-0.99x interpolated; logs of every command sit
+        # closer held (heavy 500 Hz: 0.98 held, 2.1 interpolated)
+        interpolated = _heldout_fit(wd, eq, base.Fs, base.t_sel, base.q,
+                                    interpolate=True).get("floor_ratio")
+        if interpolated is not None:
+            floor_ratio = min(floor_ratio, interpolated)
     at_floor = floor_ratio is not None and floor_ratio <= FLOOR_RATIO_OK
     q_limit = None
     rep_q: list[float] = []
@@ -1458,7 +1536,8 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
         white, how = bool(lb_p >= WHITE_P), (f"textbook Ljung-Box p {lb_p:.3g} (reported, "
                                              "not decisive under the block bootstrap)")
     line = residual_line(wd, eq)
-    sanity_ok = base.sanity["ok"]
+    sanity = _sanity_under_sampling(base.sanity, sel.current_sampling, units(base.rig))
+    sanity_ok = sanity["ok"]
     # findings that leave the held-out prediction far above the floor, or a line in time,
     # have not explained the record: an outside force the controller counters is in the
     # current, so a force-constant error absorbs part of it (scale 0.53 on a 1.5 N, 1.7 Hz
@@ -1483,6 +1562,8 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
     evidence: dict[str, Any] = {
         "null": {"kind": null.kind, "reason": null.reason, "resemblance": null.resemblance},
         "floor_ratio": floor_ratio, "floor_ratio_ok": FLOOR_RATIO_OK,
+        "floor_ratio_held": final_fit.get("floor_ratio"),
+        "floor_ratio_interpolated": interpolated,
         "ljung_box_q": round(lb_q, 2), "ljung_box_p": round(lb_p, 4),
         "ljung_box_q_null_max": round(max(rep_q), 2) if rep_q else None,
         "ljung_box_q_limit": None if q_limit is None else round(q_limit, 2), "white": white,
@@ -1493,7 +1574,7 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
         "bootstrap_null_note": "" if None not in sel.null_history else (
             "null: no candidate passed gates G1-G3 and G6 at that step, so its null was not "
             "run (G4 could not change the outcome)"),
-        "sanity": base.sanity, "residual_line": line,
+        "sanity": sanity, "residual_line": line,
         "current_sampling": sel.current_sampling,
         "coulomb_offset": _coulomb_offset(base),
         "strongest_rejected": None if top is None else {
@@ -1516,7 +1597,7 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
             reasons.append("structure is left in the cart residual (" + how + ")")
         if not sanity_ok:
             reasons.append("the baseline itself is implausible: "
-                           + "; ".join(base.sanity["flags"]))
+                           + "; ".join(sanity["flags"]))
         if line.get("significant"):
             reasons.append(f"the residual holds a line at {line['frequency_hz']:.3g} Hz in "
                            "time (a force periodic in time, from outside the rig?)")
