@@ -1,0 +1,99 @@
+"""Logs decimated from their control loop: is the logged current a measure of the gain?
+
+Short (20 s) records of the independent plant (benchmarks/plant2, no code shared with
+fricq), written as a user's rig writes them. Truth is the plant's own: a gain of 1 on the
+null, the concealed scale on S9, its Coulomb levels. See docs/diagnose.md, "Decimated
+logs".
+"""
+
+import json
+
+import pytest
+
+from benchmarks.plant2 import write
+from fricq.diagnose import diagnose
+from fricq.diagnose.pipeline import CURRENT_GAIN_EFFECTS, FLOOR_RATIO_OK
+from fricq.io import read_log
+from fricq.rig import load_rig, stated_keys
+
+DURATION = 20.0
+N_BOOT = 9
+SEED = 7
+_CACHE: dict = {}
+
+
+def _diagnosis(tmp_path_factory, combo, case):
+    key = (combo, case)
+    if key not in _CACHE:
+        d = tmp_path_factory.mktemp(f"{combo}_{case}")
+        csv, truth, rig_path = write(d, combo, case, seed=SEED, duration=DURATION)
+        res = diagnose(read_log(csv), load_rig(rig_path), n_boot=N_BOOT, seed=SEED,
+                       given=stated_keys(rig_path), closed_loop=False)
+        _CACHE[key] = (res, json.loads(truth.read_text()))
+    return _CACHE[key]
+
+
+def test_gain_the_longer_windows_do_not_see_is_not_named(tmp_path_factory):
+    # a 2 kHz loop logged at 500 Hz, no velocities, control period not stated: the 100 ms
+    # windows misread the gain (a false force-constant error on 9 of 10 nulls), the
+    # half-rate logs read the same misreading; windows twice as long read the true 1
+    res, truth = _diagnosis(tmp_path_factory, "light-2k-dec4-obs2-novel", "N0")
+    assert truth["effect"] is None
+    cs = res.evidence["current_sampling"]
+    assert cs["checked"] and cs["stable"], cs  # the half-rate test alone passes it
+    assert abs(1.0 - cs["scale_log"]) > cs["allowed"], cs
+    assert cs["scale_long_windows"] == pytest.approx(1.0, abs=cs["allowed"]), cs
+    assert set(CURRENT_GAIN_EFFECTS) <= set(cs["not_identified"]), cs
+    assert res.verdict == "nothing_missing", [f.effect for f in res.findings]
+
+
+@pytest.mark.parametrize("combo", ["light-2k-dec4-obs2-novel", "heavy-2k-dec2-obs2"])
+def test_concealed_force_constant_error_stays_open(tmp_path_factory, combo):
+    # an error of the drive is there in every band: the longer windows read it within
+    # 30 % of the concealed one, so the force constant is not refused
+    res, truth = _diagnosis(tmp_path_factory, combo, "S9")
+    cs = res.evidence["current_sampling"]
+    err = 1.0 - truth["parameters"]["scale"]
+    assert 1.0 - cs["scale_long_windows"] == pytest.approx(err, rel=0.3), cs
+    assert "force_constant_error" not in cs["not_identified"], cs
+
+
+def test_aliased_null_is_judged_with_its_own_gain_uncertainty(tmp_path_factory):
+    # a 1 kHz loop logged at 200 Hz: the half-rate logs move the gain, so the gain-type
+    # effects are refused; the Coulomb comparison then allows the gain's measured move,
+    # an allowance that holds the plant's true levels, and the k-step floor is read with
+    # the command between samples held or interpolated (the log does not say which)
+    res, truth = _diagnosis(tmp_path_factory, "light-1k-dec5-obs2", "N0")
+    cs, ev = res.evidence["current_sampling"], res.evidence
+    assert not cs["stable"] and set(cs["not_identified"]) == set(CURRENT_GAIN_EFFECTS), cs
+    san = ev["sanity"]
+    unc = san["gain_uncertainty"]
+    assert unc == cs["gain_uncertainty"] > cs["allowed"]
+    for k, c in san["coulomb_comparison"].items():
+        allow = c["allowed"] + unc * max(abs(c["weak_form"]), abs(c["regression"]))
+        true = truth["rig"][k]
+        assert abs(c["weak_form"] - true) <= allow and abs(c["regression"] - true) <= allow
+    assert ev["floor_ratio_interpolated"] is not None
+    assert ev["floor_ratio"] == min(ev["floor_ratio_held"], ev["floor_ratio_interpolated"])
+    assert ev["floor_ratio"] <= FLOOR_RATIO_OK, ev["final_fit"]
+    assert res.verdict == "nothing_missing", san["flags"]
+
+
+def test_aliased_gain_error_is_unexplained_not_nothing_missing(tmp_path_factory):
+    # the same log with an 8 % force-constant error: not attributable (refused), but the
+    # longer windows read it, so the record is not called complete
+    res, truth = _diagnosis(tmp_path_factory, "light-1k-dec5-obs2", "S9")
+    cs = res.evidence["current_sampling"]
+    assert set(cs["not_identified"]) == set(CURRENT_GAIN_EFFECTS), cs
+    assert 1.0 - cs["scale_long_windows"] == pytest.approx(
+        1.0 - truth["parameters"]["scale"], rel=0.3), cs
+    assert not set(CURRENT_GAIN_EFFECTS) & {f.effect for f in res.findings}
+    assert res.verdict == "unexplained"
+    assert any("gain reads" in f for f in res.evidence["sanity"]["flags"])
+
+
+def test_log_of_every_command_keeps_the_held_floor(tmp_path_factory):
+    res, _truth = _diagnosis(tmp_path_factory, "light-1k-obs1", "N0")
+    ev = res.evidence
+    assert ev["floor_ratio_interpolated"] is None
+    assert ev["floor_ratio"] == ev["floor_ratio_held"]
