@@ -388,12 +388,14 @@ def _sanity_under_sampling(sanity: dict[str, Any], sampling: dict[str, Any],
     cmp, unc = sanity["coulomb_comparison"], float(sampling["gain_uncertainty"])
     before = _coulomb_flags(cmp, u)
     flags = [f for f in sanity["flags"] if f not in before] + _coulomb_flags(cmp, u, unc)
-    longer = sampling.get("scale_long_windows")
-    if longer is not None and abs(1.0 - longer) > sampling["allowed"]:
-        # the gain-type effects are not identified, but the band where the log does not
-        # alias still reads a gain off 1 (plant2's 200 Hz log of a 1 kHz loop: 0.99-1.00
-        # with nothing wrong, 0.91 with an 8 % force-constant error): something the
-        # current carries is missing, though not which
+    longer, own = sampling.get("scale_long_windows"), sampling["scale_log"]
+    if (longer is not None and abs(1.0 - longer) > sampling["allowed"]
+            and (1.0 - longer) * (1.0 - own) > 0.0):
+        # the gain-type effects are not identified, but both bands read a gain off 1 the
+        # same way (plant2's 200 Hz log of a 1 kHz loop: 0.99-1.00 on the longer windows
+        # with nothing wrong, 0.91 with an 8 % force-constant error, 0.70 on its own):
+        # something the current carries is missing, though not which. Off 1 the other
+        # way, the two bands contradict each other and say nothing
         flags.append(f"the current's gain reads {longer:.3g} on windows of "
                      f"{sampling['long_window_s']:.3g} s (a force-constant error, a payload "
                      "or a saturation the log cannot tell apart)")
@@ -986,10 +988,11 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     chatter, which short windows pass) is refused as well (plant2's 200 Hz log of a 1 kHz
     loop: 0.80 on its 100 ms windows, 0.93 on 150 ms ones at either rate). The gain is
     also read at the log's own rate on windows twice the diagnosis' own (an octave lower
-    band): a drive's gain error is there in every band, so where those windows read a
-    gain within G1's floor of 1 and the diagnosis' own windows do not, the gain is the
-    band's misreading (plant2's 500 Hz log of a 2 kHz loop: 0.92 on 100 ms windows, 1.01
-    on 200 ms ones, with nothing wrong; with the 8 % error concealed 0.84 and 0.93).
+    band): a drive's gain error is there in every band with one sign, so where those
+    windows read a gain within G1's floor of 1 (or off 1 the other way) and the diagnosis'
+    own windows do not, the gain is the band's misreading (plant2's 500 Hz log of a 2 kHz
+    loop: 0.92 on 100 ms windows, 1.01 on 200 ms ones, with nothing wrong; with the 8 %
+    error concealed 0.84 and 0.93).
     The largest of the moves is reported as ``gain_uncertainty``. A log that holds every
     command (decimation 1 with the control period known) is not tested: halving it would
     add an aliasing it does not have.
@@ -1034,10 +1037,13 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     moved = max(abs(e - est[0]) for e in est[1:])
     moved_window = None if longer is None else abs(longer - est[0])
     worst = max(moved, moved_window or 0.0)
-    # a drive's gain error is there in every band: one the longer windows do not see (their
-    # gain within G1's floor of 1) is the band's misreading, not the drive's. A gain off 1
-    # in both bands stays open (BAM's duty: 1.13 on 100 ms windows, 1.09 on 200 ms)
-    unseen = moved_window is not None and moved_window > floor and abs(1.0 - longer) <= floor
+    # a drive's gain error is there in every band, with one sign: one the longer windows
+    # do not see (their gain within G1's floor of 1, or off 1 the other way) is the band's
+    # misreading, not the drive's (plant2's 500 Hz log of a 2 kHz loop, nothing wrong, 20 s:
+    # 0.928 on 100 ms windows, 1.031 on 200 ms). A gain off 1 the same way in both bands
+    # stays open (BAM's duty: 1.13 on 100 ms windows, 1.09 on 200 ms)
+    unseen = (moved_window is not None and moved_window > floor
+              and (abs(1.0 - longer) <= floor or (1.0 - longer) * (1.0 - est[0]) < 0.0))
     refused = CURRENT_GAIN_EFFECTS if moved > floor or unseen else short
     return {"checked": True, "high_band_share": round(_high_band_share(wd.i, wd.dt), 5),
             "half_rate_window_s": round(window, 4),
@@ -1050,11 +1056,11 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
             "allowed": floor, "stable": bool(moved <= floor),
             "note": "" if not (moved > floor or unseen) else (
                 "the current's gain moves when the log is read at half its rate, or the "
-                "windows twice as long see no gain error: it is not one constant of this "
-                "log (aliased chatter where the command has power near a quarter of the "
-                "log rate, a gain that depends on the band, or one the record hardly "
-                "determines), so neither a force-constant error, a payload mass nor a "
-                "current saturation is identified from it"),
+                "windows twice as long see no gain error (or one of the other sign): it is "
+                "not one constant of this log (aliased chatter where the command has "
+                "power near a quarter of the log rate, a gain that depends on the band, or "
+                "one the record hardly determines), so neither a force-constant error, a "
+                "payload mass nor a current saturation is identified from it"),
             **bracket, "not_identified": list(refused)}
 
 
