@@ -53,7 +53,9 @@ def test_untouched_bam_pool_reads_one_forward_and_less_with_the_duty_as_regresso
     assert cs["scale_log"] < 0.95
     cand = res.candidates["force_constant_error"]["parameters"]["scale"]
     assert cand == pytest.approx(cs["scale_log"], abs=1e-3)
-    assert not res.findings
+    # no gain-type finding; the one thing this pool names is the gear's load-dependent
+    # friction of BAM's own m4 model (tests/diagnose/test_load_friction.py)
+    assert [f.effect for f in res.findings] in ([], ["load_dependent_friction"])
 
 
 @pytest.mark.parametrize("s", [0.9, 0.8])
