@@ -6,31 +6,11 @@ null, the concealed scale on S9, its Coulomb levels. See docs/diagnose.md, "Deci
 logs".
 """
 
-import json
 
 import pytest
 
-from benchmarks.plant2 import write
-from fricq.diagnose import diagnose
 from fricq.diagnose.pipeline import CURRENT_GAIN_EFFECTS, FLOOR_RATIO_OK
-from fricq.io import read_log
-from fricq.rig import load_rig, stated_keys
-
-DURATION = 20.0
-N_BOOT = 9
-SEED = 7
-_CACHE: dict = {}
-
-
-def _diagnosis(tmp_path_factory, combo, case):
-    key = (combo, case)
-    if key not in _CACHE:
-        d = tmp_path_factory.mktemp(f"{combo}_{case}")
-        csv, truth, rig_path = write(d, combo, case, seed=SEED, duration=DURATION)
-        res = diagnose(read_log(csv), load_rig(rig_path), n_boot=N_BOOT, seed=SEED,
-                       given=stated_keys(rig_path), closed_loop=False)
-        _CACHE[key] = (res, json.loads(truth.read_text()))
-    return _CACHE[key]
+from tests.diagnose.plant2_records import diagnosis as _diagnosis
 
 
 def test_gain_the_longer_windows_do_not_see_is_not_named(tmp_path_factory):

@@ -5,13 +5,11 @@ Coulomb levels, shares no code with fricq) and, for the drive torque of a voltag
 servo, BAM's own torque law on its fixture runs (fixtures/realdata/bam, ATTRIBUTION.md).
 """
 
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from benchmarks.plant2 import write
 from fricq.diagnose import diagnose
 from fricq.diagnose.catalogue import EFFECTS, Context, drive_force
 from fricq.diagnose.rigs import plant_mechanics, plant_weak_data, simulate_plant_effects
@@ -27,6 +25,7 @@ from fricq.rig import (
     load_rig,
     stated_keys,
 )
+from tests.diagnose.plant2_records import diagnosis as _diagnosis
 
 ROOT = Path(__file__).resolve().parents[2]
 BAM = ROOT / "fixtures" / "realdata" / "bam"
@@ -40,22 +39,6 @@ M4 = {"kt": 0.3861709980035537, "R": 3.402572641173151, "q_offset": 0.0280724587
       "load_friction_base": 0.06803357334088644,
       "load_friction_stribeck": 0.07381180834784251,
       "dtheta_stribeck": 2.5577016869227474, "alpha": 0.7601158768377835}
-DURATION = 20.0
-N_BOOT = 9
-_CACHE: dict = {}
-
-
-def _diagnosis(tmp_path_factory, combo, case, seed=7):
-    key = (combo, case, seed)
-    if key not in _CACHE:
-        d = tmp_path_factory.mktemp(f"{combo}_{case}")
-        csv, truth, rig_path = write(d, combo, case, seed=seed, duration=DURATION)
-        res = diagnose(read_log(csv), load_rig(rig_path), n_boot=N_BOOT, seed=seed,
-                       given=stated_keys(rig_path), closed_loop=False)
-        _CACHE[key] = (res, json.loads(truth.read_text()))
-    return _CACHE[key]
-
-
 def test_catalogue_entry_is_a_dimensionless_positive_coefficient():
     eff = EFFECTS["load_dependent_friction"]
     assert eff.parameters == ("mu",)

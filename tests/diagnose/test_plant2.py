@@ -13,37 +13,15 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.plant2 import CASES, COMBOS, write
+from benchmarks.plant2 import CASES, COMBOS
 from fricq.cli import main
-from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
 from fricq.io import read_log
 from fricq.rig import load_rig, stated_keys
+from tests.diagnose.plant2_records import diagnosis as _diagnosis
+from tests.diagnose.plant2_records import files as _files
 
 PLANT = Path(__file__).parents[2] / "benchmarks" / "plant2"
-DURATION = 20.0
-N_BOOT = 9
-_CACHE: dict = {}
-
-
-def _files(tmp_path_factory, combo, case, seed):
-    key = ("files", combo, case, seed)
-    if key not in _CACHE:
-        d = tmp_path_factory.mktemp(f"{combo}_{case}")
-        _CACHE[key] = write(d, combo, case, seed=seed, duration=DURATION)
-    return _CACHE[key]
-
-
-def _diagnosis(tmp_path_factory, combo, case, seed=7):
-    key = ("diag", combo, case, seed)
-    if key not in _CACHE:
-        csv, truth, rig_path = _files(tmp_path_factory, combo, case, seed)
-        res = diagnose(read_log(csv), load_rig(rig_path), n_boot=N_BOOT, seed=seed,
-                       given=stated_keys(rig_path), closed_loop=False)
-        _CACHE[key] = (res, json.loads(truth.read_text()))
-    return _CACHE[key]
-
-
 def test_the_plant_shares_no_code_with_fricq():
     for path in PLANT.glob("*.py"):
         tree = ast.parse(path.read_text())
