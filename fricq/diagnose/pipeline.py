@@ -1605,9 +1605,14 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
                                      and floor_ratio > EXPLAINED_FLOOR_RATIO)
                                     or line.get("significant", False))
     if short:
-        # the line is told from the baseline's residual, before a term absorbed part of it
+        # the line is told from the baseline's residual, before a term absorbed part of it;
+        # of two significant lines the stronger: a term that absorbs part of an outside
+        # push can leave a weaker line of its own (a load-dependent friction on plant2's
+        # 1.7 Hz push left one at 1.02 Hz, 0.65-0.81 N, beside the baseline's 1.25 N)
         base_line = residual_line(wd, base.eq)
-        if base_line.get("significant", False) and not line.get("significant", False):
+        if base_line.get("significant", False) and (
+                not line.get("significant", False)
+                or base_line.get("amplitude_N", 0.0) > line.get("amplitude_N", 0.0)):
             line = base_line
     if sel.findings and not short:
         verdict = "explained"

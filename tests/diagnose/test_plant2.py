@@ -13,8 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.plant2 import CASES, COMBOS
+from benchmarks.plant2 import CASES, COMBOS, write
 from fricq.cli import main
+from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
 from fricq.io import read_log
 from fricq.rig import load_rig, stated_keys
@@ -178,3 +179,18 @@ def test_cases_cover_the_catalogue_and_an_outside_effect():
     effects = {c.effect for c in CASES.values()}
     assert {"cable_spring", "stribeck", "backlash", "periodic_force"} <= effects
     assert len({c.rig.name for c in COMBOS.values()}) >= 2
+
+
+def test_outside_push_keeps_its_frequency_when_a_term_absorbs_part_of_it(tmp_path):
+    # 60 s of the heavy rig under the 1.5 N, 1.7 Hz push: a load-dependent friction is
+    # accepted (the push is in the drive) and leaves a weaker line of its own at 1.02 Hz;
+    # the record is unexplained at the baseline's stronger line, the push's frequency
+    # (measured: 1.702 Hz, 1.20 N; 1.018 Hz, 0.78 N before the stronger line was kept)
+    csv, truth_path, rig_path = write(tmp_path, "heavy-2k-dec2-obs2", "X1", seed=100,
+                                      duration=60.0)
+    truth = json.loads(truth_path.read_text())
+    res = diagnose(read_log(csv), load_rig(rig_path), n_boot=9, seed=100,
+                   given=stated_keys(rig_path), closed_loop=False)
+    assert res.verdict == "unexplained"
+    line = res.evidence["unexplained_where"]["periodic_in_time"]
+    assert line["frequency_hz"] == pytest.approx(truth["parameters"]["frequency"], rel=0.05)
