@@ -1092,6 +1092,18 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     unseen = (moved_window is not None and moved_window > floor
               and (abs(1.0 - longer) <= floor or (1.0 - longer) * (1.0 - est[0]) < 0.0))
     refused = CURRENT_GAIN_EFFECTS if moved > floor or unseen else short
+    # where the own windows are refused, the longer windows are read again on windows
+    # three times the own: a gain that is one constant of the log reads alike in both
+    # (plant2's 200 Hz log of a 1 kHz loop, 60 s, seeds 100-105: 0.985-1.004 and
+    # 0.987-1.012 with nothing wrong, 0.907-0.920 and 0.920-0.934 with an 8 % error).
+    # Their own half-rate logs are no test: they alias the chatter more (0.93-0.98 there)
+    longest = None
+    if refused == CURRENT_GAIN_EFFECTS and longer is not None and len(base.record_wds) <= 1:
+        try:
+            longest = read(1, 0, 3.0 * own)
+        except (InputError, np.linalg.LinAlgError):
+            longest = None
+    agree = longest is not None and abs(longest - longer) <= floor
     return {"checked": True, "high_band_share": round(_high_band_share(wd.i, wd.dt), 5),
             "half_rate_window_s": round(window, 4),
             "scale_log": round(est[0], 4),
@@ -1099,6 +1111,8 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
             "scale_long_windows": None if longer is None else round(longer, 4),
             "long_window_s": round(2.0 * own, 4),
             "moved_window": None if moved_window is None else round(moved_window, 4),
+            "scale_longest_windows": None if longest is None else round(longest, 4),
+            "long_windows_fit": bool(agree),
             "gain_uncertainty": round(worst, 4), "longer_windows_see_no_error": unseen,
             "allowed": floor, "stable": bool(moved <= floor),
             "note": "" if not (moved > floor or unseen) else (
@@ -1110,6 +1124,62 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
                 "payload mass, a current saturation nor a load-dependent friction is "
                 "identified from it"),
             **bracket, "not_identified": list(refused)}
+
+
+def _long_window_finding(base: _Baseline, null: _Null, rec: Recording, eq: Equations,
+                         findings: list[Finding], sampling: dict[str, Any], seed: int
+                         ) -> tuple[Finding, Equations, dict[str, CandidateFit]] | None:
+    """The gain-type candidates (:data:`CURRENT_GAIN_EFFECTS`) fitted and gated on the
+    longer windows, where :func:`current_sampling` refused the diagnosis' own but the
+    windows twice and three times as long read one gain (``long_windows_fit``).
+
+    The longer windows are an octave lower band, below what a decimated log aliases: on
+    plant2's 200 Hz log of a 1 kHz loop (60 s, seeds 100-102) they read a concealed 8 %
+    force-constant error at 0.907-0.920, payload 0.154-0.166 kg for 0.15 and a
+    load-dependent mu 0.110-0.126 for 0.1, while the own windows read 0.70-0.73, and with
+    nothing wrong no gain-type candidate passed G1-G3 there (seeds 100-105). Every gate
+    is the usual one, G4 against the block bootstrap of the longer windows' own residual
+    (the replicates' weak forms are on the own windows: that null is not rebuilt), the
+    bracket (:func:`_gain_bracket`) read on them as well. Returns ``(finding, the accepted
+    model on the own windows, the candidates' fits)`` or None.
+    """
+    if (not sampling.get("long_windows_fit") or null.kind != "block_bootstrap"
+            or any(f.effect in CURRENT_GAIN_EFFECTS for f in findings)
+            or len(findings) >= MAX_TERMS):
+        return None
+    wd = base.wd
+    whole = Recording(t=wd.t, i=wd.i, x=wd.x, theta=wd.theta, source=base.source)
+    try:
+        wl = with_known_forces(weak_data(whole, hold=wd.hold,
+                                         window_s=float(sampling["long_window_s"])), base.rig)
+        el = build_equations(wl, base.mech, list(eq.accepted), select_until=base.t_sel,
+                             Fc=eq.ctx.Fc)
+    except (InputError, np.linalg.LinAlgError):
+        return None
+    long_base = replace(base, wd=wl, eq=el)
+    _, refused = _gain_bracket(long_base, float(sampling["allowed"]))
+    cache: dict = {}
+    fits = run_step(wl, el, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
+    gain = {n: f for n, f in fits.items() if n in CURRENT_GAIN_EFFECTS and n not in refused}
+    if not any(f.passes() for f in gain.values()):
+        return None
+    null_max, per, _ = _step_null(long_base, null, el, len(findings), cache)
+    ok = [f for f in gain.values() if f.passes() and _g4(f, null_max, per, null.kind)
+          and not _confounded(f.effect, findings)]
+    if not ok:
+        return None
+    best = _prefer_nesting(max(ok, key=lambda f: f.gain), ok)
+    new_el = build_equations(wl, base.mech, [*el.accepted, best], select_until=base.t_sel,
+                             Fc=el.ctx.Fc)
+    done = [(f.effect, f.parameters) for f in findings]
+    found = _finding(long_base, rec, best, gain, el, new_el, done, null_max, null.n_boot,
+                     False, seed)
+    found = replace(found, evidence=found.evidence + (
+        f" (read on windows of {sampling['long_window_s']:.3g} s: the diagnosis' own "
+        "misread the current's gain on this log)"))
+    new_eq = build_equations(wd, base.mech, [*eq.accepted, best], select_until=base.t_sel,
+                             Fc=eq.ctx.Fc)
+    return found, new_eq, gain
 
 
 def _explained_share(wd: WeakData, mech: Any, until: float) -> tuple[float, float]:
@@ -1447,6 +1517,14 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
         path.append(eq)
         if null.kind == "replicates" and step + 1 < MAX_TERMS:
             pending = [(f.effect, f.parameters) for f in findings]  # when the next step needs it
+    if sampling.get("long_windows_fit"):
+        # the gain-type effects the own windows could not read, on the longer ones
+        extra = _long_window_finding(base, null, rec, eq, findings, sampling, seed)
+        if extra is not None:
+            findings.append(extra[0])
+            eq = extra[1]
+            path.append(eq)
+            fits = {**fits, **extra[2]}
     if findings and null.kind == "replicates":
         # the replicates of the accepted model, unless its step never needed them
         null_eqs = null.eq_reps if pending is None else []
