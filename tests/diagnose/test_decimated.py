@@ -61,17 +61,18 @@ def test_aliased_null_is_judged_with_its_own_gain_uncertainty(tmp_path_factory):
     assert res.verdict == "nothing_missing", san["flags"]
 
 
-def test_aliased_gain_error_is_unexplained_not_nothing_missing(tmp_path_factory):
-    # the same log with an 8 % force-constant error: not attributable (refused), but the
-    # longer windows read it, so the record is not called complete
+def test_aliased_gain_error_is_named_on_the_longer_windows(tmp_path_factory):
+    # the same log with an 8 % force-constant error: refused on the own windows (0.70 there),
+    # but the windows twice and three times as long read one gain, so the gain-type
+    # candidates are fitted and gated there: the error is named with its scale
     res, truth = _diagnosis(tmp_path_factory, "light-1k-dec5-obs2", "S9")
     cs = res.evidence["current_sampling"]
     assert set(cs["not_identified"]) == set(CURRENT_GAIN_EFFECTS), cs
-    assert 1.0 - cs["scale_long_windows"] == pytest.approx(
-        1.0 - truth["parameters"]["scale"], rel=0.3), cs
-    assert not set(CURRENT_GAIN_EFFECTS) & {f.effect for f in res.findings}
-    assert res.verdict == "unexplained"
-    assert any("gain reads" in f for f in res.evidence["sanity"]["flags"])
+    assert cs["long_windows_fit"], cs
+    assert abs(cs["scale_longest_windows"] - cs["scale_long_windows"]) <= cs["allowed"], cs
+    err = 1.0 - truth["parameters"]["scale"]
+    assert res.findings and res.findings[0].effect == "force_constant_error", res.findings
+    assert 1.0 - res.findings[0].parameters["scale"] == pytest.approx(err, rel=0.3)
 
 
 def test_log_of_every_command_keeps_the_held_floor(tmp_path_factory):
