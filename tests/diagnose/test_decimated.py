@@ -58,6 +58,10 @@ def test_aliased_null_is_judged_with_its_own_gain_uncertainty(tmp_path_factory):
     assert ev["floor_ratio_interpolated"] is not None
     assert ev["floor_ratio"] == min(ev["floor_ratio_held"], ev["floor_ratio_interpolated"])
     assert ev["floor_ratio"] <= FLOOR_RATIO_OK, ev["final_fit"]
+    # the longer windows read one gain, of 1 (the plant's): the gain-type candidates are
+    # fitted there and none is named
+    assert cs["long_windows_fit"], cs
+    assert cs["scale_long_windows"] == pytest.approx(1.0, abs=cs["allowed"]), cs
     assert res.verdict == "nothing_missing", san["flags"]
 
 
