@@ -1127,7 +1127,8 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
 
 
 def _long_window_finding(base: _Baseline, null: _Null, rec: Recording, eq: Equations,
-                         findings: list[Finding], sampling: dict[str, Any], seed: int
+                         findings: list[Finding], sampling: dict[str, Any],
+                         own_fits: dict[str, CandidateFit], seed: int
                          ) -> tuple[Finding, Equations, dict[str, CandidateFit]] | None:
     """The gain-type candidates (:data:`CURRENT_GAIN_EFFECTS`) fitted and gated on the
     longer windows, where :func:`current_sampling` refused the diagnosis' own but the
@@ -1169,6 +1170,15 @@ def _long_window_finding(base: _Baseline, null: _Null, rec: Recording, eq: Equat
     if not ok:
         return None
     best = _prefer_nesting(max(ok, key=lambda f: f.gain), ok)
+    family = {best.effect, *EFFECTS[best.effect].alternatives}
+    if any(family & set(EFFECTS[n].nests)
+           and all(v for g, v in f.gates().items() if g != "physics")
+           for n, f in own_fits.items()):
+        # a candidate that holds it as a special case (backlash: the motor-side mass)
+        # explains the own windows past G1-G3, and the longer windows cannot order the
+        # two (they hold no shooting segments): plant2's dec5 backlash (S11) read a
+        # force-constant scale of 0.85 on them, named until this was checked
+        return None
     new_el = build_equations(wl, base.mech, [*el.accepted, best], select_until=base.t_sel,
                              Fc=el.ctx.Fc)
     done = [(f.effect, f.parameters) for f in findings]
@@ -1519,7 +1529,7 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
             pending = [(f.effect, f.parameters) for f in findings]  # when the next step needs it
     if sampling.get("long_windows_fit"):
         # the gain-type effects the own windows could not read, on the longer ones
-        extra = _long_window_finding(base, null, rec, eq, findings, sampling, seed)
+        extra = _long_window_finding(base, null, rec, eq, findings, sampling, fits, seed)
         if extra is not None:
             findings.append(extra[0])
             eq = extra[1]
