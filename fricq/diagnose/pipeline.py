@@ -1017,6 +1017,19 @@ def _current_gain_forward(wd: WeakData, mech: Any, until: float,
 HALF_RATE_MIN_WIDTH = 15
 
 
+def _reread(base: _Baseline, w: WeakData, step: int, ph: int, dt: float | None,
+            window_s: float) -> WeakData:
+    """`w`'s samples ``ph, ph + step, ...`` read again as a weak form on windows of
+    `window_s` [s] (`dt`: the resampling interval [s], or None for the samples' own), the
+    hold weight scaled to the new sample interval."""
+    kept = Recording(t=w.t[ph::step], i=w.i[ph::step], x=w.x[ph::step],
+                     theta=w.theta[ph::step], source=base.source)
+    # a joint's re-read weak form keeps its back-EMF and gravity load (without them the
+    # drive alone explained BAM's swing at half rate: the gain read -0.26 for 0.85)
+    return with_known_forces(weak_data(kept, hold=w.hold / step, dt=dt, window_s=window_s),
+                             base.rig)
+
+
 def current_sampling(base: _Baseline) -> dict[str, Any]:
     """Does the logged current measure the applied force's gain? (issue 13, 1)
 
@@ -1053,21 +1066,13 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     own = wd.width * wd.dt
     window = max(own, HALF_RATE_MIN_WIDTH * 2.0 * wd.dt)
 
-    def reread(w: WeakData, step: int, ph: int, dt: float | None, win: float) -> WeakData:
-        half = Recording(t=w.t[ph::step], i=w.i[ph::step], x=w.x[ph::step],
-                         theta=w.theta[ph::step], source=base.source)
-        # a joint's half-rate weak form keeps its back-EMF and gravity load (without
-        # them the drive alone explained BAM's swing: the gain read -0.26 for 0.85)
-        return with_known_forces(weak_data(half, hold=w.hold / step, dt=dt,
-                                           window_s=win), base.rig)
-
     def read(step: int, ph: int, win: float) -> float:
         if len(base.record_wds) > 1:
             # pooled records: each record read again, pooled again
-            hwd, until = pool_records([reread(w, step, ph, step * w.dt, win)
+            hwd, until = pool_records([_reread(base, w, step, ph, step * w.dt, win)
                                        for w in base.record_wds])
         else:
-            hwd, until = reread(wd, step, ph, None, win), base.t_sel
+            hwd, until = _reread(base, wd, step, ph, None, win), base.t_sel
         return _current_gain(hwd, base.mech, until)
 
     try:
@@ -1149,10 +1154,9 @@ def _long_window_finding(base: _Baseline, null: _Null, rec: Recording, eq: Equat
             or len(findings) >= MAX_TERMS):
         return None
     wd = base.wd
-    whole = Recording(t=wd.t, i=wd.i, x=wd.x, theta=wd.theta, source=base.source)
     try:
-        wl = with_known_forces(weak_data(whole, hold=wd.hold,
-                                         window_s=float(sampling["long_window_s"])), base.rig)
+        # the weak form current_sampling read its longer windows' gain on
+        wl = _reread(base, wd, 1, 0, None, float(sampling["long_window_s"]))
         el = build_equations(wl, base.mech, list(eq.accepted), select_until=base.t_sel,
                              Fc=eq.ctx.Fc)
     except (InputError, np.linalg.LinAlgError):
