@@ -370,22 +370,52 @@ def summary(d: dict[str, Any]) -> dict[str, Any]:
             "units": d["baseline"].get("units")}
 
 
+def _names(f: dict[str, Any] | None, effect: str) -> bool:
+    """`f` names `effect`: it is the effect, lists it as an equal alternative, or is its
+    exact confound (a payload and a force-constant error, :func:`score`)."""
+    if f is None:
+        return False
+    return (f["effect"] == effect or effect in f["alternatives"]
+            or (effect, f["effect"]) in EXACT_CONFOUNDS)
+
+
+#: (planted effect, finding) pairs that are the same record exactly (DIAGNOSE.md 0.4): a
+#: payload ``dM`` on inertia ``M`` is a drive gain ``s = M / (M + dM)`` with the friction
+#: scaled by ``s`` (``s g u = M a + s F``), which the baseline refits; the plant-2 benchmark
+#: accepts both ways too (``benchmarks/plant2/cases.py``, S9 and S9m)
+EXACT_CONFOUNDS = {("payload_mass", "force_constant_error"),
+                   ("force_constant_error", "payload_mass")}
+
+
+def _confound_value(effect: str, finding: dict[str, Any], inertia: float) -> float:
+    """The planted effect's scored parameter that its exact confound `finding` implies:
+    ``dM = M (1 / s - 1)`` [kg or kg m^2] from a scale, ``1 - s = dM / (M + dM)`` from a
+    payload."""
+    if effect == "payload_mass":
+        return inertia * (1.0 / finding["parameters"]["scale"] - 1.0)
+    dm = finding["parameters"]["delta_M"]
+    return dm / (inertia + dm)
+
+
 def score(effect: str, truth: dict[str, float], s: dict[str, Any],
-          untouched: dict[str, Any] | None) -> dict[str, Any]:
+          untouched: dict[str, Any] | None, inertia: float | None = None) -> dict[str, Any]:
     """Named first (or among equal alternatives), parameter error, untouched findings kept.
 
     ``named_first`` is strict (the first finding); ``named_first_new`` also counts the
     first finding that the untouched record does not already hold (a real rig's own
     finding may rightly stay first); the parameter is scored on the finding that names it.
+    A payload named as its exact confound, a force-constant scale (or the other way), is
+    scored on the parameter the confound implies (:func:`_confound_value`; `inertia`: the
+    rig's mass [kg] or the joint's inertia [kg m^2] the diagnosis was given).
     """
     old = {f["effect"] for f in untouched["findings"]} if untouched is not None else set()
     first0 = s["findings"][0] if s["findings"] else None
-    strict = bool(first0 and (first0["effect"] == effect or effect in first0["alternatives"]))
+    strict = _names(first0, effect)
     new = [f for f in s["findings"] if f["effect"] not in old]
     first = new[0] if new else None
     if strict:  # the first finding itself (the untouched record may hold the same effect)
         first = first0
-    named = bool(first and (first["effect"] == effect or effect in first["alternatives"]))
+    named = _names(first, effect)
     params = None
     if first is not None and first["effect"] == effect:
         params = first["parameters"]
@@ -399,6 +429,9 @@ def score(effect: str, truth: dict[str, float], s: dict[str, Any],
             value = 1.0 - params["scale"]
         else:
             value = params[SCORED[effect]]
+    elif named and first is not None and inertia is not None and (
+            effect, first["effect"]) in EXACT_CONFOUNDS:
+        value = _confound_value(effect, first, inertia)
     key = SCORED[effect]
     err = None if value is None else 100.0 * (value - truth[key]) / truth[key]
     kept = True
@@ -481,9 +514,11 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
             kps = [g.controller.kp for g in rigs]
             entry = {"effect": effect, "level": level, "truth": truth, "summary": s,
                      "error": err, "seconds": sec, "n_boot": n_boot,
-                     "rig": {"kind": rig.kind, "kp": kps[0] if len(kps) == 1 else kps, **meta}}
+                     "rig": {"kind": rig.kind, "kp": kps[0] if len(kps) == 1 else kps,
+                             "inertia": rig.mechanics.inertia, **meta}}
             if effect and s is not None:
-                entry["score"] = score(effect, truth, s, untouched)
+                entry["score"] = score(effect, truth, s, untouched,
+                                       inertia=rig.mechanics.inertia)
             elif effect:
                 entry["score"] = {"named_first": False, "named_first_new": False,
                                   "first": None, "first_new": None, "value": None,
