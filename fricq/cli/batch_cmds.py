@@ -14,6 +14,7 @@ from typing import Any
 
 import click
 
+from fricq.choices import DEFAULT_METHODS, IDENTIFY_METHODS
 from fricq.cli._common import (
     Command,
     check_output_option,
@@ -33,10 +34,6 @@ from fricq.outputs import note_input
 
 __all__ = ["register"]
 
-# fricq.identify's METHODS and DEFAULT_METHODS, written out so that --help does not import
-# identify (numpy, scipy); tests/cli/test_vocabulary.py keeps them equal
-METHODS_HELP = "ellipse, karnopp_ls, breakaway, ramp"
-DEFAULT_METHODS_HELP = "ellipse,karnopp_ls,breakaway"
 
 
 def _expand(patterns: tuple[str, ...]) -> list[str]:
@@ -55,8 +52,8 @@ def _expand(patterns: tuple[str, ...]) -> list[str]:
 @rig_option
 @map_option
 @click.option("--method", "method_text", default=None,
-              help=f"Comma-separated methods ({METHODS_HELP}; default: "
-              f"{DEFAULT_METHODS_HELP}).")
+              help=f"Comma-separated methods ({', '.join(IDENTIFY_METHODS)}; default: "
+              f"{','.join(DEFAULT_METHODS)}).")
 @jobs_option("Local worker processes")
 @output_option("Folder for results.csv/.json, junit.xml, summary.md and the cache.",
                default=Path("fricq-batch"), dir_okay=True, file_okay=False)
@@ -85,7 +82,7 @@ def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path |
     prints the summary; exit code 1 if a gate failed, 2 if a log could not be processed.
     """
     from fricq.batch import Job, figures_dir, parse_gate, run_batch, write_outputs
-    from fricq.identify import DEFAULT_METHODS, METHODS
+    from fricq.identify import METHODS
     from fricq.rig import dump_rig, load_rig
 
     rig = load_rig(rig_path)

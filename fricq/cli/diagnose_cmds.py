@@ -6,6 +6,8 @@ from pathlib import Path
 
 import click
 
+from fricq._files import existing_log
+from fricq.choices import NULL_KINDS
 from fricq.cli._common import (
     json_option,
     map_option,
@@ -15,14 +17,8 @@ from fricq.cli._common import (
     write_json,
     write_text,
 )
-from fricq.diagnose import diagnose
-from fricq.diagnose.pipeline import NULL_KINDS
-from fricq.diagnose.rigs import check_diagnosable
-from fricq.diagnose.text import format_diagnosis, markdown_diagnosis
 from fricq.errors import ExitCode, RigError, UsageError
-from fricq.io import read_log
 from fricq.rig import load_rig, stated_keys
-from fricq.validate import load_models
 
 __all__ = ["register"]
 
@@ -57,6 +53,14 @@ def diagnose_cmd(logs: tuple[Path, ...], rig_paths: tuple[Path, ...], map_path: 
     controller settings take one ``--rig`` each (the rigs may differ in their controller
     only).
     """
+    for log in logs:  # a missing log fails before numpy, scipy, numba are imported
+        existing_log(log)
+    from fricq.diagnose import diagnose
+    from fricq.diagnose.rigs import check_diagnosable
+    from fricq.diagnose.text import format_diagnosis, markdown_diagnosis
+    from fricq.io import read_log
+    from fricq.validate import load_models
+
     paths: tuple[Path | None, ...] = rig_paths or (None,)
     if len(paths) not in (1, len(logs)):
         msg = f"{len(paths)} rig files for {len(logs)} logs: give one, or one per log"

@@ -7,6 +7,8 @@ from typing import Any
 
 import click
 
+from fricq._files import existing_log
+from fricq.choices import DEFAULT_METHODS, IDENTIFY_METHODS, REFINE_MODES
 from fricq.cli._common import (
     json_option,
     map_option,
@@ -17,8 +19,6 @@ from fricq.cli._common import (
     write_text,
 )
 from fricq.errors import ExitCode, UsageError
-from fricq.identify import DEFAULT_METHODS, METHODS, REFINE_MODES, identify_many
-from fricq.report.identify_text import format_identify, markdown_view
 from fricq.rig import load_rig
 
 __all__ = ["register"]
@@ -61,7 +61,7 @@ def _segment(text: str | None) -> tuple[float, float] | None:
 @rig_option
 @map_option
 @click.option("--method", "method_text", default=",".join(DEFAULT_METHODS), show_default=True,
-              help=f"Comma-separated methods ({', '.join(METHODS)}).")
+              help=f"Comma-separated methods ({', '.join(IDENTIFY_METHODS)}).")
 @click.option("--rate", "rate_text", default="auto", show_default=True,
               help="Analysis rate [Hz] of the regression, or 'auto' (chosen from the log's "
                    "rate, encoder count and speed; the ellipse then keeps the seed's 100 Hz).")
@@ -108,6 +108,10 @@ def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path |
                  json_path: str | None, plots_dir: Path | None,
                  report_path: Path | None) -> int:
     """Quantify static, Coulomb and viscous friction per direction from closed-loop logs."""
+    for log in logs:  # a missing log fails before numpy, scipy are imported
+        existing_log(log)
+    from fricq.identify import identify_many
+
     rig = load_rig(rig_path)
     rate = _rate(rate_text, fs)
     methods = [m.strip() for m in method_text.split(",") if m.strip()]
@@ -127,6 +131,8 @@ def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path |
 def _render(many: Any, beta: float, json_path: str | None, plots_dir: Path | None,
             report_path: Path | None) -> None:
     """Terminal text, figures, the Markdown report and the JSON of `many`."""
+    from fricq.report.identify_text import format_identify, markdown_view
+
     markdown = []
     for report in many.reports:
         data = report.to_dict()

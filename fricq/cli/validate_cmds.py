@@ -7,19 +7,18 @@ from pathlib import Path
 
 import click
 
+from fricq._files import existing_log
 from fricq.cli._common import json_option, map_option, plots_option, rig_option, write_json
 from fricq.errors import ExitCode
-from fricq.io import read_log
-from fricq.report.validate_report import format_validation, plot_validation
 from fricq.rig import FrictionParams, load_rig
-from fricq.units import axis_units
-from fricq.validate import load_models, validate_models
 
 __all__ = ["register"]
 
 
 def _merge(paths: Sequence[Path]) -> dict[str, FrictionParams]:
     """Models of every file, a name repeated across files prefixed by its file's stem."""
+    from fricq.validate import load_models
+
     out: dict[str, FrictionParams] = {}
     for path in paths:
         for name, model in load_models(path).items():
@@ -44,6 +43,12 @@ def validate_cmd(log: Path, model_paths: tuple[Path, ...], rig_path: Path | None
                  map_path: Path | None, mode: str, plots_dir: Path | None,
                  json_path: str | None) -> int:
     """Simulate each friction model in the recording's conditions and compare."""
+    existing_log(log)  # a missing log fails before numpy, scipy, numba are imported
+    from fricq.io import read_log
+    from fricq.report.validate_report import format_validation, plot_validation
+    from fricq.units import axis_units
+    from fricq.validate import validate_models
+
     rig = load_rig(rig_path)
     models = _merge(model_paths)
     rec = read_log(log, map_path)

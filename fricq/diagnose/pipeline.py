@@ -32,6 +32,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from fricq._typing import FloatArray
+from fricq.choices import NULL_KINDS  # where gate G4's null may come from
 from fricq.diagnose.calibrate import (
     SensorChain,
     block_bootstrap,
@@ -101,8 +102,6 @@ LINE_FAP = 1e-3
 EXPLAINED_FLOOR_RATIO = 2.0 * FLOOR_RATIO_OK
 #: Replicates simulated first to judge whether they resemble the recording.
 RESEMBLE_N = 6
-#: Where gate G4's null may come from.
-NULL_KINDS = ("auto", "replicates", "block_bootstrap")
 #: Records pooled into one diagnosis may differ this much in their sample interval [-]
 #: (each is resampled onto the median interval; BAM's runs: 5.29-5.33 ms).
 POOL_DT_REL = 0.05

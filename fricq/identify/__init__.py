@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from fricq.choices import DEFAULT_METHODS
 from fricq.errors import InputError, MethodError, check_choice
 from fricq.identify.base import IdentificationResult, Prepared, prepare
 from fricq.identify.breakaway import BreakawayMethod
@@ -54,9 +55,6 @@ METHODS: dict[str, Callable[..., Any]] = {
     "breakaway": BreakawayMethod,
     "ramp": RampMethod,
 }
-
-#: Methods run when none are named.
-DEFAULT_METHODS = ("ellipse", "karnopp_ls", "breakaway")
 
 #: Units of the per-method diagnostics the JSON reports (beside the old keys), on a
 #: linear axis; :func:`diagnostic_units` for a rig's kind.

@@ -39,6 +39,7 @@ import scipy.optimize
 from scipy import stats
 
 from fricq._typing import FloatArray
+from fricq.choices import REFINE_MODES  # none; k-step error with or without a Stribeck curve
 from fricq.errors import MethodError, UsageError, check_choice
 from fricq.io.recording import Recording
 from fricq.physics.plant import k_step_prediction, measured_velocity
@@ -46,9 +47,6 @@ from fricq.rig import FrictionParams, Rig
 
 __all__ = ["REFINE_MODES", "Refinement", "check_refine", "refine_kstep"]
 
-#: ``identify(refine=...)`` choices: no refinement, the k-step output error (with a
-#: Stribeck curve where the log supports one), or the same with Coulomb + viscous only.
-REFINE_MODES = ("none", "kstep", "kstep_coulomb")
 
 
 def check_refine(refine: str, horizon_s: float) -> None:

@@ -12,19 +12,17 @@ Recording`` and ``inventory(path) -> LogInventory``, registered in :data:`FORMAT
 from __future__ import annotations
 
 import importlib
-import os
-import stat
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING, Any, TypeVar
 
+from fricq._files import existing_log
 from fricq.errors import FricqError, InputError
 from fricq.io._bulk_write import write_csv_columns, write_output, write_parquet_file
 from fricq.io.inventory import Channel, LogInventory
 from fricq.io.mapping import Mapping, load_mapping, parse_mapping
 from fricq.io.recording import SIGNALS, Recording, check_recording
-from fricq.outputs import note_input
 
 __all__ = [
     "FORMATS",
@@ -90,40 +88,6 @@ _T = TypeVar("_T")
 _THIRD_PARTY = ("rosbag", "mcap", "parquet")
 
 
-def _existing(path: str | Path) -> Path:
-    """`path` if it is a non-empty regular file or a folder (a bag), else InputError.
-
-    Named pipes, devices and sockets are refused: reading one can wait forever.
-    """
-    p = Path(path)
-    source = str(p)
-    try:
-        st = p.stat()
-    except FileNotFoundError:
-        msg = "file not found"
-        raise InputError(msg, source=source) from None
-    except OSError as err:
-        msg = f"cannot read ({err.strerror or err})"
-        raise InputError(msg, source=source) from err
-    if stat.S_ISDIR(st.st_mode):
-        if not os.access(p, os.R_OK | os.X_OK):
-            msg = "cannot read the folder (permission denied)"
-            raise InputError(msg, source=source)
-    elif not stat.S_ISREG(st.st_mode):
-        kind = ("a named pipe" if stat.S_ISFIFO(st.st_mode) else
-                "a socket" if stat.S_ISSOCK(st.st_mode) else "a device")
-        msg = f"not a regular file ({kind}); give a log file or a ROS 2 bag folder"
-        raise InputError(msg, source=source)
-    elif st.st_size == 0:
-        msg = "file is empty (0 bytes)"
-        raise InputError(msg, source=source)
-    elif not os.access(p, os.R_OK):
-        msg = "cannot read (permission denied)"
-        raise InputError(msg, source=source)
-    note_input(p)
-    return p
-
-
 def _guarded(fmt: str, source: str, call: Callable[[], _T]) -> _T:
     """Run a reader; for third-party formats turn a parser's own exception into InputError."""
     if fmt not in _THIRD_PARTY:
@@ -149,7 +113,7 @@ def detect_format(path: str | Path) -> str:
     InputError
         If the file is missing or empty, or no format recognises it.
     """
-    p = _existing(path)
+    p = existing_log(path)
     for name, module in _formats().items():
         if module.sniff(p):
             return name
@@ -200,7 +164,7 @@ def read_log(
     RigError
         For a bad mapping file key or value.
     """
-    p = _existing(path)
+    p = existing_log(path)
     m = _mapping(mapping)
     if max_nonfinite_fraction is not None:
         m = (m or Mapping()).with_options(max_nonfinite_fraction=max_nonfinite_fraction)
@@ -222,7 +186,7 @@ def inspect_log(path: str | Path) -> LogInventory:
     LogInventory
         With :meth:`LogInventory.suggest_mapping` for a mapping file to start from.
     """
-    p = _existing(path)
+    p = existing_log(path)
     fmt = detect_format(p)
     inv: LogInventory = _guarded(fmt, str(p), lambda: _formats()[fmt].inventory(p))
     return inv

@@ -63,12 +63,36 @@ def test_parallel_commands_take_jobs_and_artefacts_take_output():
     assert "--current-limit" in visible_options(cmds["fake-driver"])
 
 
-def test_batch_help_names_the_identify_registry():
-    from fricq.cli.batch_cmds import DEFAULT_METHODS_HELP, METHODS_HELP
-    from fricq.identify import DEFAULT_METHODS, METHODS
+def test_the_written_out_choices_are_the_library_registries():
+    from fricq import choices
+    from fricq.diagnose.pipeline import NULL_KINDS
+    from fricq.identify import DEFAULT_METHODS, METHODS, REFINE_MODES
 
-    assert METHODS_HELP == ", ".join(METHODS)
-    assert DEFAULT_METHODS_HELP == ",".join(DEFAULT_METHODS)
+    assert choices.IDENTIFY_METHODS == tuple(METHODS)
+    assert set(choices.DEFAULT_METHODS) <= set(METHODS)
+    assert (DEFAULT_METHODS, REFINE_MODES, NULL_KINDS) == (
+        choices.DEFAULT_METHODS, choices.REFINE_MODES, choices.NULL_KINDS)
+    for name in ("identify", "batch"):
+        help_text = " ".join(str(p.help) for p in all_commands()[name].params)
+        assert all(m in help_text for m in METHODS), name
+
+
+def test_help_of_the_analysis_commands_does_not_import_numpy():
+    # start-up (fricq.cli): a command's --help imports its module, which must leave the
+    # library (numpy, scipy, numba) to the command's run
+    import subprocess
+    import sys
+
+    code = ("import sys; from fricq.cli import main\n"
+            "for c in ('identify', 'diagnose', 'validate', 'batch'):\n"
+            "    try:\n"
+            "        main([c, '--help'])\n"
+            "    except SystemExit:\n"
+            "        pass\n"
+            "print(sorted(m for m in ('numpy', 'scipy', 'numba', 'pandas') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip().splitlines()[-1] == "[]"
 
 
 def test_the_runner_option_defaults_are_the_safety_defaults():
