@@ -63,7 +63,8 @@ DEFAULT_METHODS = ("ellipse", "karnopp_ls", "breakaway")
 DIAGNOSTIC_UNITS = {"regularity": "1 (> 1: a regular oscillation; <= 1: inconclusive)",
                     "period_s": "s", "expansion": "%", "speed_centre": "m/s",
                     "segment_s": "s", "threshold_pos": "m/s", "threshold_neg": "m/s",
-                    "plateau_start": "m/s", "rate_hz": "Hz", "fs_hz": "Hz", "count_m": "m"}
+                    "plateau_start": "m/s", "rate_hz": "Hz", "fs_hz": "Hz", "count_m": "m",
+                    "command_delay_s": "s"}
 
 
 def diagnostic_units(units: AxisUnits = LINEAR) -> dict[str, str]:

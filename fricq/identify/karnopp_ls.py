@@ -21,7 +21,7 @@ import numpy as np
 from fricq._typing import BoolArray, FloatArray, IntArray
 from fricq.errors import MethodError
 from fricq.identify._rate import choose_rate
-from fricq.identify._regression import Sweep, block_sums, sweep_thresholds
+from fricq.identify._regression import Sweep, _design, block_sums, sweep_thresholds
 from fricq.identify._turns import encoder_step, near_turns, turn_zones
 from fricq.identify.base import (
     IdentificationResult,
@@ -33,7 +33,7 @@ from fricq.identify.base import (
 from fricq.io.recording import Recording
 from fricq.physics.cartpole import rod_terms
 from fricq.rig import Rig
-from fricq.signal import fir_lowpass
+from fricq.signal import derivative, fir_lowpass
 
 __all__ = ["KarnoppFit", "KarnoppLS"]
 
@@ -100,6 +100,18 @@ class KarnoppLS:
         built sample by sample and low-passed by the same FIR as the force, instead of
         ``sgn`` and ``v`` of the filtered velocity (which the filtered force does not
         follow across a reversal). Off: the seed's regression.
+    delay : bool
+        Also estimate a delay ``d`` [s] between the logged command and the force: the
+        force at ``t`` is ``beta i(t - d)``, about ``beta i(t) - d beta di/dt``, so ``d``
+        is the coefficient of the column ``beta di/dt`` (the filtered force's derivative)
+        in the final least squares, reported as ``command_delay_s``. A closed loop's
+        command follows the state, so an unmodelled delay (a current loop's lag) leaks
+        into ``Fv`` and ``Fc``: a command planted 1-4 ms late on the bundled log biases Fv
+        by -2 ... -7 %, which this removes (the delay found within 12 %). Off by default:
+        on logs without a planted delay it helps on some chains and hurts on others (the
+        independent plant's light cart at 1 kHz: Fv- max error 13.5 -> 6.8 %; its
+        decimated 2 kHz/4 chain 11.5 -> 15.9 %; EMPS moves 1 % away from the published
+        model and predicts its held-out half worse), see ``docs/_incoming_idfix.md``.
     select : {"ise", "mse"}
         How the sweep picks the threshold of the estimate. ``"ise"`` (default): least
         integral squared error of the whole Karnopp model over every sample, the same
@@ -125,6 +137,7 @@ class KarnoppLS:
     select: str = "ise"
     guard_turns: bool = True
     parallel: bool = True
+    delay: bool = False
     name: str = field(default="karnopp_ls", init=False)
 
     def identify(self, rec: Recording, rig: Rig) -> IdentificationResult:
@@ -176,15 +189,27 @@ class KarnoppLS:
         used = _used_mask(p.v[keep], sweep)
         design = None
         parallel = self._parallel(rec, rate, p.v)
-        if parallel is not None:
+        friction = parallel if parallel is not None else (
+            _design(p.v, np.zeros((p.v.size, 0))) if self.delay else None)
+        delay_s = None
+        if friction is not None:
             # the sweep chose the samples and DV; the estimate is the least squares of the
-            # force on the shared and the parallel-filtered friction columns
-            design = parallel[keep] if sh is None else np.column_stack([sh, parallel[keep]])
+            # force on the shared and the (parallel-filtered) friction columns, and on the
+            # force's derivative for the command's delay
+            cols = ([] if sh is None else [sh]) + [friction[keep]]
+            if self.delay:
+                cols.append((mech.beta * derivative(p.i, fs=p.fs))[keep, None])
+            design = np.column_stack(cols)
             sweep = _refit(sweep, design, y[keep], used)
+            if self.delay:
+                delay_s = float(sweep.estimate[-1])
+                sweep = replace(sweep, estimate=sweep.estimate[:-1])
         result = self._result(sweep, y[keep], p.v[keep], sh, used, p, design)
         result.diagnostics.update({"rate_hz": p.fs, "rate_rule": rule,
                                    "n_near_turns": int(np.count_nonzero(near)),
                                    "parallel_filtering": parallel is not None})
+        if delay_s is not None:
+            result.diagnostics["command_delay_s"] = delay_s
         if guard_note:
             result = replace(result, warnings=(*result.warnings, guard_note))
         return KarnoppFit(result=result, sweep=sweep, prepared=p, delta=y, used=keep)
@@ -324,7 +349,8 @@ class KarnoppLS:
             # too few solvable resamples (a cart that barely slides): no honest interval
             return {}, {}, cond, {}
         boot = np.linalg.solve(A_s[ok], g_s[ok][..., None])[..., 0]
-        names, boot = self._public(sweep.names, boot)
+        # a delay column sits after the named parameters
+        names, boot = self._public(sweep.names, boot[:, : len(sweep.names)])
         intervals, se, bias = {}, {}, {}
         for j, k in enumerate(names):
             b = boot_interval(est[k], boot[:, j], n_units=n_blocks)

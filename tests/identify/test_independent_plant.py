@@ -26,18 +26,29 @@ DURATION = 30.0
 #: -13.5 %; the same code read it within the issue's 2 % / 5 % with the dependencies a
 #: fresh install took on 2026-12-18), so its tolerance is that measured spread, not the
 #: target (docs/identify.md, "The independent plant")
+#: The cause (benchmarks/bench_identify_plant2.py, docs/_incoming_idfix.md): the records
+#: and estimates are the same with numpy 2.3.5 / numba 0.62.1 / scipy 1.16.3 and with the
+#: code of 6441217; the light cart's Fv- is biased by the plant's 0.3 ms current loop
+#: (mean Fv- -5.3 % over seeds 11-20; with the lag taken out of the plant, -0.0 %) and
+#: scatters by the method's own bootstrap SE (Fv 2-5 % in 30 s). With ``delay=True`` (the
+#: command's delay as a regressor) seeds 11-20 read Fc within 2.6 %, Fv within 6.8 % on
+#: the light rig, Fc 0.6 %, Fv 2.3 % on the heavy one: those tolerances below.
 TOLERANCE = {"heavy-2k-dec2-obs2": (0.02, 0.05), "light-1k-obs1": (0.05, 0.15)}
+TOLERANCE_DELAY = {"heavy-2k-dec2-obs2": (0.02, 0.05), "light-1k-obs1": (0.03, 0.07)}
 
 
+@pytest.mark.parametrize("delay", [False, True])
 @pytest.mark.parametrize("combo", ["heavy-2k-dec2-obs2", "light-1k-obs1"])
-def test_karnopp_ls_on_an_independent_plant(tmp_path: Path, combo: str) -> None:
+def test_karnopp_ls_on_an_independent_plant(tmp_path: Path, combo: str, delay: bool) -> None:
     import json
 
     csv, truth_path, rig_path = write(tmp_path, combo, "N0", seed=11, duration=DURATION)
     truth = json.loads(truth_path.read_text())["rig"]
-    report = identify(read_log(csv), load_rig(rig_path), methods=("karnopp_ls",))
+    options = {"karnopp_ls": {"delay": True}} if delay else {}
+    report = identify(read_log(csv), load_rig(rig_path), methods=("karnopp_ls",),
+                      options=options)
     params = report.answer.parameters
-    fc, fv = TOLERANCE[combo]
+    fc, fv = (TOLERANCE_DELAY if delay else TOLERANCE)[combo]
     for name, tol in (("Fc_pos", fc), ("Fc_neg", fc), ("Fv_pos", fv), ("Fv_neg", fv)):
         value = params[name].value
         assert value == pytest.approx(truth[name], rel=tol), (name, value, truth[name])

@@ -152,3 +152,28 @@ def test_a_log_too_short_for_the_block_bootstrap_gets_no_intervals():
     # one block only: no bootstrap can be drawn, the estimate still stands
     res = KarnoppLS(block_s=1e3).fit(rec, rig).result
     assert res.intervals == {} and res.params["Fc_pos"] == fit.result.params["Fc_pos"]
+
+
+@pytest.mark.parametrize("delay", [0.001, 0.004])
+def test_the_delay_column_removes_a_planted_command_delay(delay):
+    """The bundled log (seed Table 3.1 friction, its sidecar) with its command logged
+    `delay` early: the force at t is beta i_logged(t - delay). The seed's regression reads
+    Fv 2-7 % low (measured: Fv- -2.3 % at 1 ms, -6.9 % at 4 ms); with the delay column
+    every parameter is within 1 % and the delay within 15 % (measured 0.88, 4.45 ms)."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from fricq.io import read_log
+    from fricq.rig import load_rig
+
+    fix = Path(__file__).parents[2] / "fixtures" / "limit_cycle"
+    rec, rig = read_log(fix / "seed_rig_40s.csv.gz"), load_rig(fix / "rig.toml")
+    t = np.asarray(rec.t)
+    late = replace(rec, i=np.interp(t + delay, t, np.asarray(rec.i)))
+    plain = KarnoppLS(n_boot=0).identify(late, rig)
+    assert plain.params["Fv_neg"] < 0.98 * TRUTH["Fv_neg"]  # the bias the column removes
+    assert "command_delay_s" not in plain.diagnostics
+    res = KarnoppLS(n_boot=0, delay=True).identify(late, rig)
+    for name, value in TRUTH.items():
+        assert res.params[name] == pytest.approx(value, rel=0.01), name
+    assert res.diagnostics["command_delay_s"] == pytest.approx(delay, rel=0.15)
