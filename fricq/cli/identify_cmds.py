@@ -85,6 +85,9 @@ def _segment(text: str | None) -> tuple[float, float] | None:
               show_default=True,
               help="Low-pass the regression's Coulomb and viscous columns with the force's "
                    "filter (parallel filtering; off: the seed's regression).")
+@click.option("--estimate-delay", "delay", is_flag=True,
+              help="Estimate the command-to-force delay as a regressor of the regression "
+                   "(reported as command_delay_s; docs/identify.md).")
 @click.option("--refine", type=click.Choice(list(REFINE_MODES)), default="none",
               show_default=True,
               help="'kstep': refine the regression's Fc, Fv (and M, mgl) by the error of "
@@ -103,7 +106,7 @@ def _segment(text: str | None) -> tuple[float, float] | None:
 def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path | None,
                  method_text: str, rate_text: str, fs: float | None, fir_order: int,
                  fir_cutoff: float, estimate_mass: bool, offset: bool, gravity: bool,
-                 dv: float | None, select: str, parallel: bool, refine: str,
+                 dv: float | None, select: str, parallel: bool, delay: bool, refine: str,
                  refine_horizon_s: float, segment: str | None, jobs: int,
                  json_path: str | None, plots_dir: Path | None,
                  report_path: Path | None) -> int:
@@ -114,7 +117,7 @@ def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path |
     options: dict[str, dict[str, Any]] = {
         "karnopp_ls": {"fs": rate, "fir_order": fir_order, "fir_cutoff": fir_cutoff,
                        "estimate_mass": estimate_mass, "offset": offset, "gravity": gravity,
-                       "dv": dv, "select": select, "parallel": parallel},
+                       "dv": dv, "select": select, "parallel": parallel, "delay": delay},
         "ellipse": {"fs": 100.0 if rate is None else rate, "segment": _segment(segment)},
     }
     many = identify_many(logs, rig, map_path=map_path, methods=methods, options=options,

@@ -57,3 +57,16 @@ def test_jobs_gives_the_serial_answer_and_the_cli_matches_the_library(capsys, tm
     assert len(data["logs"]) == 2
     for got, want in zip(data["logs"], lib["logs"], strict=True):
         assert got["model"] == want["model"]
+
+
+def test_estimate_delay_reports_the_delay_with_its_unit(capsys, tmp_path):
+    out = tmp_path / "id.json"
+    code, _, _ = run(capsys, "identify", LOG, "--method", "karnopp_ls", "--estimate-delay",
+                     "--json", out)
+    ls = json.loads(out.read_text())["methods"]["karnopp_ls"]
+    # the bundled log's command is on time (fricq's simulator has no delay): |d| < 0.3 ms
+    # (measured 0.09 ms), and the friction stays within 1 % of seed Table 3.1
+    assert code == 0 and ls["units"]["command_delay_s"] == "s"
+    assert abs(ls["command_delay_s"]) < 3e-4
+    for name, value in {"Fc_pos": 5.0, "Fc_neg": 9.0, "Fv_pos": 30.0, "Fv_neg": 25.0}.items():
+        assert ls[name] == pytest.approx(value, rel=0.01), name
