@@ -272,7 +272,7 @@ def _bam_pool(base: Rig, fit_runs: list[Recording], refine: str
             failed.append(Path(r.source).name)
             continue
         p = rep.methods["karnopp_ls"].params
-        fits.append((rep.model, p["M"], base.mechanics.mgl + p["mgl"]))
+        fits.append((rep.model, p["M"], p["mgl"]))  # the joint's whole load
     keys = ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV")
     # the median of Karnopp models: a run refined to a Stribeck curve would not pool so
     if any(m.model == "stribeck" for m, _, _ in fits):

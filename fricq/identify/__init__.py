@@ -284,10 +284,27 @@ def identify(
             results["ellipse_corrected"] = res
             if fit is not None:
                 fits["ellipse_corrected"] = fit
+    if logged_rig.mechanics.kind == "rotary" and "karnopp_ls" in results:
+        results["karnopp_ls"] = _whole_gravity(results["karnopp_ls"], logged_rig.mechanics.mgl)
     answer = assemble_model(results, units=units)
     model, notes = _simulatable(results, answer)
     return IdentifyReport(source=rec.source, methods=results, answer=answer, model=model,
                           model_notes=notes, rig=rig_source, fits=fits, units=units)
+
+
+def _whole_gravity(ls: IdentificationResult, known: float) -> IdentificationResult:
+    """`ls` with its ``mgl`` [N m] the joint's whole gravity load: the methods (and the
+    refinement) saw the rig file's `known` load removed (:func:`force_view`) and estimate
+    what it lacks, which reads as a negative load where the file overstates it."""
+    if "mgl" not in ls.params or known == 0.0:
+        return ls
+    params = {**ls.params, "mgl": ls.params["mgl"] + known}
+    intervals = dict(ls.intervals)
+    if "mgl" in intervals:
+        lo, hi = intervals["mgl"]
+        intervals["mgl"] = (lo + known, hi + known)
+    diagnostics = {**ls.diagnostics, "mgl_rig_file": known}
+    return replace(ls, params=params, intervals=intervals, diagnostics=diagnostics)
 
 
 def _refined(ls: IdentificationResult, rec: Recording, rig: Rig, horizon_s: float, *,

@@ -37,6 +37,12 @@ from fricq.signal import fir_lowpass
 
 __all__ = ["KarnoppFit", "KarnoppLS"]
 
+#: A log shorter than this many bootstrap blocks is cut into this many shorter blocks.
+MIN_BLOCKS = 8
+#: Shortest block [s] of the intervals' bootstrap: the residual of a swinging joint or a
+#: hunting cart stays correlated over a fraction of its period (BAM: 0.75 s).
+MIN_BLOCK_S = 0.25
+
 
 @dataclass(frozen=True, slots=True, eq=False)
 class KarnoppFit:
@@ -81,7 +87,9 @@ class KarnoppLS:
     n_boot : int
         Block-bootstrap replicates for the intervals (0: none).
     block_s : float
-        Bootstrap block length [s].
+        Bootstrap block length [s]; a log of fewer than :data:`MIN_BLOCKS` blocks of it
+        (the real servo runs of 4-6 s) is cut into that many shorter blocks, and with
+        blocks under :data:`MIN_BLOCK_S` there is no interval (a warning says why).
     seed : int
         Seed of the bootstrap.
     edge_s : float
@@ -256,7 +264,10 @@ class KarnoppLS:
                 if est[f"{kind}_{side}"] < 0:
                     warnings.append(f"{kind}_{side} came out negative "
                                     f"({est[f'{kind}_{side}']:.4g}): not a friction magnitude")
-        intervals, se, cond, bias = self._bootstrap(sweep, y, v, sh, used, p, est, design)
+        intervals, se, cond, bias, blocks = self._bootstrap(sweep, y, v, sh, used, p, est,
+                                                            design)
+        if not intervals and self.n_boot > 0:
+            warnings.append(blocks["no_interval"])
         for k, b in bias.items():
             warnings.append(f"{k}: the bootstrap replicates sit to one side of the estimate "
                             f"(median {b:+.3g} from it): the interval is their spread about "
@@ -280,6 +291,7 @@ class KarnoppLS:
             "plateau_start": plateau_start(sweep, se),
             "fs_hz": p.fs,
             "fir": {"order": self.fir_order, "cutoff": self.fir_cutoff},
+            "bootstrap_blocks": {k: blocks[k] for k in ("n", "block_s")},
         }
         return IdentificationResult(method="karnopp_ls", status="ok", params=est,
                                     intervals=intervals, std_errors=se,
@@ -302,10 +314,15 @@ class KarnoppLS:
                    used: BoolArray, p: Prepared, est: dict[str, float],
                    design: FloatArray | None = None
                    ) -> tuple[dict[str, tuple[float, float]], dict[str, float], float,
-                              dict[str, float]]:
-        n_per_block = max(1, int(round(self.block_s * p.fs)))
+                              dict[str, float], dict[str, Any]]:
+        # blocks of block_s, or MIN_BLOCKS shorter ones on a short log: a rough interval
+        # from 8 blocks beats none (BAM's 6 s runs, DFKI's 3.9 s log had none at 2 s)
+        block_s = min(self.block_s, v.size / p.fs / MIN_BLOCKS)
+        n_per_block = max(1, int(round(block_s * p.fs)))
         blocks = np.arange(v.size) // n_per_block
         n_blocks = int(blocks[-1]) + 1
+        info: dict[str, Any] = {"n": n_blocks, "block_s": round(n_per_block / p.fs, 4),
+                                "no_interval": ""}
         if design is None:
             A_b, g_b = block_sums(y, v, sh, used, blocks, n_blocks)
         else:
@@ -313,8 +330,12 @@ class KarnoppLS:
         A = A_b.sum(axis=0)
         scale = np.sqrt(np.maximum(np.diag(A), 1e-300))
         cond = float(np.linalg.cond(A / np.outer(scale, scale)))
-        if self.n_boot <= 0 or n_blocks < 4:
-            return {}, {}, cond, {}
+        if self.n_boot <= 0 or block_s < MIN_BLOCK_S:
+            info["no_interval"] = (
+                f"no intervals: the regression's {v.size / p.fs:.3g} s of samples make "
+                f"blocks of {block_s:.3g} s, shorter than the {MIN_BLOCK_S} s a block "
+                "bootstrap needs to keep the residual's correlation")
+            return {}, {}, cond, {}, info
         rng = np.random.default_rng(self.seed)
         counts = rng.multinomial(n_blocks, np.full(n_blocks, 1.0 / n_blocks), size=self.n_boot)
         A_s = np.einsum("rb,bjk->rjk", counts.astype(float), A_b)
@@ -322,7 +343,9 @@ class KarnoppLS:
         ok = np.linalg.cond(A_s) < 1e12
         if np.count_nonzero(ok) < 10:
             # too few solvable resamples (a cart that barely slides): no honest interval
-            return {}, {}, cond, {}
+            info["no_interval"] = ("no intervals: too few bootstrap resamples of the "
+                                   "regression are solvable (the log hardly slides)")
+            return {}, {}, cond, {}, info
         boot = np.linalg.solve(A_s[ok], g_s[ok][..., None])[..., 0]
         names, boot = self._public(sweep.names, boot)
         intervals, se, bias = {}, {}, {}
@@ -331,7 +354,7 @@ class KarnoppLS:
             intervals[k], se[k] = (b.lo, b.hi), b.se
             if b.one_sided:
                 bias[k] = b.bias
-        return intervals, se, cond, bias
+        return intervals, se, cond, bias, info
 
 
 def plateau_start(sweep: Sweep, se: dict[str, float], *, rel_tol: float = 0.01) -> float:

@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -144,11 +146,63 @@ def test_emps_real_record_with_defaults_matches_the_published_asymmetric_estimat
     assert p["Fv_neg"] == pytest.approx(240.42, rel=0.03)
 
 
-def test_a_log_too_short_for_the_block_bootstrap_gets_no_intervals():
-    from fricq.identify.karnopp_ls import KarnoppLS
+def test_a_log_shorter_than_eight_blocks_is_cut_into_eight():
+    from fricq.identify.karnopp_ls import MIN_BLOCKS, KarnoppLS
     rig = Rig(sensors=IDEAL)
     rec = simulate(rig, duration=20.0).to_recording()
     fit = KarnoppLS().fit(rec, rig)
-    # one block only: no bootstrap can be drawn, the estimate still stands
+    # blocks of 1000 s on a 20 s log: eight shorter blocks instead, the estimate unchanged
     res = KarnoppLS(block_s=1e3).fit(rec, rig).result
-    assert res.intervals == {} and res.params["Fc_pos"] == fit.result.params["Fc_pos"]
+    assert res.diagnostics["bootstrap_blocks"]["n"] in (MIN_BLOCKS, MIN_BLOCKS + 1)
+    assert res.params["Fc_pos"] == fit.result.params["Fc_pos"]
+    for name in ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg"):
+        lo, hi = res.intervals[name]
+        assert lo <= res.params[name] <= hi
+
+
+FIX = Path(__file__).resolve().parents[2] / "fixtures" / "realdata"
+
+
+def test_real_short_logs_get_intervals_or_say_why_not():
+    from fricq.io import read_log
+    from fricq.rig import load_rig
+
+    # a 6 s BAM servo run: eight blocks of 0.7 s, intervals that hold their estimates
+    bam = FIX / "bam"
+    rep = identify(read_log(bam / "2026-01-15_10h29m37.json", bam / "map.toml"),
+                   load_rig(bam / "rig.toml"), methods=("karnopp_ls",),
+                   options={"karnopp_ls": {"estimate_mass": True, "gravity": True}})
+    res = rep.methods["karnopp_ls"]
+    assert res.diagnostics["bootstrap_blocks"]["n"] in (8, 9)  # the last one partial
+    for name in ("Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "M", "mgl"):
+        lo, hi = res.intervals[name]
+        assert lo <= res.params[name] <= hi, name
+    # the DFKI run leaves 0.8 s of regression samples: blocks under 0.25 s, no interval,
+    # and the warning says so
+    dfki = FIX / "dfki"
+    res = identify(read_log(dfki / "sysid_data_measured.csv", dfki / "map.toml"),
+                   load_rig(dfki / "rig.toml"), methods=("karnopp_ls",)).methods["karnopp_ls"]
+    assert res.intervals == {}
+    assert any(w.startswith("no intervals:") and "0.25 s" in w for w in res.warnings)
+
+
+def test_the_gravity_load_reported_is_the_joints_whole_load():
+    from fricq.io import read_log
+    from fricq.rig import load_rig
+
+    # the methods see the rig file's 0.48 N m removed; the report adds it back, so a file
+    # that overstates the load reads as a smaller load, not a negative one
+    bam = FIX / "bam"
+    rig = load_rig(bam / "rig.toml")
+    rec = read_log(bam / "2026-01-15_10h29m37.json", bam / "map.toml")
+    opts = {"karnopp_ls": {"estimate_mass": True, "gravity": True, "n_boot": 0}}
+    whole = identify(rec, rig, methods=("karnopp_ls",), options=opts)
+    from dataclasses import replace
+    none = replace(rig, mechanics=replace(rig.mechanics, mgl=0.0))
+    alone = identify(rec, none, methods=("karnopp_ls",), options=opts)
+    mgl = whole.methods["karnopp_ls"].params["mgl"]
+    assert whole.answer.parameters["mgl"].value == mgl
+    assert whole.methods["karnopp_ls"].diagnostics["mgl_rig_file"] == rig.mechanics.mgl
+    # the same regression column: estimating the whole load from a rig without one agrees
+    assert mgl == pytest.approx(alone.methods["karnopp_ls"].params["mgl"], rel=0.05)
+    assert 0.1 < mgl < rig.mechanics.mgl

@@ -122,7 +122,8 @@ def test_identify_and_validate_a_voltage_driven_servo_under_its_p_loop():
                                            "gravity": True}})
     p = rep.methods["karnopp_ls"].params
     assert p["M"] == pytest.approx(0.0065, rel=0.03)  # the joint's inertia
-    assert abs(p["mgl"]) < 0.01 * 0.48  # the rig file's gravity was already removed
+    # the joint's whole gravity load (the regression saw the rig file's 0.48 removed)
+    assert p["mgl"] == pytest.approx(0.48, abs=0.01 * 0.48)
     assert p["Fc_pos"] == pytest.approx(0.05, rel=0.05)
     assert p["Fc_neg"] == pytest.approx(0.04, rel=0.05)
     assert p["Fv_pos"] == pytest.approx(0.012, rel=0.15)
