@@ -119,7 +119,8 @@ class KarnoppLS:
         on logs without a planted delay it helps on some chains and hurts on others (the
         independent plant's light cart at 1 kHz: Fv- max error 13.5 -> 6.8 %; its
         decimated 2 kHz/4 chain 11.5 -> 15.9 %; EMPS moves 1 % away from the published
-        model and predicts its held-out half worse), see ``docs/_incoming_idfix.md``.
+        model and predicts its held-out half worse); docs/identify.md, "The independent
+        plant's light rig".
     select : {"ise", "mse"}
         How the sweep picks the threshold of the estimate. ``"ise"`` (default): least
         integral squared error of the whole Karnopp model over every sample, the same

@@ -27,7 +27,8 @@ DURATION = 30.0
 #: spread. Not the dependencies: the records (CSV hashes) and estimates are the same with
 #: numpy 2.2.6 / 2.3.5 / 2.4.6, numba 0.61.2 / 0.62.1 / 0.68.1, and the test of 6441217
 #: fails on it with each. The cause (benchmarks/bench_identify_plant2.py,
-#: docs/_incoming_idfix.md): the plant's current loop lags the command (0.3 ms), which biases
+#: docs/identify.md, "The independent plant's light rig"): the plant's current loop lags
+#: the command (0.3 ms), which biases
 #: Fv (mean Fv- over seeds 11-20: -1.1 % without the lag, -5.3 % with 0.3 ms, -9.6 % with
 #: 1 ms), on top of a scatter of the method's own bootstrap SE (Fv 2-5 % in 30 s). With
 #: ``delay=True`` (the command's delay as a regressor) seeds 11-20 read Fc within 2.6 %, Fv
