@@ -367,7 +367,12 @@ def summary(d: dict[str, Any]) -> dict[str, Any]:
             "sanity_flags": d["evidence"].get("sanity", {}).get("flags", []),
             "null": d["evidence"].get("null", {}).get("kind"),
             "strongest_rejected": d["evidence"].get("strongest_rejected"),
-            "units": d["baseline"].get("units")}
+            "units": d["baseline"].get("units"),
+            # what the detectability check needs: the stated limits, the first step's
+            # candidates with their gate values, and the nulls' maxima (gate G4)
+            "minimum_detectable": d["minimum_detectable"],
+            "candidates": d["candidates"],
+            "bootstrap_null_max": d["evidence"].get("bootstrap_null_max")}
 
 
 def score(effect: str, truth: dict[str, float], s: dict[str, Any],
@@ -409,6 +414,57 @@ def score(effect: str, truth: dict[str, float], s: dict[str, Any],
             "first": first0["effect"] if first0 else None,
             "first_new": first["effect"] if first else None,
             "value": value, "truth": truth[key], "error_pct": err, "kept": kept}
+
+
+#: The coefficient of each planted effect in ``minimum_detectable`` (the patch's is its
+#: gain, ``dF`` over the untouched record's Coulomb level).
+LIMIT_KEY = {"cable_spring": "k", "position_dependent_friction": "gain",
+             "cogging": "amplitude", "payload_mass": "delta_M", "actuator_delay": "delay",
+             "force_constant_error": "one_minus_scale"}
+#: Gates in the order a candidate meets them (G4, the null, last).
+GATE_NAMES = (("effect_size", "G1 effect size"), ("cross_validation", "G2 held out"),
+              ("information_criterion", "G3 BIC"), ("physics", "G6 physics"))
+
+
+def detectability(effect: str, truth: dict[str, float], s: dict[str, Any] | None,
+                  sc: dict[str, Any], untouched: dict[str, Any]) -> dict[str, Any]:
+    """The planted magnitude against the untouched record's stated ``minimum_detectable``
+    and, for a miss, why: ``below`` the limit (an honest miss) or ``above`` it and then
+    the first gate the planted effect's first-step candidate failed (``candidates``),
+    else G4 (its gain not above the first null's maximum) or ``outranked`` (it passed
+    every gate and another effect was named), or ``parameter`` (named, off by > 30 %)."""
+    key = LIMIT_KEY[effect]
+    lim = untouched.get("minimum_detectable", {}).get(effect, {}).get(key)
+    planted = (truth["delta_F"] / untouched["fc_weak"] if effect ==
+               "position_dependent_friction" else truth[SCORED[effect]])
+    ratio = None if not lim else float(planted / lim)
+    within = sc["error_pct"] is not None and abs(sc["error_pct"]) <= 30.0
+    hit = bool(sc["named_first_new"] and within)
+    out: dict[str, Any] = {"planted": planted, "limit": lim, "ratio": ratio, "hit": hit,
+                           "side": None if ratio is None else
+                           ("above" if ratio >= 1.0 else "below")}
+    if hit:
+        out["why"] = ""
+        return out
+    if sc["named_first_new"]:
+        out["why"] = "parameter"
+        return out
+    cand = (s or {}).get("candidates", {}).get(effect)
+    if cand is None:
+        out["why"] = "refused" if s is None else "no candidate"
+        return out
+    out["cv_gain"], out["folds_won"], out["dbic"] = (cand["cv_gain"], cand["folds_won"],
+                                                     cand["dbic"])
+    failed = [label for g, label in GATE_NAMES if not cand["gates"][g]]
+    nulls = (s or {}).get("bootstrap_null_max") or [None]
+    if failed:
+        out["why"] = failed[0]
+    elif nulls[0] is not None and cand["cv_gain"] <= nulls[0]:
+        out["why"] = "G4 null"
+    else:
+        out["why"] = "outranked"
+    out["null_max"] = nulls[0]
+    return out
 
 
 def _diagnosed(rec: list[Recording], rig: Rig | list[Rig], n_boot: int,
@@ -491,6 +547,8 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                                   "kept": False}
             else:
                 untouched = s
+            if effect:
+                entry["detect"] = detectability(effect, truth, s, entry["score"], untouched)
             store(cid, entry)
             if not effect and s is None:
                 break
@@ -500,8 +558,12 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
 def table(results: dict[str, Any]) -> str:
     """The Markdown tables of ``docs/realdata.md``: per record, then per set and effect."""
     rows = ["| record | planted effect | magnitude | verdict | first finding | first new "
-            "finding | its parameter | planted | error % | untouched findings kept |",
-            "|---|---|---|---|---|---|---|---|---|---|"]
+            "finding | its parameter | planted | error % | untouched findings kept | "
+            "planted / stated limit | miss: why |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    # per set: hits and misses above and below the untouched record's stated limit, and
+    # the misses above it by the gate that stopped them
+    det: dict[str, dict[str, int]] = {}
     named = named_new = ok = total = kept = 0
     per: dict[tuple[str, str], list[int]] = {}
     order = [c for n in RECORDS
@@ -512,13 +574,14 @@ def table(results: dict[str, Any]) -> str:
         s = e["summary"]
         if s is None and not e["effect"]:
             rows.append(f"| {rec} | (untouched) | - | refused: {e['error']} | - | - | - | - | "
-                        "- | - |")
+                        "- | - | - | - |")
             continue
         first = s["findings"][0] if s is not None and s["findings"] else None
         if not e["effect"]:
             rows.append(f"| {rec} | (untouched) | - | {s['verdict']} | "
                         f"{first['effect'] if first else '-'} | - | "
-                        f"{_fmt_params(first['parameters']) if first else '-'} | - | - | - |")
+                        f"{_fmt_params(first['parameters']) if first else '-'} | - | - | - | "
+                        "- | - |")
             continue
         sc = e["score"]
         total += 1
@@ -538,9 +601,21 @@ def table(results: dict[str, Any]) -> str:
             f" (alt. {', '.join(first['alternatives'])})" if first["alternatives"] else "")
         err = "-" if sc["error_pct"] is None else f"{sc['error_pct']:+.0f}"
         verdict = s["verdict"] if s is not None else f"refused: {e['error']}"
+        dt = e.get("detect")
+        base = results.get(f"{rec}/untouched", {}).get("summary")
+        if dt is None and base is not None and "minimum_detectable" in base:
+            dt = detectability(e["effect"], e["truth"], s, sc, base)
+        ratio = "-" if dt is None or dt["ratio"] is None else f"{dt['ratio']:.2g}"
+        why = "-" if dt is None or dt["hit"] else f"{dt['side'] or '?'} limit: {dt['why']}"
+        if dt is not None:
+            c = det.setdefault(rec if rec == BAM_ALL else family(rec), {})
+            tag = ("hit " if dt["hit"] else "miss ") + (dt["side"] or "no limit")
+            c[tag] = c.get(tag, 0) + 1
+            if not dt["hit"] and dt["side"] == "above":
+                c[dt["why"]] = c.get(dt["why"], 0) + 1
         rows.append(f"| {rec} | {e['effect']} | {mag} | {verdict} | {first_txt} | "
                     f"{sc['first_new'] or '-'} | {_g(sc['value'])} | {_g(sc['truth'])} | {err} | "
-                    f"{'yes' if sc['kept'] else 'no'} |")
+                    f"{'yes' if sc['kept'] else 'no'} | {ratio} | {why} |")
     if total:
         rows.append("")
         rows.append(f"Planted records: {total}; named first (or among equal alternatives): "
@@ -553,6 +628,16 @@ def table(results: dict[str, Any]) -> str:
         for (fam, eff), (n, nn, nk) in per.items():
             rows.append(f"| {fam} | {eff} | {n} | {nn} ({100 * nn / n:.0f} %) | {nk} "
                         f"({100 * nk / n:.0f} %) | {'met' if nk >= 0.8 * n else 'not met'} |")
+    if det:
+        rows += ["", "| set | hits above the stated limit | hits below | misses above | "
+                 "misses below | misses above, by the gate that stopped them |",
+                 "|---|---|---|---|---|---|"]
+        for fam, c in det.items():
+            gates = ", ".join(f"{k} {v}" for k, v in sorted(c.items())
+                              if not k.startswith(("hit ", "miss ")))
+            rows.append(f"| {fam} | {c.get('hit above', 0)} | {c.get('hit below', 0)} | "
+                        f"{c.get('miss above', 0)} | {c.get('miss below', 0)} | "
+                        f"{gates or '-'} |")
     return "\n".join(rows)
 
 
