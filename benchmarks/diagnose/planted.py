@@ -94,7 +94,12 @@ from scipy.signal import savgol_filter
 
 from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
-from fricq.diagnose.pipeline import SELECT_SHARE, pool_records
+from fricq.diagnose.pipeline import (
+    SELECT_SHARE,
+    DiagnosisResult,
+    detection_limit,
+    pool_records,
+)
 from fricq.diagnose.rigs import drive_gain, plant_mechanics, plant_weak_data
 from fricq.diagnose.select import (
     MIN_CV_GAIN,
@@ -427,14 +432,28 @@ GATE_NAMES = (("effect_size", "G1 effect size"), ("cross_validation", "G2 held o
 
 
 def detectability(effect: str, truth: dict[str, float], s: dict[str, Any] | None,
-                  sc: dict[str, Any], untouched: dict[str, Any]) -> dict[str, Any]:
+                  sc: dict[str, Any], untouched: dict[str, Any],
+                  at_planted: float | None = None) -> dict[str, Any]:
     """The planted magnitude against the untouched record's stated ``minimum_detectable``
-    and, for a miss, why: ``below`` the limit (an honest miss) or ``above`` it and then
-    the first gate the planted effect's first-step candidate failed (``candidates``),
-    else G4 (its gain not above the first null's maximum) or ``outranked`` (it passed
-    every gate and another effect was named), or ``parameter`` (named, off by > 30 %)."""
+    (a cogging's or patch's at the planted pitch or band, `at_planted`, from
+    :func:`fricq.diagnose.pipeline.detection_limit` on the untouched record; else at the
+    stated one nearest it, ``by_at``) and, for a miss, why: ``below`` the limit (an
+    honest miss) or ``above`` it and then the first gate the planted effect's first-step
+    candidate failed (``candidates``), else G4 (its gain not above the first null's
+    maximum) or ``outranked`` (it passed every gate and another effect was named), or
+    ``parameter`` (named, off by > 30 %)."""
     key = LIMIT_KEY[effect]
-    lim = untouched.get("minimum_detectable", {}).get(effect, {}).get(key)
+    stated = untouched.get("minimum_detectable", {}).get(effect, {})
+    lim = stated.get(key)
+    # a gridded effect's limit at the stated profiled value nearest the planted one
+    near = [(abs(np.log(b["at"] / truth["pitch"])) if effect == "cogging" else
+             abs(b["at"][0] - truth["x_lo"]) + abs(b["at"][1] - truth["x_hi"]), b[key])
+            for b in stated.get("by_at", []) if effect in ("cogging",
+                                                           "position_dependent_friction")]
+    if at_planted is not None:
+        lim = at_planted
+    elif near:
+        lim = min(near)[1]
     planted = (truth["delta_F"] / untouched["fc_weak"] if effect ==
                "position_dependent_friction" else truth[SCORED[effect]])
     ratio = None if not lim else float(planted / lim)
@@ -468,16 +487,18 @@ def detectability(effect: str, truth: dict[str, float], s: dict[str, Any] | None
 
 
 def _diagnosed(rec: list[Recording], rig: Rig | list[Rig], n_boot: int,
-               given: frozenset[str]) -> tuple[dict[str, Any] | None, str, float]:
-    """``(summary, error, seconds)`` of one diagnosis (`rig`: one, or one per log); a
-    record fricq refuses keeps its one-line error (``summary`` None) and is reported, not
-    dropped."""
+               given: frozenset[str]
+               ) -> tuple[dict[str, Any] | None, str, float, DiagnosisResult | None]:
+    """``(summary, error, seconds, result)`` of one diagnosis (`rig`: one, or one per
+    log); a record fricq refuses keeps its one-line error (``summary`` None) and is
+    reported, not dropped."""
     t0 = time.time()
     try:
-        s, err = summary(diagnose(rec, rig, n_boot=n_boot, given=given).to_dict()), ""
+        res = diagnose(rec, rig, n_boot=n_boot, given=given)
+        s, err = summary(res.to_dict()), ""
     except FricqError as e:
-        s, err = None, str(e)
-    return s, err, round(time.time() - t0, 1)
+        s, err, res = None, str(e), None
+    return s, err, round(time.time() - t0, 1), res
 
 
 def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
@@ -511,7 +532,8 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
         meta: dict[str, Any] = {}
         if calib:
             if force or f"{name}_published/untouched" not in results:
-                s, err, sec = _diagnosed(rec, rigs if len(rigs) > 1 else rig, n_boot, given)
+                s, err, sec, _res = _diagnosed(rec, rigs if len(rigs) > 1 else rig, n_boot,
+                                               given)
                 store(f"{name}_published/untouched",
                       {"effect": "", "level": 0.0, "truth": {}, "summary": s, "error": err,
                        "seconds": sec})
@@ -525,6 +547,7 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                 continue
             given = given | {"rig.J", "rig.mgl"}
         untouched = results.get(f"{name}/untouched", {}).get("summary")
+        base: DiagnosisResult | None = None  # the untouched diagnosis, when run here
         for cid, effect, level in cases(name):
             if (cid in results and not force) or (effect and effects is not None
                                                   and effect not in effects):
@@ -533,7 +556,7 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                 break  # the untouched record was refused: nothing to plant into
             r, truth = (rec, {}) if not effect else plant(rec, rig, effect, level,
                                                          untouched["fc_weak"], name)
-            s, err, sec = _diagnosed(r, rigs if len(rigs) > 1 else rig, n_boot, given)
+            s, err, sec, res = _diagnosed(r, rigs if len(rigs) > 1 else rig, n_boot, given)
             kps = [g.controller.kp for g in rigs]
             entry = {"effect": effect, "level": level, "truth": truth, "summary": s,
                      "error": err, "seconds": sec, "n_boot": n_boot,
@@ -546,13 +569,24 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                                   "truth": truth[SCORED[effect]], "error_pct": None,
                                   "kept": False}
             else:
-                untouched = s
+                untouched, base = s, res
             if effect:
-                entry["detect"] = detectability(effect, truth, s, entry["score"], untouched)
+                entry["detect"] = detectability(effect, truth, s, entry["score"], untouched,
+                                                _limit_at_planted(base, effect, truth))
             store(cid, entry)
             if not effect and s is None:
                 break
     return results
+
+
+def _limit_at_planted(base: DiagnosisResult | None, effect: str, truth: dict[str, float]
+                      ) -> float | None:
+    """The untouched record's detection limit of a cogging or patch at the planted pitch
+    or band (:func:`fricq.diagnose.pipeline.detection_limit`)."""
+    if base is None or effect not in ("cogging", "position_dependent_friction"):
+        return None
+    at = truth["pitch"] if effect == "cogging" else (truth["x_lo"], truth["x_hi"])
+    return float(detection_limit(base, effect, at)[LIMIT_KEY[effect]])
 
 
 def table(results: dict[str, Any]) -> str:

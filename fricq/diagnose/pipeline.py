@@ -54,9 +54,14 @@ from fricq.diagnose.rigs import (
 )
 from fricq.diagnose.select import (
     MIN_CV_GAIN,
+    MIN_DBIC,
+    MIN_FOLDS_WON,
     CandidateFit,
     Equations,
+    _design,
+    _fold_sse_multi,
     _n_eff,
+    _score,
     build_equations,
     cart_model,
     fit_candidate_multi,
@@ -75,7 +80,8 @@ from fricq.physics.simulate import simulate_batch
 from fricq.rig import FrictionParams, Rig
 from fricq.validate.measures import amplitude, oscillation_period, stick_phases
 
-__all__ = ["DiagnosisResult", "Finding", "diagnose", "HORIZONS_S", "pool_records"]
+__all__ = ["DiagnosisResult", "Finding", "detection_limit", "diagnose", "HORIZONS_S",
+           "pool_records"]
 
 #: k-step prediction horizons of the held-out fit [s].
 HORIZONS_S = (0.05, 0.1, 0.2)
@@ -1293,14 +1299,50 @@ _MDE_UNITS = {"stribeck": ("delta_F", "N"), "position_dependent_friction": ("gai
               "load_dependent_friction": ("mu", "-")}
 
 
+#: The coefficients the detectability scan of :func:`_min_detectable` tries: from half
+#: the coefficient whose in-sample gain reaches the threshold up by 2^(1/4) steps to 2^12
+#: times it.
+_MDE_SCAN = 0.5 * 2.0 ** (np.arange(49) / 4.0)
+
+
 def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, dict[str, Any]]:
+    """Per effect, the smallest coefficient that would pass gates G1-G3 here.
+
+    Each linear effect is planted into the record's own weak-form target (the accepted
+    model's ``y`` plus ``theta`` times one of the effect's columns, at the middle of its
+    grid) and scored as the gates score it (:func:`fricq.diagnose.select._score`, the
+    candidate's columns and parameter count as the selection fits them): the limit is the
+    smallest ``theta`` of :data:`_MDE_SCAN` from which on every larger one passes G1
+    (effect size), G2 (held-out gain at least `threshold`, the first null's maximum or
+    5 %, in ``MIN_FOLDS_WON`` folds) and G3 (dBIC on the effective sample size), refined
+    by bisection; a cogging's the largest over its phase, a signed effect's for its
+    positive coefficient and, where the other sign is an effect too, that one's as
+    ``opposite_sign`` (the record's own residual may lie along one and against the
+    other). A gridded effect also states it at :data:`_MDE_AT` values across its grid
+    (``by_at``). The former in-sample formula (``theta^2 |col_perp|^2 = threshold
+    |res|^2``) stated limits 2-23x below effects that real BAM and DFKI records then
+    missed at G2 or G3: on a residual correlated over the whole record the effective
+    sample size is ~10, where G3 alone needs an in-sample gain of ~0.7
+    (docs/_incoming_detect.md). G6 (sign, range, sampling stability) and the rivals a
+    candidate must beat are not included.
+    """
     out: dict[str, dict[str, Any]] = {}
     for name, eff in EFFECTS.items():
         if not eff.detectable:
             out[name] = {"detectable": False, "note": "not fitted by this version"}
             continue
         if name in SHOOTING:
-            out[name] = {eff.parameters[0]: round(wd.dt, 6), "basis": "one sample (G1)"}
+            # the smallest profiled value G1 admits (SHOOT_FLOOR samples: a one-sample
+            # delay, stated here before, never passes it); the multiple-shooting gates
+            # are not scanned: on BAM's 6 s runs 2-3 samples failed G2 (their costs hold
+            # the record's own misfit, docs/_incoming_detect.md)
+            sizes = [(nl, *eff.size(eff.params(np.zeros(0), nl, wd, eq.ctx), wd, eq.ctx))
+                     for nl in eff.grid(wd, eq.ctx)]
+            ok = [size for _nl, size, floor, _u in sizes if size >= floor]
+            out[name] = {eff.parameters[0]: round(min(ok) if ok else sizes[-1][1], 6),
+                         "unit": "s", "basis": "effect-size floor (G1) only" if ok
+                         else "not reached: G1 effect size fails on the whole grid",
+                         "note": "held-out multiple shooting (G2, G3, G4) not included"}
             continue
         if name == "presliding":
             # the largest stiffness whose creep Fc/sigma0 still reaches one count
@@ -1313,34 +1355,174 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
                          "basis": "one encoder count (G1); needs a motor-side mass of 3 % "
                          "of the rig's beyond its M (G6)"}
             continue
-        if name in ("rail_tilt", "current_saturation") or eff.equation == "rod":
-            X0, y0, rows = (eq.cart_X, eq.cart_y, eq.cart_rows) if eff.equation == "cart" \
-                else (eq.rod_X, eq.rod_y, eq.rod_rows)
-        else:
-            X0, y0, rows = eq.cart_X, eq.cart_y, eq.cart_rows
-        nl = eff.grid(wd, eq.ctx)[len(eff.grid(wd, eq.ctx)) // 2]
-        ewd = eq.wd_for(eff.equation, wd)
-        sig, _cur = eff.design(ewd, eq.ctx, nl)
-        if not sig:
+        grid = eff.grid(wd, eq.ctx)
+        nl = grid[len(grid) // 2]
+        key, unit = _MDE_UNITS.get(name, ("coefficient", ""))
+        first = _detect_limit(name, nl, wd, eq, threshold)
+        if first is None:
             out[name] = {"basis": "gate G1 floor", "note": "input-path effect"}
             continue
-        kernel = "ddphi" if name == "payload_mass" else "phi"
-        col = ewd.project(sig[0], kernel)[rows]
-        A = X0[rows]
-        perp = col - A @ lsq(A, col)
-        res = y0[rows] - A @ lsq(A, y0[rows])
-        theta = float(np.sqrt(threshold * np.dot(res, res) / max(np.dot(perp, perp), 1e-300)))
-        # every size function is linear in the coefficient: scale the G1 floor by it
-        unit_size, floor, _u = eff.size(eff.params(np.array([1.0, 0.0]), nl, ewd, eq.ctx),
-                                        ewd, eq.ctx)
-        theta_floor = floor / unit_size if unit_size > 0 else 0.0
-        key, unit = _MDE_UNITS.get(name, ("coefficient", ""))
-        basis = (f"CV gain {100 * threshold:.1f} % threshold" if theta >= theta_floor
-                 else "effect-size floor (G1)")
-        out[name] = {key: round(max(theta, theta_floor), 6), "unit": unit,
-                     "at": nl if not isinstance(nl, tuple) else [float(v) for v in nl],
-                     "basis": basis}
+        out[name] = {key: first[0], "unit": unit, "at": _at(nl), **first[1]}
+        if len(grid) > 1:
+            # the limit depends on the profiled value (a cogging pitch near the weak form's
+            # window length is smoothed away): a few values across the grid
+            idx = np.unique(np.linspace(0, len(grid) - 1, _MDE_AT).round().astype(int))
+            out[name]["by_at"] = [
+                {"at": _at(grid[j]), key: lim[0], **lim[1]}
+                for j in idx if (lim := _detect_limit(name, grid[j], wd, eq, threshold))]
     return out
+
+
+def detection_limit(result: DiagnosisResult, effect: str, at: Any) -> dict[str, Any]:
+    """``minimum_detectable`` of a linear `effect` at any profiled value `at` (a cogging's
+    pitch [m or rad], a patch's ``(x_lo, x_hi)``, a Stribeck velocity), not only at the
+    grid values the diagnosis states: the smallest coefficient that, added to the
+    diagnosed record, passes gates G1-G3 there (:func:`_min_detectable`).
+
+    Raises
+    ------
+    UsageError
+        For an effect without a weak-form column (the delay and lag, presliding,
+        backlash, rail tilt, saturation) or a result without its maps.
+    """
+    eff = EFFECTS.get(effect)
+    if eff is None or "wd" not in result.maps or effect in SHOOTING or effect in (
+            "presliding", "backlash"):
+        msg = f"no detection limit of {effect!r} at a profiled value"
+        raise UsageError(msg)
+    lim = _detect_limit(effect, at, result.maps["wd"], result.maps["eq_after"],
+                        result.maps["detect_threshold"])
+    if lim is None:
+        msg = f"no detection limit of {effect!r} at a profiled value"
+        raise UsageError(msg)
+    key, unit = _MDE_UNITS.get(effect, ("coefficient", ""))
+    return {key: lim[0], "unit": unit, "at": _at(at), **lim[1]}
+
+
+#: The profiled values of a gridded effect :func:`_min_detectable` states a limit at.
+_MDE_AT = 9
+
+
+def _at(nl: Any) -> Any:
+    return nl if not isinstance(nl, tuple) else [float(v) for v in nl]
+
+
+def _detect_limit(name: str, nl: Any, wd: WeakData, eq: Equations, threshold: float
+                  ) -> tuple[float, dict[str, Any]] | None:
+    """The smallest coefficient of `name` at `nl` that passes G1-G3 on this record (see
+    :func:`_min_detectable`) and its basis; None for an effect without a column.
+
+    The record with ``theta col`` added is linear in ``theta``: every fold's held-out
+    residual and the in-sample residuals are ``u + theta w``, so the scan reads the gates'
+    quantities off two fold fits (of ``y``, ``col`` and ``y + col``) instead of fitting
+    each ``theta`` anew; the limit found is then checked by the gates' own code
+    (:func:`fricq.diagnose.select._score`), and stepped up until it passes there.
+    """
+    eff = EFFECTS[name]
+    X0, y0, rows = eq._rows(eff.equation)  # noqa: SLF001 - same module family
+    ewd = eq.wd_for(eff.equation, wd)
+    cols, _cur = _design(name, ewd, eq.ctx, nl)
+    if not cols or name == "rail_tilt":
+        return None
+    X = np.column_stack([X0, *cols])
+    k = len(cols) + (1 if len(eff.grid(wd, eq.ctx)) > 1 else 0)
+    # the directions a real effect can take: each column with either sign whose
+    # coefficient is a valid effect (G1's size function flags a wrong sign): a spring's
+    # k > 0 only; a patch, a mass or a gain error either way (the opposite sign is stated
+    # apart: the record's own residual may lie along one sign and against the other); a
+    # cogging's sine and cosine either way, one effect in any phase (the largest stated)
+    dirs: dict[float, list[FloatArray]] = {}
+    for j in range(len(cols)):
+        for sign in (1.0, -1.0):
+            c = np.zeros(max(2, len(cols)))
+            c[j] = sign
+            if eff.size(eff.params(c, nl, ewd, eq.ctx), ewd, eq.ctx)[0] > 0:
+                dirs.setdefault(sign, []).append(sign * cols[j])
+    if not dirs:
+        return None
+    if sum(len(v) for v in dirs.values()) > 2:  # phases: one direction set
+        dirs = {1.0: [c for v in dirs.values() for c in v]}
+    lims = {sign: max((_limit_along(name, nl, col, X0, y0, rows, X, k, wd, eq, threshold)
+                       for col in v), key=lambda lim: lim[0]) for sign, v in dirs.items()}
+    value, basis = lims.get(1.0, lims.get(-1.0))
+    if len(dirs) == 1 and len(next(iter(dirs.values()))) > 1:
+        basis = {**basis, "basis": basis["basis"] + "; the largest over its phase"}
+    if 1.0 in lims and -1.0 in lims:
+        basis = {**basis, "opposite_sign": lims[-1.0][0]}
+    return value, basis
+
+
+def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatArray,
+                 rows: np.ndarray, X: FloatArray, k: int, wd: WeakData, eq: Equations,
+                 threshold: float) -> tuple[float, dict[str, Any]]:
+    """:func:`_detect_limit` for the effect's part along one projected column `col`."""
+    eff = EFFECTS[name]
+    Y = np.column_stack([y0, col, y0 + col])
+
+    def quad(sse: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        # |u + theta w|^2 = a + 2 b theta + c theta^2 from |u|^2, |w|^2 and |u + w|^2
+        a, c = sse[..., 0], sse[..., 1]
+        return a, 0.5 * (sse[..., 2] - a - c), c
+
+    f0, f1 = (quad(_fold_sse_multi(M, Y, rows, eq, eff.equation)) for M in (X0, X))
+    c0, c1 = lsq(X0[rows], Y[rows][:, :2]), lsq(X[rows], Y[rows][:, :2])
+    r0 = Y[rows][:, :2] - X0[rows] @ c0  # in-sample residuals of y and col
+    r1 = Y[rows][:, :2] - X[rows] @ c1
+    groups = eq.row_groups(rows) if eff.equation == "cart" else None
+    _folds, starts, width = eq.layout(eff.equation)
+
+    def failed(theta: float) -> list[str]:
+        s0 = f0[0] + 2 * theta * f0[1] + theta**2 * f0[2]
+        s1 = f1[0] + 2 * theta * f1[1] + theta**2 * f1[2]
+        gain = 1.0 - float(s1.sum()) / max(float(s0.sum()), 1e-300)
+        won = int(np.count_nonzero(s1 < s0))
+        base_res = r0[:, 0] + theta * r0[:, 1]
+        n_eff = _n_eff(base_res, groups)
+        if eff.equation == "rod":  # as _score counts the rod's overlapping windows
+            n_eff = max(n_eff, float(np.count_nonzero(rows)) * (starts[1] - starts[0])
+                        / width)
+        sse = float(np.sum((r1[:, 0] + theta * r1[:, 1]) ** 2))
+        sse0 = float(np.sum(base_res**2))
+        dbic = -n_eff * np.log(max(sse, 1e-300) / max(sse0, 1e-300)) - k * np.log(n_eff)
+        extra = c1[X0.shape[1]:, 0] + theta * c1[X0.shape[1]:, 1]
+        size, floor, _u = eff.size(eff.params(extra, nl, wd, eq.ctx), wd, eq.ctx)
+        return [g for g, bad in (
+            ("G1 effect size", size < floor),
+            ("G2 held out", gain < threshold or won < MIN_FOLDS_WON),
+            ("G3 BIC", dbic < MIN_DBIC)) if bad]
+
+    def failed_here(theta: float) -> list[str]:
+        y = y0 + theta * col
+        f = _score(name, nl, X0, y, X, y, rows, eq, wd, k)
+        return [g for g, bad in (
+            ("G1 effect size", f.size < f.floor),
+            ("G2 held out", f.gain < threshold or f.folds_won < MIN_FOLDS_WON),
+            ("G3 BIC", f.dbic < MIN_DBIC)) if bad]
+
+    perp, res = r0[:, 1], r0[:, 0]
+    theta0 = float(np.sqrt(threshold * np.dot(res, res) / max(np.dot(perp, perp), 1e-300)))
+    # every size function is linear in the coefficient: start no lower than half the G1
+    # floor's coefficient
+    unit_size, floor, _u = eff.size(eff.params(c1[X0.shape[1]:, 1] / max(
+        float(np.max(np.abs(c1[X0.shape[1]:, 1]))), 1e-300), nl, wd, eq.ctx), wd, eq.ctx)
+    theta0 = max(theta0, floor / unit_size if unit_size > 0 else 0.0, 1e-300)
+    thetas = theta0 * _MDE_SCAN
+    fails = [failed(float(t)) for t in thetas]
+    if fails[-1]:
+        return round(float(thetas[-1]), 6), {
+            "basis": "not reached: " + ", ".join(fails[-1]) + " still fail(s) here",
+            "note": "not detectable at or below this value"}
+    i = max((j + 1 for j, f in enumerate(fails) if f), default=0)
+    lo, hi, why = (float(thetas[i - 1]), float(thetas[i]), fails[i - 1]) if i else (
+        0.0, float(thetas[0]), [])
+    for _ in range(10 if i else 0):  # bisection to ~0.02 % of the coefficient
+        mid = 0.5 * (lo + hi)
+        f = failed(mid)
+        lo, hi, why = (mid, hi, f) if f else (lo, mid, why)
+    while (f := failed_here(hi)) and hi < thetas[-1]:  # the gates' own code decides
+        hi, why = hi * _MDE_SCAN[1] / _MDE_SCAN[0], f
+    return round(hi, 6), {"basis": ("G1-G3 pass from here on (below: " + ", ".join(why)
+                                    + ")") if why else "G1-G3 pass from here on"}
 
 
 # --- selection ---------------------------------------------------------------------------
@@ -1789,7 +1971,7 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
     h0 = sel.null_history[0] if sel.null_history else None
     threshold = max(MIN_CV_GAIN, MIN_CV_GAIN if h0 is None else h0)
     maps = {"wd": base.wd, "eq_before": base.eq, "eq_after": sel.eq, "Fs": base.Fs,
-            "t_sel": base.t_sel, "q": base.q}
+            "t_sel": base.t_sel, "q": base.q, "detect_threshold": threshold}
     minimum = _min_detectable(base.wd, sel.eq, threshold)
     if is_plant(base.rig):
         candidates, minimum, evidence = without_rod(
