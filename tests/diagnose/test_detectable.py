@@ -1,0 +1,120 @@
+"""Does ``minimum_detectable`` tell the truth on a real record? (issue 14)
+
+The stated limit of an effect is the smallest coefficient that, added to the record's own
+weak-form target, passes gates G1-G3 (:func:`fricq.diagnose.pipeline._min_detectable`).
+Checked on real records of the fixtures (``fixtures/realdata``, see its ATTRIBUTION.md;
+skipped when absent): a cable spring concealed in the logged command as
+``benchmarks/diagnose/planted.py`` conceals it (``u' = u - F_e / g``, ``F_e = -k (x -
+x0)``, ``g`` the drive gain) at 3x the untouched record's stated ``k`` is named, with
+``k`` within 30 % of the planted one; at 0.3x it is not; so is a cogging at 3x and 0.3x
+its limit at the planted pitch (:func:`fricq.diagnose.pipeline.detection_limit`). The
+truth is the planted coefficient.
+
+On BAM's 6 s runs the former in-sample formula stated ``k`` = 0.026 N m/rad (servo gain
+100, ``sin_sin``) where 6.4x that (1 Fc) was still missed at G3: the record's effective
+sample size is ~10 (docs/_incoming_detect.md).
+"""
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fricq.diagnose import diagnose
+from fricq.diagnose.pipeline import detection_limit
+from fricq.diagnose.rigs import drive_gain
+from fricq.io import read_log
+from fricq.io.recording import Recording
+from fricq.rig import Rig, load_rig, stated_keys
+
+ROOT = Path(__file__).resolve().parents[2]
+FIX = ROOT / "fixtures" / "realdata"
+BAM_LOG = FIX / "bam" / "2026-01-15_10h29m37.json"  # sin_time_square, servo gain 400
+EMPS_MAT = ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat"
+N_BOOT = 19
+
+
+def _spring(rec: Recording, rig: Rig, k: float) -> Recording:
+    """`rec` with a spring ``-k (x - median x)`` concealed in its logged command."""
+    x0 = float(np.median(rec.x))
+    return replace(rec, i=np.asarray(rec.i) + k * (rec.x - x0) / drive_gain(rig))
+
+
+def _cogging(rec: Recording, rig: Rig, amp: float) -> Recording:
+    """`rec` with a cogging ``-amp sin(2 pi x / PITCH + 0.3)`` concealed (planted.py's)."""
+    fe = -amp * np.sin(2 * np.pi * rec.x / PITCH + 0.3)
+    return replace(rec, i=np.asarray(rec.i) - fe / drive_gain(rig))
+
+
+#: The cogging pitch planted [rad] (planted.py's on BAM).
+PITCH = 0.04
+
+
+def _named(rec: Recording, rig: Rig, given: frozenset[str], effect: str, key: str,
+           old: set[str]) -> float | None:
+    """`key` of the first finding the untouched record lacks, if it names `effect`."""
+    res = diagnose(rec, rig, n_boot=N_BOOT, given=given)
+    new = [f for f in res.findings if f.effect not in old]
+    if not new:
+        return None
+    p = new[0].parameters_for(effect)
+    return None if p is None else float(p[key])
+
+
+def _check(rec: Recording, rig: Rig, given: frozenset[str], effect: str = "cable_spring"
+           ) -> float:
+    """The stated limit of `effect`; asserts 3x it is named within 30 %, 0.3x is not."""
+    base = diagnose(rec, rig, n_boot=N_BOOT, given=given)
+    old = {f.effect for f in base.findings}
+    if effect == "cable_spring":
+        key, plant = "k", _spring
+        limit = float(base.minimum_detectable[effect][key])
+    else:  # at the planted pitch, not only the grid values the diagnosis states
+        key, plant = "amplitude", _cogging
+        limit = float(detection_limit(base, effect, PITCH)[key])
+    assert limit > 0
+    got = _named(plant(rec, rig, 3.0 * limit), rig, given, effect, key, old)
+    assert got is not None, f"{effect} at 3x the stated limit was not named"
+    assert got == pytest.approx(3.0 * limit, rel=0.3)
+    assert _named(plant(rec, rig, 0.3 * limit), rig, given, effect, key, old) is None
+    return limit
+
+
+def _bam() -> tuple[Recording, Rig, frozenset[str]]:
+    # J and mgl calibrated on the untouched run, as the planted benchmark does
+    from benchmarks.diagnose.planted import BAM_KP_PER_REGISTER, calibrated
+
+    rig_path = FIX / "bam" / "rig.toml"
+    rec = read_log(BAM_LOG, FIX / "bam" / "map.toml")
+    rig = load_rig(rig_path)
+    kp = float(json.loads(BAM_LOG.read_text())["kp"]) * BAM_KP_PER_REGISTER
+    rig = replace(rig, controller=replace(rig.controller, kp=kp))
+    given = stated_keys(rig_path)
+    rig, _meta = calibrated([rec], rig, given)
+    return rec, rig, given | {"rig.J", "rig.mgl"}
+
+
+@pytest.mark.skipif(not BAM_LOG.exists(), reason="BAM fixture absent")
+def test_bam_spring_at_three_times_the_stated_limit_is_named_and_not_at_a_third():
+    limit = _check(*_bam())
+    # G3 on a correlated residual: far above the in-sample 5 % formula's ~0.02 N m/rad
+    assert limit > 0.05
+
+
+@pytest.mark.skipif(not BAM_LOG.exists(), reason="BAM fixture absent")
+def test_bam_cogging_at_three_times_its_limit_at_the_planted_pitch_is_named():
+    _check(*_bam(), effect="cogging")
+
+
+@pytest.mark.skipif(not EMPS_MAT.exists(), reason="EMPS fixture absent")
+def test_emps_spring_at_three_times_the_stated_limit_is_named_and_not_at_a_third():
+    # the record's first 8 s (three diagnoses of the whole 24.8 s took ~35 s)
+    rig_path = FIX / "emps" / "rig.toml"
+    rec = read_log(EMPS_MAT, FIX / "emps" / "map.toml")
+    k = rec.t <= rec.t[0] + 8.0
+    rec = replace(rec, t=rec.t[k], i=rec.i[k], x=rec.x[k],
+                  xdot=None if rec.xdot is None else rec.xdot[k],
+                  x_ref=None if rec.x_ref is None else rec.x_ref[k])
+    _check(rec, load_rig(rig_path), stated_keys(rig_path))
