@@ -461,7 +461,8 @@ def detectability(effect: str, truth: dict[str, float], s: dict[str, Any] | None
     hit = bool(sc["named_first_new"] and within)
     out: dict[str, Any] = {"planted": planted, "limit": lim, "ratio": ratio, "hit": hit,
                            "side": None if ratio is None else
-                           ("above" if ratio >= 1.0 else "below")}
+                           ("above" if ratio >= 1.0 else "below"),
+                           "limit_note": stated.get("note", "")}
     if hit:
         out["why"] = ""
         return out
@@ -502,9 +503,12 @@ def _diagnosed(rec: list[Recording], rig: Rig | list[Rig], n_boot: int,
 
 
 def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
-        effects: frozenset[str] | None = None) -> dict[str, Any]:
+        effects: frozenset[str] | None = None, limits_only: bool = False) -> dict[str, Any]:
     """Diagnose the untouched and planted records of ``names`` (only the planted ``effects``
-    when given; the untouched record always), storing each case in ``out`` as it ends."""
+    when given; the untouched record always), storing each case in ``out`` as it ends.
+    `limits_only`: diagnose the untouched records only and re-score the stored planted
+    ones against their new stated limits (``detect``; a change of ``minimum_detectable``
+    alone leaves every diagnosis as it was)."""
     results: dict[str, Any] = json.loads(out.read_text()) if out.exists() else {}
 
     def store(cid: str, entry: dict[str, Any]) -> None:
@@ -554,6 +558,14 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                 continue
             if effect and untouched is None:
                 break  # the untouched record was refused: nothing to plant into
+            if effect and limits_only:
+                if cid in results and results[cid].get("score") is not None:
+                    e = results[cid]
+                    e["detect"] = detectability(effect, e["truth"], e["summary"], e["score"],
+                                                untouched,
+                                                _limit_at_planted(base, effect, e["truth"]))
+                    store(cid, e)
+                continue
             r, truth = (rec, {}) if not effect else plant(rec, rig, effect, level,
                                                          untouched["fc_weak"], name)
             s, err, sec, res = _diagnosed(r, rigs if len(rigs) > 1 else rig, n_boot, given)
@@ -701,6 +713,8 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=OUT, help="results file (default %(default)s)")
     ap.add_argument("--effects", help="comma-separated planted effects to run (default all;"
                     " the untouched record is always run)")
+    ap.add_argument("--limits-only", action="store_true", help="diagnose the untouched "
+                    "records only; re-score the stored planted ones against their limits")
     ap.add_argument("--no-timing", action="store_true", help="do not calibrate the "
                     "command timing on the untouched record (command_delay 0)")
     args = ap.parse_args()
@@ -712,7 +726,7 @@ def main() -> int:
         only = args.only or list(RECORDS)
         effects = frozenset(args.effects.split(",")) if args.effects else None
         results = run([n for n in RECORDS if n in only or family(n) in only], args.boot,
-                      args.force, args.out, effects)
+                      args.force or args.limits_only, args.out, effects, args.limits_only)
     print(table(results))
     return 0
 

@@ -1319,12 +1319,13 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
     positive coefficient and, where the other sign is an effect too, that one's as
     ``opposite_sign`` (the record's own residual may lie along one and against the
     other). A gridded effect also states it at :data:`_MDE_AT` values across its grid
-    (``by_at``). The former in-sample formula (``theta^2 |col_perp|^2 = threshold
-    |res|^2``) stated limits 2-23x below effects that real BAM and DFKI records then
-    missed at G2 or G3: on a residual correlated over the whole record the effective
-    sample size is ~10, where G3 alone needs an in-sample gain of ~0.7
-    (docs/_incoming_detect.md). G6 (sign, range, sampling stability) and the rivals a
-    candidate must beat are not included.
+    (``by_at``). G6's range is reported in a ``note`` where the value fitted at the limit
+    (the record's own part along the column included) or above it leaves the range.
+    The former in-sample formula (``theta^2 |col_perp|^2 = threshold |res|^2``) stated
+    limits 2-23x below effects that real BAM and DFKI records then missed at G2 or G3:
+    on a residual correlated over the whole record the effective sample size is ~10,
+    where G3 alone needs an in-sample gain of ~0.7 (docs/_incoming_detect.md). G6's
+    sampling stability and the rivals a candidate must beat are not included.
     """
     out: dict[str, dict[str, Any]] = {}
     for name, eff in EFFECTS.items():
@@ -1484,12 +1485,19 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
         sse = float(np.sum((r1[:, 0] + theta * r1[:, 1]) ** 2))
         sse0 = float(np.sum(base_res**2))
         dbic = -n_eff * np.log(max(sse, 1e-300) / max(sse0, 1e-300)) - k * np.log(n_eff)
-        extra = c1[X0.shape[1]:, 0] + theta * c1[X0.shape[1]:, 1]
-        size, floor, _u = eff.size(eff.params(extra, nl, wd, eq.ctx), wd, eq.ctx)
+        size, floor, _u = eff.size(params(theta), wd, eq.ctx)
         return [g for g, bad in (
             ("G1 effect size", size < floor),
             ("G2 held out", gain < threshold or won < MIN_FOLDS_WON),
             ("G3 BIC", dbic < MIN_DBIC)) if bad]
+
+    def params(theta: float) -> dict[str, float]:
+        return eff.params(c1[X0.shape[1]:, 0] + theta * c1[X0.shape[1]:, 1], nl, wd, eq.ctx)
+
+    def in_range(theta: float) -> bool:
+        # G6's range: the fitted value, the record's own part along the column included
+        p = params(theta)
+        return all(lo <= p[k] <= hi for k, (lo, hi) in eff.ranges.items() if k in p)
 
     def failed_here(theta: float) -> list[str]:
         y = y0 + theta * col
@@ -1521,8 +1529,15 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
         lo, hi, why = (mid, hi, f) if f else (lo, mid, why)
     while (f := failed_here(hi)) and hi < thetas[-1]:  # the gates' own code decides
         hi, why = hi * _MDE_SCAN[1] / _MDE_SCAN[0], f
-    return round(hi, 6), {"basis": ("G1-G3 pass from here on (below: " + ", ".join(why)
-                                    + ")") if why else "G1-G3 pass from here on"}
+    out: dict[str, Any] = {"basis": ("G1-G3 pass from here on (below: " + ", ".join(why)
+                                     + ")") if why else "G1-G3 pass from here on"}
+    if not in_range(hi):
+        out["note"] = ("G6: the value fitted at this size lies outside the catalogue's "
+                       "range (the record's own part along it included): not named")
+    elif not all(in_range(float(t)) for t in thetas[thetas > hi]):
+        top = float(next(t for t in thetas[thetas > hi] if not in_range(float(t))))
+        out["note"] = f"G6: beyond ~{top:.3g} the fitted value leaves the catalogue's range"
+    return round(hi, 6), out
 
 
 # --- selection ---------------------------------------------------------------------------
