@@ -1299,10 +1299,10 @@ _MDE_UNITS = {"stribeck": ("delta_F", "N"), "position_dependent_friction": ("gai
               "load_dependent_friction": ("mu", "-")}
 
 
-#: The coefficients the detectability scan of :func:`_min_detectable` tries: from half
-#: the coefficient whose in-sample gain reaches the threshold up by 2^(1/4) steps to 2^12
-#: times it.
-_MDE_SCAN = 0.5 * 2.0 ** (np.arange(49) / 4.0)
+#: The coefficients the detectability scan of :func:`_min_detectable` tries, relative to
+#: the one whose in-sample gain reaches the threshold: 2^-12 to 2^12 in 2^(1/4) steps (on
+#: BAM's pool of eight runs a mass passed at half of it: the runs' effective sizes add).
+_MDE_SCAN = 2.0 ** (np.arange(-48, 49) / 4.0)
 
 
 def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, dict[str, Any]]:
@@ -1509,8 +1509,8 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
 
     perp, res = r0[:, 1], r0[:, 0]
     theta0 = float(np.sqrt(threshold * np.dot(res, res) / max(np.dot(perp, perp), 1e-300)))
-    # every size function is linear in the coefficient: start no lower than half the G1
-    # floor's coefficient
+    # the scan's reference: the 5 %-gain coefficient or G1's floor (every size function
+    # is linear in the coefficient), whichever is larger
     unit_size, floor, _u = eff.size(eff.params(c1[X0.shape[1]:, 1] / max(
         float(np.max(np.abs(c1[X0.shape[1]:, 1]))), 1e-300), nl, wd, eq.ctx), wd, eq.ctx)
     theta0 = max(theta0, floor / unit_size if unit_size > 0 else 0.0, 1e-300)
@@ -1530,7 +1530,8 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
     while (f := failed_here(hi)) and hi < thetas[-1]:  # the gates' own code decides
         hi, why = hi * _MDE_SCAN[1] / _MDE_SCAN[0], f
     out: dict[str, Any] = {"basis": ("G1-G3 pass from here on (below: " + ", ".join(why)
-                                     + ")") if why else "G1-G3 pass from here on"}
+                                     + ")") if why else "G1-G3 pass at the smallest size "
+                           "tried", **({} if why else {"note": "detectable below this"})}
     if not in_range(hi):
         out["note"] = ("G6: the value fitted at this size lies outside the catalogue's "
                        "range (the record's own part along it included): not named")
