@@ -585,6 +585,8 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
             if effect:
                 entry["detect"] = detectability(effect, truth, s, entry["score"], untouched,
                                                 _limit_at_planted(base, effect, truth))
+                if s is not None:  # the untouched record's limits are the ones compared
+                    s.pop("minimum_detectable", None)
             store(cid, entry)
             if not effect and s is None:
                 break
