@@ -94,7 +94,12 @@ from scipy.signal import savgol_filter
 
 from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
-from fricq.diagnose.pipeline import SELECT_SHARE, pool_records
+from fricq.diagnose.pipeline import (
+    SELECT_SHARE,
+    DiagnosisResult,
+    detection_limit,
+    pool_records,
+)
 from fricq.diagnose.rigs import drive_gain, plant_mechanics, plant_weak_data
 from fricq.diagnose.select import (
     MIN_CV_GAIN,
@@ -367,7 +372,12 @@ def summary(d: dict[str, Any]) -> dict[str, Any]:
             "sanity_flags": d["evidence"].get("sanity", {}).get("flags", []),
             "null": d["evidence"].get("null", {}).get("kind"),
             "strongest_rejected": d["evidence"].get("strongest_rejected"),
-            "units": d["baseline"].get("units")}
+            "units": d["baseline"].get("units"),
+            # what the detectability check needs: the stated limits, the first step's
+            # candidates with their gate values, and the nulls' maxima (gate G4)
+            "minimum_detectable": d["minimum_detectable"],
+            "candidates": d["candidates"],
+            "bootstrap_null_max": d["evidence"].get("bootstrap_null_max")}
 
 
 def _names(f: dict[str, Any] | None, effect: str) -> bool:
@@ -444,23 +454,94 @@ def score(effect: str, truth: dict[str, float], s: dict[str, Any],
             "value": value, "truth": truth[key], "error_pct": err, "kept": kept}
 
 
+#: The coefficient of each planted effect in ``minimum_detectable`` (the patch's is its
+#: gain, ``dF`` over the untouched record's Coulomb level).
+LIMIT_KEY = {"cable_spring": "k", "position_dependent_friction": "gain",
+             "cogging": "amplitude", "payload_mass": "delta_M", "actuator_delay": "delay",
+             "force_constant_error": "one_minus_scale"}
+#: Gates in the order a candidate meets them (G4, the null, last).
+GATE_NAMES = (("effect_size", "G1 effect size"), ("cross_validation", "G2 held out"),
+              ("information_criterion", "G3 BIC"), ("physics", "G6 physics"))
+
+
+def detectability(effect: str, truth: dict[str, float], s: dict[str, Any] | None,
+                  sc: dict[str, Any], untouched: dict[str, Any],
+                  at_planted: float | None = None) -> dict[str, Any]:
+    """The planted magnitude against the untouched record's stated ``minimum_detectable``
+    (a cogging's or patch's at the planted pitch or band, `at_planted`, from
+    :func:`fricq.diagnose.pipeline.detection_limit` on the untouched record; else at the
+    stated one nearest it, ``by_at``) and, for a miss, why: ``below`` the limit (an
+    honest miss) or ``above`` it and then the first gate the planted effect's first-step
+    candidate failed (``candidates``), else G4 (its gain not above the first null's
+    maximum) or ``outranked`` (it passed every gate and another effect was named), or
+    ``parameter`` (named, off by > 30 %)."""
+    key = LIMIT_KEY[effect]
+    stated = untouched.get("minimum_detectable", {}).get(effect, {})
+    lim = stated.get(key)
+    # a gridded effect's limit at the stated profiled value nearest the planted one
+    near = [(abs(np.log(b["at"] / truth["pitch"])) if effect == "cogging" else
+             abs(b["at"][0] - truth["x_lo"]) + abs(b["at"][1] - truth["x_hi"]), b[key])
+            for b in stated.get("by_at", []) if effect in ("cogging",
+                                                           "position_dependent_friction")]
+    if at_planted is not None:
+        lim = at_planted
+    elif near:
+        lim = min(near)[1]
+    planted = (truth["delta_F"] / untouched["fc_weak"] if effect ==
+               "position_dependent_friction" else truth[SCORED[effect]])
+    ratio = None if not lim else float(planted / lim)
+    within = sc["error_pct"] is not None and abs(sc["error_pct"]) <= 30.0
+    hit = bool(sc["named_first_new"] and within)
+    out: dict[str, Any] = {"planted": planted, "limit": lim, "ratio": ratio, "hit": hit,
+                           "side": None if ratio is None else
+                           ("above" if ratio >= 1.0 else "below"),
+                           "limit_note": stated.get("note", "")}
+    if hit:
+        out["why"] = ""
+        return out
+    if sc["named_first_new"]:
+        out["why"] = "parameter"
+        return out
+    cand = (s or {}).get("candidates", {}).get(effect)
+    if cand is None:
+        out["why"] = "refused" if s is None else "no candidate"
+        return out
+    out["cv_gain"], out["folds_won"], out["dbic"] = (cand["cv_gain"], cand["folds_won"],
+                                                     cand["dbic"])
+    failed = [label for g, label in GATE_NAMES if not cand["gates"][g]]
+    nulls = (s or {}).get("bootstrap_null_max") or [None]
+    if failed:
+        out["why"] = failed[0]
+    elif nulls[0] is not None and cand["cv_gain"] <= nulls[0]:
+        out["why"] = "G4 null"
+    else:
+        out["why"] = "outranked"
+    out["null_max"] = nulls[0]
+    return out
+
+
 def _diagnosed(rec: list[Recording], rig: Rig | list[Rig], n_boot: int,
-               given: frozenset[str]) -> tuple[dict[str, Any] | None, str, float]:
-    """``(summary, error, seconds)`` of one diagnosis (`rig`: one, or one per log); a
-    record fricq refuses keeps its one-line error (``summary`` None) and is reported, not
-    dropped."""
+               given: frozenset[str]
+               ) -> tuple[dict[str, Any] | None, str, float, DiagnosisResult | None]:
+    """``(summary, error, seconds, result)`` of one diagnosis (`rig`: one, or one per
+    log); a record fricq refuses keeps its one-line error (``summary`` None) and is
+    reported, not dropped."""
     t0 = time.time()
     try:
-        s, err = summary(diagnose(rec, rig, n_boot=n_boot, given=given).to_dict()), ""
+        res = diagnose(rec, rig, n_boot=n_boot, given=given)
+        s, err = summary(res.to_dict()), ""
     except FricqError as e:
-        s, err = None, str(e)
-    return s, err, round(time.time() - t0, 1)
+        s, err, res = None, str(e), None
+    return s, err, round(time.time() - t0, 1), res
 
 
 def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
-        effects: frozenset[str] | None = None) -> dict[str, Any]:
+        effects: frozenset[str] | None = None, limits_only: bool = False) -> dict[str, Any]:
     """Diagnose the untouched and planted records of ``names`` (only the planted ``effects``
-    when given; the untouched record always), storing each case in ``out`` as it ends."""
+    when given; the untouched record always), storing each case in ``out`` as it ends.
+    `limits_only`: diagnose the untouched records only and re-score the stored planted
+    ones against their new stated limits (``detect``; a change of ``minimum_detectable``
+    alone leaves every diagnosis as it was)."""
     results: dict[str, Any] = json.loads(out.read_text()) if out.exists() else {}
 
     def store(cid: str, entry: dict[str, Any]) -> None:
@@ -488,7 +569,8 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
         meta: dict[str, Any] = {}
         if calib:
             if force or f"{name}_published/untouched" not in results:
-                s, err, sec = _diagnosed(rec, rigs if len(rigs) > 1 else rig, n_boot, given)
+                s, err, sec, _res = _diagnosed(rec, rigs if len(rigs) > 1 else rig, n_boot,
+                                               given)
                 store(f"{name}_published/untouched",
                       {"effect": "", "level": 0.0, "truth": {}, "summary": s, "error": err,
                        "seconds": sec})
@@ -502,15 +584,24 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                 continue
             given = given | {"rig.J", "rig.mgl"}
         untouched = results.get(f"{name}/untouched", {}).get("summary")
+        base: DiagnosisResult | None = None  # the untouched diagnosis, when run here
         for cid, effect, level in cases(name):
             if (cid in results and not force) or (effect and effects is not None
                                                   and effect not in effects):
                 continue
             if effect and untouched is None:
                 break  # the untouched record was refused: nothing to plant into
+            if effect and limits_only:
+                if cid in results and results[cid].get("score") is not None:
+                    e = results[cid]
+                    e["detect"] = detectability(effect, e["truth"], e["summary"], e["score"],
+                                                untouched,
+                                                _limit_at_planted(base, effect, e["truth"]))
+                    store(cid, e)
+                continue
             r, truth = (rec, {}) if not effect else plant(rec, rig, effect, level,
                                                          untouched["fc_weak"], name)
-            s, err, sec = _diagnosed(r, rigs if len(rigs) > 1 else rig, n_boot, given)
+            s, err, sec, res = _diagnosed(r, rigs if len(rigs) > 1 else rig, n_boot, given)
             kps = [g.controller.kp for g in rigs]
             entry = {"effect": effect, "level": level, "truth": truth, "summary": s,
                      "error": err, "seconds": sec, "n_boot": n_boot,
@@ -525,18 +616,37 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                                   "truth": truth[SCORED[effect]], "error_pct": None,
                                   "kept": False}
             else:
-                untouched = s
+                untouched, base = s, res
+            if effect:
+                entry["detect"] = detectability(effect, truth, s, entry["score"], untouched,
+                                                _limit_at_planted(base, effect, truth))
+                if s is not None:  # the untouched record's limits are the ones compared
+                    s.pop("minimum_detectable", None)
             store(cid, entry)
             if not effect and s is None:
                 break
     return results
 
 
+def _limit_at_planted(base: DiagnosisResult | None, effect: str, truth: dict[str, float]
+                      ) -> float | None:
+    """The untouched record's detection limit of a cogging or patch at the planted pitch
+    or band (:func:`fricq.diagnose.pipeline.detection_limit`)."""
+    if base is None or effect not in ("cogging", "position_dependent_friction"):
+        return None
+    at = truth["pitch"] if effect == "cogging" else (truth["x_lo"], truth["x_hi"])
+    return float(detection_limit(base, effect, at)[LIMIT_KEY[effect]])
+
+
 def table(results: dict[str, Any]) -> str:
     """The Markdown tables of ``docs/realdata.md``: per record, then per set and effect."""
     rows = ["| record | planted effect | magnitude | verdict | first finding | first new "
-            "finding | its parameter | planted | error % | untouched findings kept |",
-            "|---|---|---|---|---|---|---|---|---|---|"]
+            "finding | its parameter | planted | error % | untouched findings kept | "
+            "planted / stated limit | miss: why |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    # per set: hits and misses above and below the untouched record's stated limit, and
+    # the misses above it by the gate that stopped them
+    det: dict[str, dict[str, int]] = {}
     named = named_new = ok = total = kept = 0
     per: dict[tuple[str, str], list[int]] = {}
     order = [c for n in RECORDS
@@ -547,13 +657,14 @@ def table(results: dict[str, Any]) -> str:
         s = e["summary"]
         if s is None and not e["effect"]:
             rows.append(f"| {rec} | (untouched) | - | refused: {e['error']} | - | - | - | - | "
-                        "- | - |")
+                        "- | - | - | - |")
             continue
         first = s["findings"][0] if s is not None and s["findings"] else None
         if not e["effect"]:
             rows.append(f"| {rec} | (untouched) | - | {s['verdict']} | "
                         f"{first['effect'] if first else '-'} | - | "
-                        f"{_fmt_params(first['parameters']) if first else '-'} | - | - | - |")
+                        f"{_fmt_params(first['parameters']) if first else '-'} | - | - | - | "
+                        "- | - |")
             continue
         sc = e["score"]
         total += 1
@@ -573,9 +684,21 @@ def table(results: dict[str, Any]) -> str:
             f" (alt. {', '.join(first['alternatives'])})" if first["alternatives"] else "")
         err = "-" if sc["error_pct"] is None else f"{sc['error_pct']:+.0f}"
         verdict = s["verdict"] if s is not None else f"refused: {e['error']}"
+        dt = e.get("detect")
+        base = results.get(f"{rec}/untouched", {}).get("summary")
+        if dt is None and base is not None and "minimum_detectable" in base:
+            dt = detectability(e["effect"], e["truth"], s, sc, base)
+        ratio = "-" if dt is None or dt["ratio"] is None else f"{dt['ratio']:.2g}"
+        why = "-" if dt is None or dt["hit"] else f"{dt['side'] or '?'} limit: {dt['why']}"
+        if dt is not None:
+            c = det.setdefault(rec if rec == BAM_ALL else family(rec), {})
+            tag = ("hit " if dt["hit"] else "miss ") + (dt["side"] or "no limit")
+            c[tag] = c.get(tag, 0) + 1
+            if not dt["hit"] and dt["side"] == "above":
+                c[dt["why"]] = c.get(dt["why"], 0) + 1
         rows.append(f"| {rec} | {e['effect']} | {mag} | {verdict} | {first_txt} | "
                     f"{sc['first_new'] or '-'} | {_g(sc['value'])} | {_g(sc['truth'])} | {err} | "
-                    f"{'yes' if sc['kept'] else 'no'} |")
+                    f"{'yes' if sc['kept'] else 'no'} | {ratio} | {why} |")
     if total:
         rows.append("")
         rows.append(f"Planted records: {total}; named first (or among equal alternatives): "
@@ -588,6 +711,16 @@ def table(results: dict[str, Any]) -> str:
         for (fam, eff), (n, nn, nk) in per.items():
             rows.append(f"| {fam} | {eff} | {n} | {nn} ({100 * nn / n:.0f} %) | {nk} "
                         f"({100 * nk / n:.0f} %) | {'met' if nk >= 0.8 * n else 'not met'} |")
+    if det:
+        rows += ["", "| set | hits above the stated limit | hits below | misses above | "
+                 "misses below | misses above, by the gate that stopped them |",
+                 "|---|---|---|---|---|---|"]
+        for fam, c in det.items():
+            gates = ", ".join(f"{k} {v}" for k, v in sorted(c.items())
+                              if not k.startswith(("hit ", "miss ")))
+            rows.append(f"| {fam} | {c.get('hit above', 0)} | {c.get('hit below', 0)} | "
+                        f"{c.get('miss above', 0)} | {c.get('miss below', 0)} | "
+                        f"{gates or '-'} |")
     return "\n".join(rows)
 
 
@@ -617,6 +750,8 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=OUT, help="results file (default %(default)s)")
     ap.add_argument("--effects", help="comma-separated planted effects to run (default all;"
                     " the untouched record is always run)")
+    ap.add_argument("--limits-only", action="store_true", help="diagnose the untouched "
+                    "records only; re-score the stored planted ones against their limits")
     ap.add_argument("--no-timing", action="store_true", help="do not calibrate the "
                     "command timing on the untouched record (command_delay 0)")
     args = ap.parse_args()
@@ -628,7 +763,7 @@ def main() -> int:
         only = args.only or list(RECORDS)
         effects = frozenset(args.effects.split(",")) if args.effects else None
         results = run([n for n in RECORDS if n in only or family(n) in only], args.boot,
-                      args.force, args.out, effects)
+                      args.force or args.limits_only, args.out, effects, args.limits_only)
     print(table(results))
     return 0
 
