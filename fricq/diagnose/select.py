@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from fricq._typing import FloatArray
-from fricq.diagnose.catalogue import DDPHI, EFFECTS, SHOOTING, Context
+from fricq.diagnose.catalogue import DDPHI, EFFECTS, SHOOTING, Context, Design, drive_force
 from fricq.diagnose.residuals import WeakData, rod_windows, within_pieces
 from fricq.diagnose.shooting import CartModel, kstep_errors, segment_starts
 from fricq.rig import Mechanics
@@ -262,7 +262,7 @@ def build_equations(wd: WeakData, mech: Mechanics, accepted: Sequence[CandidateF
     rod_cols = [rwd.project(np.ones_like(wd.x))]
     for fit in accepted:
         is_rod = EFFECTS[fit.effect].equation == "rod"
-        cols, cur = _design(fit.effect, rwd if is_rod else wd, ctx, fit.nl)
+        cols, cur = _accepted_design(fit.effect, rwd if is_rod else wd, ctx, fit.nl)
         if cur is not None:
             ctx = Context(mech=mech, Fc=Fc, current=cur)
         (rod_cols if is_rod else base).extend(cols)
@@ -428,6 +428,41 @@ def _n_eff_raw(resid: FloatArray) -> float:
     rho = float(np.dot(r[1:], r[:-1]) / max(np.dot(r, r), 1e-300))
     rho = min(max(rho, 0.0), 0.999)
     return resid.size * (1.0 - rho) / (1.0 + rho)
+
+
+#: Accepted terms whose one catalogue coefficient is, once accepted, freed per drive
+#: quadrant (:func:`accepted_signals`).
+QUADRANT_FREED = ("load_dependent_friction",)
+
+
+def accepted_signals(name: str, wd: WeakData, ctx: Context, nl: Any) -> Design:
+    """The signals of an *accepted* term: its catalogue design, the load friction's column
+    split by drive quadrant (the drive pushing along the motion, or against it).
+
+    The candidate is named, and its parameter read, with the catalogue's one coefficient;
+    the model the later steps are measured against must not leave that form's own error
+    as residual for them to fit. The load friction's load is the applied force, of which
+    the log holds the command: a current loop the log does not state smooths the command's
+    chatter, and ``|.|`` of the chattering command over-reads the load where the drive
+    brakes against the motion (a gear's back-driving efficiency differs from its forward
+    one as well). On plant2 heavy-500-obs1 S12 (mu 0.3, a 0.3 ms current loop) the two
+    quadrants read 0.306 and 0.205 (0.305, 0.292 without the loop, 0.308, 0.050 with a 1 ms
+    one), and the one-coefficient term left a 5 % gain / 0.13-0.18 kg mass to be named after
+    it (CV gain 0.22-0.25) on 10 of 10 seeds, which its replicates (no current loop) never
+    showed (null max 0.001).
+    """
+    sig, cur = EFFECTS[name].design(wd, ctx, nl)
+    if name in QUADRANT_FREED:
+        driving = (drive_force(wd, ctx) * wd.v > 0).astype(float)
+        sig = [s * m for s in sig for m in (driving, 1.0 - driving)]
+    return sig, cur
+
+
+def _accepted_design(name: str, wd: WeakData, ctx: Context, nl: Any
+                     ) -> tuple[list[FloatArray], FloatArray | None]:
+    signals, cur = accepted_signals(name, wd, ctx, nl)
+    kernel = "ddphi" if name in DDPHI else "phi"
+    return [wd.project(sig, kernel) for sig in signals], cur
 
 
 def _design(name: str, wd: WeakData, ctx: Context, nl: Any, cache: dict | None = None
@@ -598,7 +633,7 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
     kw: dict[str, float] = {}
     for fit in eq.accepted:
         eff = EFFECTS[fit.effect]
-        sig, _cur = eff.design(wd, eq.ctx, fit.nl)
+        sig, _cur = accepted_signals(fit.effect, wd, eq.ctx, fit.nl)
         if eff.equation == "rod":
             kw["pivot_c"] = float(rod[jr])
             jr += len(sig)
@@ -610,6 +645,13 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
             kw["delta_M"] = kw.get("delta_M", 0.0) + float(c[j])
         elif fit.effect == "presliding":
             kw["sigma0"] = float(fit.nl)
+        elif fit.effect in QUADRANT_FREED:
+            # simulated as named, with its own coefficient: the quadrants' difference is
+            # the command's rectified chatter (accepted_signals), which as a simulated
+            # force mispredicts the break-aways (plant2 heavy-500 S12 seed 100: a
+            # presliding candidate's segment gain 0.09 became 0.53 and passed)
+            signals.extend((float(cf), s) for cf, s in
+                           zip(fit.coef, eff.design(wd, eq.ctx, fit.nl)[0], strict=True))
         else:
             signals.extend((float(c[j + q]), s) for q, s in enumerate(sig))
         j += len(sig)
