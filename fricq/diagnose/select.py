@@ -611,6 +611,33 @@ def rod_free_params(fit: CandidateFit, wd: WeakData, eq: Equations) -> dict[str,
     return EFFECTS[fit.effect].params(coef[eq.cart_X.shape[1]:], fit.nl, wd, eq.ctx)
 
 
+def _named_coef(eq: Equations, wd: WeakData) -> FloatArray:
+    """The cart coefficients of the accepted model as named: each quadrant-freed term's
+    two columns merged into its catalogue column (their sum), so one coefficient again.
+
+    Multiple shooting simulates the accepted effects as named. The quadrants' difference
+    is the command's rectified chatter (:func:`accepted_signals`), a weak-form artefact:
+    as a simulated force it mispredicted the break-aways of stick segments (plant2
+    heavy-500-obs1 S12 seed 100: the presliding candidate's segment gain after the load
+    friction went from 0.09 to 0.53 and passed; on heavy-2k-dec2-obs2 X1 seed 100 a
+    presliding followed the load friction).
+    """
+    if not any(f.effect in QUADRANT_FREED for f in eq.accepted):
+        return eq.base_coef("cart")
+    cols = list(eq.cart_X[:, :N_BASE].T)
+    j = N_BASE
+    for fit in eq.accepted:
+        if EFFECTS[fit.effect].equation == "rod":
+            continue
+        k = len(accepted_signals(fit.effect, wd, eq.ctx, fit.nl)[0])
+        block = eq.cart_X[:, j:j + k]
+        cols.extend((block[:, ::2] + block[:, 1::2]).T if fit.effect in QUADRANT_FREED
+                    else block.T)
+        j += k
+    X, rows = np.column_stack(cols), eq.cart_rows
+    return lsq(X[rows], eq.cart_y[rows])
+
+
 def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0.0),
                current: FloatArray | None = None) -> CartModel:
     """The accepted model's cart equation for multiple shooting.
@@ -626,14 +653,14 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
     current : ndarray, optional
         Replace the applied current [A] (a delay or lag candidate).
     """
-    c = eq.base_coef("cart")
+    c = _named_coef(eq, wd)
     rod = eq.base_coef("rod")
     j, jr = N_BASE, 1
     signals: list[tuple[float, FloatArray]] = []
     kw: dict[str, float] = {}
     for fit in eq.accepted:
         eff = EFFECTS[fit.effect]
-        sig, _cur = accepted_signals(fit.effect, wd, eq.ctx, fit.nl)
+        sig, _cur = eff.design(wd, eq.ctx, fit.nl)
         if eff.equation == "rod":
             kw["pivot_c"] = float(rod[jr])
             jr += len(sig)
@@ -645,13 +672,6 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
             kw["delta_M"] = kw.get("delta_M", 0.0) + float(c[j])
         elif fit.effect == "presliding":
             kw["sigma0"] = float(fit.nl)
-        elif fit.effect in QUADRANT_FREED:
-            # simulated as named, with its own coefficient: the quadrants' difference is
-            # the command's rectified chatter (accepted_signals), which as a simulated
-            # force mispredicts the break-aways (plant2 heavy-500 S12 seed 100: a
-            # presliding candidate's segment gain 0.09 became 0.53 and passed)
-            signals.extend((float(cf), s) for cf, s in
-                           zip(fit.coef, eff.design(wd, eq.ctx, fit.nl)[0], strict=True))
         else:
             signals.extend((float(c[j + q]), s) for q, s in enumerate(sig))
         j += len(sig)
