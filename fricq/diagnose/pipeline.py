@@ -1377,9 +1377,20 @@ def _g4(f: CandidateFit, null_max: float, per: dict[str, float], kind: str) -> b
     return f.gain > null_max
 
 
+#: Exact alternatives on any cart record, closed loop or not: the equation of motion
+#: ``(M + m) x'' = beta i - F + ...`` reads a mass error as a gain error of the current
+#: (``beta i`` against ``M xdd``, see :data:`CURRENT_GAIN_EFFECTS`), so either one is the
+#: other's column up to the friction terms the model already holds; the catalogue's other
+#: alternatives are near confounds under a controller (a gain is partly a spring).
+EXACT_TWINS = {"payload_mass": ("force_constant_error",),
+               "force_constant_error": ("payload_mass",)}
+
+
 def _kin(name: str) -> set[str]:
-    # an effect with the effects it holds as special cases (backlash: payload_mass)
-    return {name, *EFFECTS[name].nests}
+    # an effect with the effects it holds as special cases (backlash: payload_mass) and
+    # their exact twins, which read the same column
+    kin = {name, *EFFECTS[name].nests}
+    return kin | {t for n in kin for t in EXACT_TWINS.get(n, ())}
 
 
 def _confounded(name: str, findings: list[Finding]) -> bool:
@@ -1392,6 +1403,18 @@ def _confounded(name: str, findings: list[Finding]) -> bool:
     force-constant error on plant2's light rig), so it is named as an alternative, never
     as a second finding. A backlash finding holds a motor-side mass, so neither a payload
     mass nor its exact alternative, a force-constant error, follows it.
+
+    Exact twins (:data:`EXACT_TWINS`) stand in for each other here: a rule that keeps the
+    force constant from following a finding must keep its twin, the mass, from it too.
+    Without it plant2 heavy-500-obs1 S12 named a 0.12-0.18 kg payload after its load
+    friction on 10 of 10 seeds (mu 0.3 within 2 %; the plant has no payload), the gain
+    error that the load friction's alternative, the force constant, is blocked from (CV
+    gain 0.25 against the payload's 0.22, seed 100). Its cause: a current loop the log does
+    not state (0.3 ms) smooths the command's chatter, and ``|i|`` of the logged command
+    over-reads the load where the drive brakes; the load friction's quadrants read
+    0.306 driving and 0.205 braking (0.305, 0.292 without the loop), and half their
+    difference, ``0.05 beta i``, is a gain error. The replicates (no current loop) never
+    show it (payload gain at most 0.001), so gate G4 cannot refuse it.
     """
     mine = _kin(name)
     for f in findings:

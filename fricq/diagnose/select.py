@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from fricq._typing import FloatArray
-from fricq.diagnose.catalogue import DDPHI, EFFECTS, SHOOTING, Context, Design, drive_force
+from fricq.diagnose.catalogue import DDPHI, EFFECTS, SHOOTING, Context
 from fricq.diagnose.residuals import WeakData, rod_windows, within_pieces
 from fricq.diagnose.shooting import CartModel, kstep_errors, segment_starts
 from fricq.rig import Mechanics
@@ -262,7 +262,7 @@ def build_equations(wd: WeakData, mech: Mechanics, accepted: Sequence[CandidateF
     rod_cols = [rwd.project(np.ones_like(wd.x))]
     for fit in accepted:
         is_rod = EFFECTS[fit.effect].equation == "rod"
-        cols, cur = _accepted_design(fit.effect, rwd if is_rod else wd, ctx, fit.nl)
+        cols, cur = _design(fit.effect, rwd if is_rod else wd, ctx, fit.nl)
         if cur is not None:
             ctx = Context(mech=mech, Fc=Fc, current=cur)
         (rod_cols if is_rod else base).extend(cols)
@@ -430,41 +430,6 @@ def _n_eff_raw(resid: FloatArray) -> float:
     return resid.size * (1.0 - rho) / (1.0 + rho)
 
 
-#: Accepted terms whose one catalogue coefficient is, once accepted, freed per drive
-#: quadrant (:func:`accepted_signals`).
-QUADRANT_FREED = ("load_dependent_friction",)
-
-
-def accepted_signals(name: str, wd: WeakData, ctx: Context, nl: Any) -> Design:
-    """The signals of an *accepted* term: its catalogue design, the load friction's column
-    split by drive quadrant (the drive pushing along the motion, or against it).
-
-    The candidate is named, and its parameter read, with the catalogue's one coefficient;
-    the model the later steps are measured against must not leave that form's own error
-    as residual for them to fit. The load friction's load is the applied force, of which
-    the log holds the command: a current loop the log does not state smooths the command's
-    chatter, and ``|.|`` of the chattering command over-reads the load where the drive
-    brakes against the motion (a gear's back-driving efficiency differs from its forward
-    one as well). On plant2 heavy-500-obs1 S12 (mu 0.3, a 0.3 ms current loop) the two
-    quadrants read 0.306 and 0.205 (0.305, 0.292 without the loop, 0.308, 0.050 with a 1 ms
-    one), and the one-coefficient term left a 5 % gain / 0.13-0.18 kg mass to be named after
-    it (CV gain 0.22-0.25) on 10 of 10 seeds, which its replicates (no current loop) never
-    showed (null max 0.001).
-    """
-    sig, cur = EFFECTS[name].design(wd, ctx, nl)
-    if name in QUADRANT_FREED:
-        driving = (drive_force(wd, ctx) * wd.v > 0).astype(float)
-        sig = [s * m for s in sig for m in (driving, 1.0 - driving)]
-    return sig, cur
-
-
-def _accepted_design(name: str, wd: WeakData, ctx: Context, nl: Any
-                     ) -> tuple[list[FloatArray], FloatArray | None]:
-    signals, cur = accepted_signals(name, wd, ctx, nl)
-    kernel = "ddphi" if name in DDPHI else "phi"
-    return [wd.project(sig, kernel) for sig in signals], cur
-
-
 def _design(name: str, wd: WeakData, ctx: Context, nl: Any, cache: dict | None = None
             ) -> tuple[list[FloatArray], FloatArray | None]:
     key = (id(wd), id(ctx), name, repr(nl))
@@ -611,33 +576,6 @@ def rod_free_params(fit: CandidateFit, wd: WeakData, eq: Equations) -> dict[str,
     return EFFECTS[fit.effect].params(coef[eq.cart_X.shape[1]:], fit.nl, wd, eq.ctx)
 
 
-def _named_coef(eq: Equations, wd: WeakData) -> FloatArray:
-    """The cart coefficients of the accepted model as named: each quadrant-freed term's
-    two columns merged into its catalogue column (their sum), so one coefficient again.
-
-    Multiple shooting simulates the accepted effects as named. The quadrants' difference
-    is the command's rectified chatter (:func:`accepted_signals`), a weak-form artefact:
-    as a simulated force it mispredicted the break-aways of stick segments (plant2
-    heavy-500-obs1 S12 seed 100: the presliding candidate's segment gain after the load
-    friction went from 0.09 to 0.53 and passed; on heavy-2k-dec2-obs2 X1 seed 100 a
-    presliding followed the load friction).
-    """
-    if not any(f.effect in QUADRANT_FREED for f in eq.accepted):
-        return eq.base_coef("cart")
-    cols = list(eq.cart_X[:, :N_BASE].T)
-    j = N_BASE
-    for fit in eq.accepted:
-        if EFFECTS[fit.effect].equation == "rod":
-            continue
-        k = len(accepted_signals(fit.effect, wd, eq.ctx, fit.nl)[0])
-        block = eq.cart_X[:, j:j + k]
-        cols.extend((block[:, ::2] + block[:, 1::2]).T if fit.effect in QUADRANT_FREED
-                    else block.T)
-        j += k
-    X, rows = np.column_stack(cols), eq.cart_rows
-    return lsq(X[rows], eq.cart_y[rows])
-
-
 def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0.0),
                current: FloatArray | None = None) -> CartModel:
     """The accepted model's cart equation for multiple shooting.
@@ -653,7 +591,7 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
     current : ndarray, optional
         Replace the applied current [A] (a delay or lag candidate).
     """
-    c = _named_coef(eq, wd)
+    c = eq.base_coef("cart")
     rod = eq.base_coef("rod")
     j, jr = N_BASE, 1
     signals: list[tuple[float, FloatArray]] = []
