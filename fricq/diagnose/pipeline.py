@@ -1388,9 +1388,9 @@ EXACT_TWINS = {"payload_mass": ("force_constant_error",),
 
 def _kin(name: str) -> set[str]:
     # an effect with the effects it holds as special cases (backlash: payload_mass) and
-    # their exact twins, which read the same column
-    kin = {name, *EFFECTS[name].nests}
-    return kin | {t for n in kin for t in EXACT_TWINS.get(n, ())}
+    # its exact twins, which read its column (not those of a part it nests: a backlash's
+    # gap is identified on its own, and a spring may follow it)
+    return {name, *EFFECTS[name].nests, *EXACT_TWINS.get(name, ())}
 
 
 def _confounded(name: str, findings: list[Finding]) -> bool:
