@@ -19,6 +19,7 @@ from scipy.signal import lfilter
 
 from fricq._typing import FloatArray
 from fricq.diagnose.residuals import WeakData
+from fricq.diagnose.shooting import LAWS, LUGRE_SUBSTEPS
 from fricq.physics.cartpole import rod_terms
 from fricq.rig import Mechanics
 
@@ -180,9 +181,35 @@ def _patch_design(wd: WeakData, ctx: Context, nl: tuple[float, float]) -> Design
     return [ctx.Fc * _patch(wd.x, *nl) * np.sign(wd.v)], None
 
 
-def _presliding_grid(_wd: WeakData, _ctx: Context) -> list[Any]:
-    # profiled by multiple shooting on stick segments ending in a break-away
-    return list(np.geomspace(2e3, 1e6, 12))
+#: Creep [counts] below which a contact counts as rigid in the presliding test: inside
+#: the quantiser's dead band, so a record cannot tell it from no compliance.
+RIGID_CREEP_SHARE = 0.5
+#: Break-away forces [Fc] of the elasto-plastic law's profile (a nuisance, the baseline's
+#: Fs the floor).
+ANCHOR_BREAKAWAY = (1.0, 1.3, 1.7)
+
+
+def _presliding_grid(wd: WeakData, ctx: Context) -> list[Any]:
+    """``(law, sigma0, ratio)`` [-, N/m, -] to profile on stick segments (multiple
+    shooting); ``ratio`` raises the break-away force to at least ``ratio Fc`` (the
+    elasto-plastic law's spring breaks there; a narrow hump at zero speed is invisible to
+    the baseline's Fs, read in slide: 1.0 Fc on plant 2's light rig for 1.36 Fc).
+
+    Per contact law (:data:`fricq.diagnose.shooting.LAWS`): 26 stiffnesses whose creep
+    Fc/sigma0 spans 50 counts to one (a factor 1.17 apart), then the *rigid* side, a creep
+    of half a count down to the stiffest contact the predictor integrates stably (contact
+    period >= 9 integration steps: ``sigma0 <= 0.5 M / h^2``), a factor <= 2 apart. The
+    rigid side is the compliance test's reference (``select._presliding_profile``).
+    """
+    one = ctx.Fc / max(count_of(wd), 1e-12)  # creep of one count
+    h = wd.dt / LUGRE_SUBSTEPS
+    rigid = one / RIGID_CREEP_SHARE
+    stiffest = max(0.5 * ctx.mech.M / h**2, 2.0 * rigid)
+    n_rigid = int(np.ceil(np.log(stiffest / rigid) / np.log(2.0))) + 1
+    s0 = np.concatenate([np.geomspace(one / 50.0, one, 26),
+                         np.geomspace(rigid, stiffest, n_rigid)])
+    return [(law, float(s), r) for law in LAWS
+            for r in (ANCHOR_BREAKAWAY if law == "anchor" else (1.0,)) for s in s0]
 
 
 def count_of(wd: WeakData) -> float:
@@ -194,7 +221,8 @@ def count_of(wd: WeakData) -> float:
 
 def _presliding_size(p: dict[str, float], wd: WeakData, ctx: Context
                      ) -> tuple[float, float, str]:
-    # G1: the creep Fc/sigma0 must reach one encoder count (DIAGNOSE.md 2, "Pre-sliding")
+    # G1: the creep Fc/sigma0 must reach one encoder count (DIAGNOSE.md 2, "Pre-sliding");
+    # the profile tests the stiffnesses that pass it against those that do not
     return ctx.Fc / p["sigma0"], count_of(wd), "m"
 
 
@@ -523,12 +551,13 @@ _ENTRIES = (
            lambda c, vs, wd, ctx: {"vs": float(vs), "delta_F": float(c[0])},
            _abs_size("delta_F", _floor_force, "N", positive=True)),
     Effect("presliding", "cart", ("sigma0",), {"sigma0": (1e3, 1e7)},
-           "pre-sliding (bristle/LuGre) compliance",
-           "dz/dt = v - sigma0 |v| z / g(v), F = sigma0 z + ...",
+           "pre-sliding compliance (LuGre bristles or an elasto-plastic contact)",
+           "LuGre: dz/dt = v - sigma0 |v| z / g(v), F = sigma0 z + ...; elasto-plastic: "
+           "F = sigma0 (x - anchor) + ... while stuck",
            "creep of a few counts inside stick phases, proportional to the applied force",
            "slow force ramps with the cart held in stick, read at sub-count resolution",
            _presliding_grid, lambda wd, ctx, nl: ([], None),
-           lambda c, s0, wd, ctx: {"sigma0": float(s0)}, _presliding_size,
+           lambda c, nl, wd, ctx: {"sigma0": float(nl[1])}, _presliding_size,
            ("backlash",)),
     Effect("position_dependent_friction", "cart", ("x_lo", "x_hi", "gain"),
            {"gain": (-0.9, 5.0)},

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from fricq._typing import FloatArray
-from fricq.diagnose.catalogue import DDPHI, EFFECTS, SHOOTING, Context
+from fricq.diagnose.catalogue import DDPHI, EFFECTS, RIGID_CREEP_SHARE, SHOOTING, Context
 from fricq.diagnose.residuals import WeakData, rod_windows, within_pieces
 from fricq.diagnose.shooting import CartModel, kstep_errors, segment_starts
 from fricq.rig import Mechanics
@@ -594,6 +594,7 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
     c = eq.base_coef("cart")
     rod = eq.base_coef("rod")
     j, jr = N_BASE, 1
+    ratio = 1.0  # break-away force [Fc] of an accepted elasto-plastic contact
     signals: list[tuple[float, FloatArray]] = []
     kw: dict[str, float] = {}
     for fit in eq.accepted:
@@ -609,7 +610,7 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
             # backlash: its motor-side mass (its current is already eq.ctx.current)
             kw["delta_M"] = kw.get("delta_M", 0.0) + float(c[j])
         elif fit.effect == "presliding":
-            kw["sigma0"] = float(fit.nl)
+            kw["law"], kw["sigma0"], ratio = fit.nl[0], float(fit.nl[1]), fit.nl[2]
         else:
             signals.extend((float(c[j + q]), s) for q, s in enumerate(sig))
         j += len(sig)
@@ -623,7 +624,7 @@ def cart_model(eq: Equations, wd: WeakData, *, Fs: tuple[float, float] = (0.0, 0
 
     Fc_pos, Fc_neg = max(float(c[0]), 0.0), max(float(c[1]), 0.0)
     return CartModel(Fc_pos=Fc_pos, Fc_neg=Fc_neg, Fv=float(c[2]), Fv_neg=float(c[3]),
-                     Fs_pos=max(Fs[0], Fc_pos), Fs_neg=max(Fs[1], Fc_neg),
+                     Fs_pos=max(Fs[0], ratio * Fc_pos), Fs_neg=max(Fs[1], ratio * Fc_neg),
                      current=eq.ctx.current if current is None else current,
                      force=force, **kw)  # type: ignore[arg-type]  # kw: floats by name
 
@@ -726,15 +727,84 @@ def _fold_gain(test_new: FloatArray, test_old: FloatArray) -> tuple[float, int]:
 def _presliding_costs(wd: WeakData, eq: Equations, base_model: CartModel,
                       starts: np.ndarray, horizon: int, q: float, grid: Sequence[Any]
                       ) -> tuple[FloatArray, FloatArray]:
-    """Capped stick-segment costs [counts^2] of `base_model` (Karnopp) and of its LuGre
-    version per sigma0 of `grid`, shape (len(grid), n_seg)."""
+    """Capped stick-segment costs [counts^2] of `base_model` (Karnopp) and of its contact
+    law per ``(law, sigma0, ratio)`` of `grid`, shape (len(grid), n_seg)."""
     base = _segment_costs(wd, eq, base_model, starts, horizon, q, COST_CAP)
-    # the whole sigma0 profile in one run: every segment once per grid value
-    s0 = np.repeat(np.asarray(grid, dtype=float), starts.size)
-    costs = _segment_costs(wd, eq, replace(base_model, sigma0=s0),
-                           np.tile(starts, len(grid)), horizon, q, COST_CAP
-                           ).reshape(len(grid), starts.size)
+    costs = np.empty((len(grid), starts.size))
+    m = base_model
+    for law, ratio in dict.fromkeys((g[0], g[2]) for g in grid):
+        rows = [r for r, g in enumerate(grid) if (g[0], g[2]) == (law, ratio)]
+        # the whole sigma0 profile of a law in one run: every segment once per value
+        s0 = np.repeat(np.asarray([grid[r][1] for r in rows], dtype=float), starts.size)
+        model = replace(m, sigma0=s0, law=law, Fs_pos=max(m.Fs_pos, ratio * m.Fc_pos),
+                        Fs_neg=max(m.Fs_neg, ratio * m.Fc_neg))
+        costs[rows] = _segment_costs(wd, eq, model, np.tile(starts, len(rows)), horizon, q,
+                                     COST_CAP).reshape(len(rows), starts.size)
     return base, costs
+
+
+@dataclass(frozen=True, slots=True)
+class _Compliance:
+    """The presliding profile's test: a creep of a count or more against a rigid contact.
+
+    Attributes
+    ----------
+    best : int
+        Grid index of the pick (the creeping value with the least cost), -1 if none.
+    gain : float
+        Held-out gain [-] of the creeping pick over the rigid one, each chosen per fold on
+        the other folds.
+    folds_won : int
+    dbic : float
+        Of the pick over the best rigid model, in-sample.
+    ci_low : float
+        Lower 5 % bound of the gain over the segment bootstrap.
+    held : ndarray
+        Each segment's held-out cost under its fold's creeping pick [counts^2].
+    """
+
+    best: int
+    gain: float
+    folds_won: int
+    dbic: float
+    ci_low: float
+    held: FloatArray
+
+
+def _presliding_profile(wd: WeakData, eq: Equations, base_model: CartModel,
+                        starts: np.ndarray, horizon: int, q: float) -> _Compliance:
+    """Compliance on the stick segments, against the same contact laws made rigid.
+
+    The grid (``catalogue._presliding_grid``) holds each contact law from a creep of 50
+    counts to the stiffest it integrates. The values whose creep Fc/sigma0 reaches one
+    count (G1) are the candidates; the reference is the best of Karnopp and every law
+    that creeps half a count at most (:data:`RIGID_CREEP_SHARE`), chosen per fold like
+    the candidate. So the gain measures
+    compliance, not the form of the low-speed model: on plant 2's light null the LuGre
+    predictor gains 0.99 over Karnopp at a creep of 0.002 counts, and an elasto-plastic
+    contact 0.89 over Karnopp at 0.6 counts on its heavy null.
+    """
+    eff = EFFECTS["presliding"]
+    grid = eff.grid(wd, eq.ctx)
+    base, costs = _presliding_costs(wd, eq, base_model, starts, horizon, q, grid)
+    sizes = [eff.size(eff.params(np.zeros(0), g, wd, eq.ctx), wd, eq.ctx) for g in grid]
+    creeps = np.asarray([size >= floor for size, floor, _unit in sizes])
+    rigid = np.asarray([size <= RIGID_CREEP_SHARE * floor for size, floor, _unit in sizes])
+    cand = np.flatnonzero(creeps)
+    ref = np.vstack([base[None, :], costs[rigid]])
+    n = starts.size
+    if cand.size == 0 or n < 2:
+        return _Compliance(best=-1, gain=0.0, folds_won=0, dbic=0.0, ci_low=0.0,
+                           held=base)
+    folds = np.minimum(N_FOLDS - 1, np.arange(n) * N_FOLDS // n)
+    test_new, _, held = _held_out(costs[cand], base, folds)
+    test_old, _, held_ref = _held_out(ref, base, folds)
+    gain, won = _fold_gain(test_new, test_old)
+    best = int(cand[np.argmin(costs[cand].sum(axis=1))])
+    sse, sse0 = float(costs[best].sum()), float(ref.sum(axis=1).min())
+    dbic = -n * np.log(max(sse, 1e-300) / max(sse0, 1e-300)) - np.log(n)
+    return _Compliance(best=best, gain=gain, folds_won=won, dbic=float(dbic),
+                       ci_low=_segment_ci_low(held, held_ref), held=held)
 
 
 def presliding_given_input(pre: CandidateFit, fits: dict[str, CandidateFit], wd: WeakData,
@@ -744,50 +814,54 @@ def presliding_given_input(pre: CandidateFit, fits: dict[str, CandidateFit], wd:
     what the best input-path candidate (delay or lag through its own gates) explains.
 
     The two are scored on different segments -- presliding on stick segments ending in a
-    break-away against Karnopp, a delay or lag on sliding segments -- so their gains are
-    not on one footing. A lagged or delayed force rises more slowly at each break-away,
-    which the LuGre predictor reads as soft bristles (replicate plant B7l, a 3 ms lag:
-    sigma0 3.4e4 N/m, creep 1.0 count, against the plant's own 1e5; with the 3 ms lag in
-    the predictor the profile returns to 1.04e5). So the sigma0 profile is run again on
-    the same stick segments with that candidate's current in Karnopp and LuGre alike;
-    presliding stays identified only if it still passes there: held-out gain >=
-    MIN_CV_GAIN, >= MIN_FOLDS_WON folds won, and creep Fc/sigma0 >= its G1 floor.
+    break-away against a rigid contact, a delay or lag on sliding segments -- so their
+    gains are not on one footing. A lagged or delayed force rises more slowly at each
+    break-away, which the LuGre predictor reads as soft bristles (replicate plant B7l, a
+    3 ms lag: sigma0 3.4e4 N/m, creep 1.0 count, against the plant's own 1e5; with the
+    3 ms lag in the predictor the profile returns to 1.04e5). So the profile
+    (:func:`_presliding_profile`) is run again on the same stick segments with that
+    candidate's current in every predictor; presliding stays identified only if it still
+    passes there: held-out gain >= MIN_CV_GAIN and >= MIN_FOLDS_WON folds won.
     """
     inputs = [f for n, f in fits.items() if n in SHOOTING and f.passes()]
     if not inputs or not pre.passes():
         return pre
     best_in = max(inputs, key=lambda f: f.gain)
-    eff, eff_in = EFFECTS["presliding"], EFFECTS[best_in.effect]
+    eff_in = EFFECTS[best_in.effect]
     starts, horizon = stick_breakaway_segments(wd, t0=0.0, t1=select_until)
     cur = eff_in.design(wd, eq.ctx, best_in.nl)[1]
-    grid = eff.grid(wd, eq.ctx)
-    base, costs = _presliding_costs(wd, eq, cart_model(eq, wd, Fs=Fs, current=cur), starts,
-                                    horizon, q, grid)
-    folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // starts.size)
-    test_new, test_old, _held = _held_out(costs, base, folds)
-    gain, won = _fold_gain(test_new, test_old)
-    best = int(np.argmin(costs.sum(axis=1)))
-    size, floor, _unit = eff.size(eff.params(np.zeros(0), grid[best], wd, eq.ctx), wd,
-                                  eq.ctx)
-    kept = gain >= MIN_CV_GAIN and won >= MIN_FOLDS_WON and size >= floor
+    prof = _presliding_profile(wd, eq, cart_model(eq, wd, Fs=Fs, current=cur), starts,
+                               horizon, q)
+    kept = prof.best >= 0 and prof.gain >= MIN_CV_GAIN and prof.folds_won >= MIN_FOLDS_WON
     return pre if kept else replace(pre, identified=False)
+
+
+def _fit_presliding(wd: WeakData, eq: Equations, *, select_until: float, q: float,
+                    Fs: tuple[float, float]) -> CandidateFit:
+    """Presliding on stick rows: the Karnopp model holds the cart still until break-away,
+    a compliant contact lets it creep by F/sigma0 first (DIAGNOSE.md 2, "Pre-sliding");
+    the test is :func:`_presliding_profile`."""
+    eff = EFFECTS["presliding"]
+    starts, horizon = stick_breakaway_segments(wd, t0=0.0, t1=select_until)
+    grid = eff.grid(wd, eq.ctx)
+    prof = _presliding_profile(wd, eq, cart_model(eq, wd, Fs=Fs), starts, horizon, q)
+    nl = grid[prof.best] if prof.best >= 0 else grid[-1]
+    params = eff.params(np.zeros(0), nl, wd, eq.ctx)
+    size, floor, unit = eff.size(params, wd, eq.ctx)
+    return CandidateFit(effect="presliding", nl=nl, params=params, coef=np.zeros(0),
+                        gain=prof.gain, folds_won=prof.folds_won, dbic=prof.dbic,
+                        size=size, floor=floor, unit=unit,
+                        ci_low=prof.ci_low if prof.best >= 0 else None)
 
 
 def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float,
                   q: float, Fs: tuple[float, float]) -> CandidateFit:
     eff = EFFECTS[name]
-    if name == "presliding":
-        # stick rows: the Karnopp model holds the cart still until break-away, LuGre
-        # bristles let it creep by F/sigma0 (DIAGNOSE.md 2, "Pre-sliding")
-        starts, horizon = stick_breakaway_segments(wd, t0=0.0, t1=select_until)
-        base_model = cart_model(eq, wd, Fs=Fs)
-        models = []
-    else:
-        horizon = shooting_horizon(wd)
-        starts = slide_segments(wd, horizon, t0=0.0, t1=select_until)
-        base_model = cart_model(eq, wd, Fs=Fs)
-        models = [cart_model(eq, wd, Fs=Fs, current=eff.design(wd, eq.ctx, nl)[1])
-                  for nl in eff.grid(wd, eq.ctx)]
+    horizon = shooting_horizon(wd)
+    starts = slide_segments(wd, horizon, t0=0.0, t1=select_until)
+    base_model = cart_model(eq, wd, Fs=Fs)
+    models = [cart_model(eq, wd, Fs=Fs, current=eff.design(wd, eq.ctx, nl)[1])
+              for nl in eff.grid(wd, eq.ctx)]
     grid = eff.grid(wd, eq.ctx)
     if starts.size < 2:
         params = eff.params(np.zeros(0), grid[-1], wd, eq.ctx)
@@ -796,14 +870,10 @@ def _fit_shooting(name: str, wd: WeakData, eq: Equations, *, select_until: float
                             gain=0.0, folds_won=0, dbic=0.0, size=size, floor=floor,
                             unit=unit)
     folds = np.minimum(N_FOLDS - 1, np.arange(starts.size) * N_FOLDS // max(starts.size, 1))
-    if name == "presliding":
-        base, costs = _presliding_costs(wd, eq, base_model, starts, horizon, q, grid)
-    else:
-        raw = _segment_costs(wd, eq, base_model, starts, horizon, q, np.inf)
-        costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q, np.inf)
-                          for m in models])
-        cap = _shooting_cap(raw, costs)
-        base, costs = np.minimum(raw, cap), np.minimum(costs, cap)
+    raw = _segment_costs(wd, eq, base_model, starts, horizon, q, np.inf)
+    costs = np.array([_segment_costs(wd, eq, m, starts, horizon, q, np.inf) for m in models])
+    cap = _shooting_cap(raw, costs)
+    base, costs = np.minimum(raw, cap), np.minimum(costs, cap)
     test_new, test_old, held = _held_out(costs, base, folds)
     best = int(np.argmin(costs.sum(axis=1)))
     n_seg = max(starts.size, 2)
@@ -986,6 +1056,8 @@ def fit_one(name: str, wd: WeakData, eq: Equations, *, select_until: float, q: f
     presliding and backlash)."""
     if name == "backlash":
         return _fit_backlash(wd, eq, select_until=select_until, q=q, Fs=Fs)
-    if name in SHOOTING or name == "presliding":
+    if name == "presliding":
+        return _fit_presliding(wd, eq, select_until=select_until, q=q, Fs=Fs)
+    if name in SHOOTING:
         return _fit_shooting(name, wd, eq, select_until=select_until, q=q, Fs=Fs)
     return _fit_candidate(name, wd, eq)

@@ -12,6 +12,13 @@ candidate): ``dz/dt = v - sigma0 |v| z / g(v)``, ``F = sigma0 z + sigma1 dz/dt +
 ``g(v) = Fc + (Fs - Fc) exp(-(v / vs)^2)``, ``sigma1 = 2 sqrt(sigma0 m)`` (critical damping
 of the contact) and ``vs`` = :data:`LUGRE_VS`, integrated at :data:`LUGRE_SUBSTEPS` steps
 per sample (z implicit, so stiff bristles stay stable).
+
+With ``law="anchor"`` the contact is elasto-plastic instead: while stuck, a critically
+damped spring ``F = sigma0 (x - a) + sigma1 v`` to an anchor ``a`` (v implicit), until
+that force exceeds the break-away level; sliding, Karnopp's Coulomb and viscous friction;
+stuck again where the velocity changes sign, the anchor set so that the spring holds Fc.
+A segment that starts below :data:`LUGRE_VS` starts stuck, its spring holding the mean
+push of the :data:`ANCHOR_SEED_S` before (the controller's chatter averaged out).
 """
 
 from __future__ import annotations
@@ -33,6 +40,10 @@ __all__ = ["CartModel", "fit_percent_kstep", "kstep_errors", "no_force", "segmen
 LUGRE_VS = 0.005
 #: Integration steps per sample of the LuGre predictor.
 LUGRE_SUBSTEPS = 4
+#: Contact laws of the presliding predictor.
+LAWS = ("lugre", "anchor")
+#: Time over which the anchor law's stuck start averages the push [s].
+ANCHOR_SEED_S = 0.01
 
 ExtraForce = Callable[[FloatArray, FloatArray, np.ndarray], FloatArray]
 
@@ -67,13 +78,17 @@ class CartModel:
         ``extra(x, v, k) -> F`` [N], an additional resisting force at sample `k` (a state-
         dependent one: the predictors then step in numpy; prefer `force`).
     sigma0 : float or ndarray
-        Bristle stiffness [N/m] of a LuGre friction; 0 (default): Karnopp with exact stick.
-        An array gives one stiffness per simulated segment (a whole profile in one run).
+        Contact stiffness [N/m] of a LuGre or elasto-plastic friction (`law`); 0 (default):
+        Karnopp with exact stick. An array gives one stiffness per simulated segment (a
+        whole profile in one run).
     Fv_neg : float, optional
         Viscous coefficient for motion in -x [N s/m] (default: `Fv`).
     force : ndarray, shape (n,), optional
         An additional resisting force per sample [N] that depends on time only (the
         accepted weak-form effects): the compiled predictors take it as an array.
+    law : {"lugre", "anchor"}
+        The contact law at ``sigma0 > 0``: LuGre bristles or an elasto-plastic contact
+        (a spring to an anchor while stuck; see the module docstring).
     """
 
     Fc_pos: float
@@ -90,6 +105,7 @@ class CartModel:
     sigma0: float | FloatArray = 0.0
     Fv_neg: float | None = None
     force: FloatArray | None = None
+    law: str = "lugre"
 
     def viscous(self, v: FloatArray) -> FloatArray:
         """Viscous force [N] at velocity `v` [m/s], per direction."""
@@ -199,6 +215,49 @@ def _lugre_kernel(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArr
                 z = z_new
 
 
+@njit(cache=True, nogil=True)
+def _anchor_kernel(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
+                   f_app: FloatArray, m_eff: FloatArray, s0_seg: FloatArray, fc_pos: float,
+                   fc_neg: float, fs_pos: float, fs_neg: float, fv_pos: float,
+                   fv_neg: float, vs: float, dt: float, substeps: int, lead: int,
+                   out: FloatArray) -> None:  # pragma: no cover - compiled
+    # the arithmetic of _simulate_anchor, segment by segment
+    h = dt / substeps
+    for s in range(starts.size):
+        x, v, s0 = x0[s], v0[s], s0_seg[s]
+        stuck = abs(v) < vs
+        p = 0.0
+        for q in range(starts[s] - lead, starts[s]):
+            p += f_app[q]
+        p = min(max(p / lead, -fs_neg), fs_pos)
+        a = x - p / s0
+        for j in range(horizon):
+            out[s, j] = x
+            k = starts[s] + j
+            m = m_eff[k]
+            s1 = 2.0 * np.sqrt(s0 * m)
+            f_k = f_app[k]
+            for _ in range(substeps):
+                if stuck:
+                    v = (v + h * (f_k - s0 * (x - a)) / m) / (1.0 + h * s1 / m
+                                                            + h * h * s0 / m)
+                    x = x + h * v
+                    f_t = s0 * (x - a) + s1 * v
+                    stuck = not (f_t > fs_pos or f_t < -fs_neg)
+                else:
+                    sg = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else (1.0 if f_k > 0.0
+                                                                     else -1.0))
+                    fc = fc_pos if sg > 0.0 else fc_neg
+                    fv = fv_pos if sg > 0.0 else fv_neg
+                    v_new = (v + h * (f_k - sg * fc) / m) / (1.0 + h * fv / m)
+                    if v_new * sg <= 0.0:
+                        v_new = 0.0
+                        stuck = True
+                        a = x - sg * fc / s0
+                    x = x + 0.5 * h * (v + v_new)
+                    v = v_new
+
+
 def _simulate(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
               push: FloatArray, m_eff: FloatArray, model: CartModel, dt: float
               ) -> FloatArray:
@@ -208,8 +267,6 @@ def _simulate(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
     dependent ``model.extra`` takes the numpy path.
     """
     if model.extra is not no_force:
-        if np.any(np.asarray(model.sigma0) > 0):
-            return _simulate_lugre(starts, horizon, x0, v0, push, m_eff, model, dt)
         return _simulate_numpy(starts, horizon, x0, v0, push, m_eff, model, dt)
     f_app = push if model.force is None else push - model.force
     f_app = np.ascontiguousarray(f_app, dtype=float)
@@ -220,7 +277,13 @@ def _simulate(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
     fv_neg = model.Fv if model.Fv_neg is None else model.Fv_neg
     out = np.empty((st.size, horizon))
     s0 = np.asarray(model.sigma0, dtype=float)
-    if np.any(s0 > 0):
+    if np.any(s0 > 0) and model.law == "anchor":
+        s0_seg = np.ascontiguousarray(np.broadcast_to(s0, st.shape), dtype=float)
+        _anchor_kernel(st, horizon, x0, v0, f_app, m_eff, s0_seg, float(model.Fc_pos),
+                       float(model.Fc_neg), float(model.Fs_pos), float(model.Fs_neg),
+                       float(model.Fv), float(fv_neg), LUGRE_VS, float(dt), LUGRE_SUBSTEPS,
+                       _anchor_lead(dt), out)
+    elif np.any(s0 > 0):
         s0_seg = np.ascontiguousarray(np.broadcast_to(s0, st.shape), dtype=float)
         _lugre_kernel(st, horizon, x0, v0, f_app, m_eff, s0_seg, float(model.Fc_pos),
                       float(model.Fc_neg), float(model.Fs_pos), float(model.Fs_neg),
@@ -238,7 +301,8 @@ def _simulate_numpy(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatA
                     ) -> FloatArray:
     """The reference predictor in numpy (any `model.extra`; also checks the kernel)."""
     if np.any(np.asarray(model.sigma0) > 0):
-        return _simulate_lugre(starts, horizon, x0, v0, push, m_eff, model, dt)
+        sim = _simulate_anchor if model.law == "anchor" else _simulate_lugre
+        return sim(starts, horizon, x0, v0, push, m_eff, model, dt)
     x, v = x0.copy(), v0.copy()
     out = np.empty((starts.size, horizon))
     force = model.force
@@ -298,6 +362,57 @@ def _simulate_lugre(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatA
             v = v + h_m * (f_app - f)
             x = x + h * v
             z = z_new
+    return out
+
+
+def _anchor_lead(dt: float) -> int:
+    """Samples the anchor law's stuck start averages the push over (:data:`ANCHOR_SEED_S`)."""
+    return max(1, int(round(ANCHOR_SEED_S / dt)))
+
+
+def _simulate_anchor(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatArray,
+                     push: FloatArray, m_eff: FloatArray, model: CartModel, dt: float
+                     ) -> FloatArray:
+    """The elasto-plastic predictor (``law="anchor"``) in numpy, all segments at once."""
+    s0 = np.broadcast_to(np.asarray(model.sigma0, dtype=float), starts.shape)
+    fv_neg = model.Fv if model.Fv_neg is None else model.Fv_neg
+    has_extra = model.extra is not no_force
+    lead = _anchor_lead(dt)
+    x, v = x0.astype(float), v0.astype(float)
+    stuck = np.abs(v) < LUGRE_VS
+    f0 = push if model.force is None else push - model.force
+    p = np.zeros(starts.size)
+    for q in range(lead, 0, -1):  # the kernel's order of summation
+        p = p + f0[starts - q]
+    p = np.minimum(np.maximum(p / lead, -model.Fs_neg), model.Fs_pos)
+    a = x - p / s0
+    h = dt / LUGRE_SUBSTEPS
+    out = np.empty((starts.size, horizon))
+    for j in range(horizon):
+        out[:, j] = x
+        k = starts + j
+        m = m_eff[k]
+        s1 = 2.0 * np.sqrt(s0 * m)
+        f_k = push[k] - model.extra(x, v, k) if has_extra else push[k]
+        if model.force is not None:
+            f_k = f_k - model.force[k]
+        for _ in range(LUGRE_SUBSTEPS):
+            # stuck: the spring to the anchor, implicit in v
+            v_st = (v + h * (f_k - s0 * (x - a)) / m) / (1.0 + h * s1 / m + h * h * s0 / m)
+            x_st = x + h * v_st
+            f_t = s0 * (x_st - a) + s1 * v_st
+            # sliding: Coulomb and viscous friction, stuck again at a sign change
+            sg = np.where(v > 0, 1.0, np.where(v < 0, -1.0, np.where(f_k > 0, 1.0, -1.0)))
+            fc = np.where(sg > 0, model.Fc_pos, model.Fc_neg)
+            fv = np.where(sg > 0, model.Fv, fv_neg)
+            v_sl = (v + h * (f_k - sg * fc) / m) / (1.0 + h * fv / m)
+            stops = v_sl * sg <= 0.0
+            v_sl = np.where(stops, 0.0, v_sl)
+            x_sl = x + 0.5 * h * (v + v_sl)
+            a = np.where(~stuck & stops, x - sg * fc / s0, a)
+            x = np.where(stuck, x_st, x_sl)
+            v = np.where(stuck, v_st, v_sl)
+            stuck = np.where(stuck, ~((f_t > model.Fs_pos) | (f_t < -model.Fs_neg)), stops)
     return out
 
 
