@@ -55,3 +55,46 @@ def test_true_bristles_survive_a_lag_in_the_predictor():
     kept = presliding_given_input(pre, {**fits, "actuator_lag": forced}, base.wd, base.eq,
                                   select_until=base.t_sel, q=base.q, Fs=base.Fs)
     assert kept is pre
+
+
+# --- the independent plant (benchmarks/plant2): an elasto-plastic contact ---------------
+
+def _plant2_step0(combo, case, seed=3):
+    key = ("plant2", combo, case, seed)
+    if key not in _CACHE:
+        import json
+        import tempfile
+        from pathlib import Path
+
+        from benchmarks.plant2 import write
+        from fricq.io import read_log
+        from fricq.rig import load_rig, stated_keys
+
+        d = Path(tempfile.mkdtemp())
+        csv, truth_path, rig_path = write(d, combo, case, seed=seed, duration=45.0)
+        base = pipeline._baseline(read_log(csv), load_rig(rig_path), None,
+                                  stated_keys(rig_path))
+        pre = fit_one("presliding", base.wd, base.eq, select_until=base.t_sel, q=base.q,
+                      Fs=base.Fs)
+        _CACHE[key] = (pre, json.loads(truth_path.read_text()))
+    return _CACHE[key]
+
+
+@pytest.mark.parametrize("combo", ["heavy-500-obs1", "light-1k-obs1"])
+def test_plant2_contact_compliance_is_read(combo):
+    # plant 2's contact: a critically damped spring to an anchor while stuck (sigma0 7e4
+    # N/m heavy, 5.5e3 light: creeps of 3-6 counts); LuGre read it 5-60x too stiff
+    pre, truth = _plant2_step0(combo, "S2")
+    assert pre.passes(), pre.gates()
+    assert pre.nl[0] == "anchor"
+    # the issue's tolerance (seeds 100-103 read -28 % .. +26 %)
+    assert pre.params["sigma0"] == pytest.approx(truth["parameters"]["sigma0"], rel=0.5)
+
+
+@pytest.mark.parametrize("combo", ["heavy-500-obs1", "light-1k-obs1"])
+def test_plant2_rigid_contact_is_not_read_as_compliance(combo):
+    # the null's contact is rigid: a creep of a count or more does not beat a rigid
+    # contact held out (gate G2 refuses it, not the effect-size floor G1 alone)
+    pre, _truth = _plant2_step0(combo, "N0")
+    assert not pre.passes()
+    assert not pre.gates()["cross_validation"]
