@@ -158,10 +158,11 @@ def test_presliding_is_named_with_sigma0_within_a_factor_of_2():
     true = truth["parameters"]["sigma0"]
     assert 0.5 * true <= found.parameters["sigma0"] <= 2.0 * true
     assert found.where["segment_type"] == "stick"
-    # the null's own stiff bristles (Fc/sigma0 a third of a count) stay below gate G1
+    # the null's own stiff bristles (Fc/sigma0 a third of a count) are in the rigid
+    # reference: no creep of a count or more beats them held out (gate G2)
     null, _ = _diagnosis("B0")
     fit = null.candidates["presliding"]
-    assert not fit["gates"]["effect_size"] and fit["effect_size"] < fit["floor"]
+    assert not fit["gates"]["cross_validation"]
 
 
 def test_rail_tilt_is_reported_as_ambiguous_with_asymmetric_coulomb():
