@@ -759,8 +759,6 @@ class _Compliance:
         Of the pick over the best rigid model, in-sample.
     ci_low : float
         Lower 5 % bound of the gain over the segment bootstrap.
-    held : ndarray
-        Each segment's held-out cost under its fold's creeping pick [counts^2].
     """
 
     best: int
@@ -768,7 +766,6 @@ class _Compliance:
     folds_won: int
     dbic: float
     ci_low: float
-    held: FloatArray
 
 
 def _presliding_profile(wd: WeakData, eq: Equations, base_model: CartModel,
@@ -779,10 +776,11 @@ def _presliding_profile(wd: WeakData, eq: Equations, base_model: CartModel,
     counts to the stiffest it integrates. The values whose creep Fc/sigma0 reaches one
     count (G1) are the candidates; the reference is the best of Karnopp and every law
     that creeps half a count at most (:data:`RIGID_CREEP_SHARE`), chosen per fold like
-    the candidate. So the gain measures
-    compliance, not the form of the low-speed model: on plant 2's light null the LuGre
-    predictor gains 0.99 over Karnopp at a creep of 0.002 counts, and an elasto-plastic
-    contact 0.89 over Karnopp at 0.6 counts on its heavy null.
+    the candidate. So the gain measures compliance, not the form of the low-speed model:
+    on plant 2's light null (seed 100) LuGre at a creep of 0.003 count costs 2 counts^2
+    against Karnopp's 337, and on its heavy null the elasto-plastic law at 0.6 count 9
+    against 78 (scored against Karnopp alone, an elasto-plastic prototype called that
+    null a 1.7-count creep and the replicate plant's B0 a 5.5-count one).
     """
     eff = EFFECTS["presliding"]
     grid = eff.grid(wd, eq.ctx)
@@ -794,8 +792,7 @@ def _presliding_profile(wd: WeakData, eq: Equations, base_model: CartModel,
     ref = np.vstack([base[None, :], costs[rigid]])
     n = starts.size
     if cand.size == 0 or n < 2:
-        return _Compliance(best=-1, gain=0.0, folds_won=0, dbic=0.0, ci_low=0.0,
-                           held=base)
+        return _Compliance(best=-1, gain=0.0, folds_won=0, dbic=0.0, ci_low=0.0)
     folds = np.minimum(N_FOLDS - 1, np.arange(n) * N_FOLDS // n)
     test_new, _, held = _held_out(costs[cand], base, folds)
     test_old, _, held_ref = _held_out(ref, base, folds)
@@ -804,7 +801,7 @@ def _presliding_profile(wd: WeakData, eq: Equations, base_model: CartModel,
     sse, sse0 = float(costs[best].sum()), float(ref.sum(axis=1).min())
     dbic = -n * np.log(max(sse, 1e-300) / max(sse0, 1e-300)) - np.log(n)
     return _Compliance(best=best, gain=gain, folds_won=won, dbic=float(dbic),
-                       ci_low=_segment_ci_low(held, held_ref), held=held)
+                       ci_low=_segment_ci_low(held, held_ref))
 
 
 def presliding_given_input(pre: CandidateFit, fits: dict[str, CandidateFit], wd: WeakData,
