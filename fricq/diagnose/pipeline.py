@@ -1285,9 +1285,16 @@ def _alternatives(best: CandidateFit, fits: dict[str, CandidateFit]) -> tuple[st
 def _evidence_text(f: CandidateFit, null_max: float, n_boot: int) -> str:
     boot = (f"beats the largest gain of any candidate in all {n_boot} bootstrap replicates "
             f"({100 * null_max:.1f} %)") if n_boot else "no bootstrap (n_boot = 0)"
-    return (f"held-out CV gain {100 * f.gain:.1f} % (wins {f.folds_won}/8 folds), "
+    text = (f"held-out CV gain {100 * f.gain:.1f} % (wins {f.folds_won}/8 folds), "
             f"dBIC {f.dbic:.0f} on n_eff, effect size {f.size:.3g} {f.unit} "
             f"(floor {f.floor:.3g}); {boot}")
+    if f.effect == "presliding" and isinstance(f.nl, tuple):
+        # which of the two contact laws read the stick segments (sigma0 is that law's)
+        law, _sigma0, ratio = f.nl
+        text += ("; contact law: elasto-plastic (a damped spring to an anchor while stuck, "
+                 f"break-away at >= {ratio:g} Fc)" if law == "anchor"
+                 else "; contact law: LuGre bristles")
+    return text
 
 
 #: What the minimum-detectable coefficient of each linear effect is, and its unit.

@@ -89,6 +89,10 @@ def test_plant2_contact_compliance_is_read(combo):
     assert pre.nl[0] == "anchor"
     # the tolerance (seeds 100-103 read -28 % .. +26 %)
     assert pre.params["sigma0"] == pytest.approx(truth["parameters"]["sigma0"], rel=0.5)
+    # the finding says which law its sigma0 belongs to
+    from fricq.diagnose.pipeline import _evidence_text
+
+    assert "contact law: elasto-plastic" in _evidence_text(pre, 0.0, 19)
 
 
 @pytest.mark.parametrize("combo", ["heavy-500-obs1", "light-1k-obs1"])
