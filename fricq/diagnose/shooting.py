@@ -352,10 +352,7 @@ def _simulate_lugre(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatA
         m = m_eff[k]
         s1_h = 2.0 * np.sqrt(s0 * m) / h
         h_m = h / m
-        # the extra force is sampled like the push: once per controller tick
-        f_app = push[k] - model.extra(x, v, k) if has_extra else push[k]
-        if model.force is not None:
-            f_app = f_app - model.force[k]
+        f_app = _tick_force(push, model, x, v, k, has_extra)
         for _ in range(LUGRE_SUBSTEPS):
             z_new = (z + h * v) / (1.0 + h * s0 * np.abs(v) / g(v))
             f = s0 * z_new + s1_h * (z_new - z) + model.viscous(v)
@@ -363,6 +360,14 @@ def _simulate_lugre(starts: np.ndarray, horizon: int, x0: FloatArray, v0: FloatA
             x = x + h * v
             z = z_new
     return out
+
+
+def _tick_force(push: FloatArray, model: CartModel, x: FloatArray, v: FloatArray,
+                k: np.ndarray, has_extra: bool) -> FloatArray:
+    """The applied force of the numpy predictors at samples `k` [N]: the push less the
+    model's extra and known forces, sampled like the push, once per controller tick."""
+    f = push[k] - model.extra(x, v, k) if has_extra else push[k]
+    return f if model.force is None else f - model.force[k]
 
 
 def _anchor_lead(dt: float) -> int:
@@ -393,9 +398,7 @@ def _simulate_anchor(starts: np.ndarray, horizon: int, x0: FloatArray, v0: Float
         k = starts + j
         m = m_eff[k]
         s1 = 2.0 * np.sqrt(s0 * m)
-        f_k = push[k] - model.extra(x, v, k) if has_extra else push[k]
-        if model.force is not None:
-            f_k = f_k - model.force[k]
+        f_k = _tick_force(push, model, x, v, k, has_extra)
         for _ in range(LUGRE_SUBSTEPS):
             # stuck: the spring to the anchor, implicit in v
             v_st = (v + h * (f_k - s0 * (x - a)) / m) / (1.0 + h * s1 / m + h * h * s0 / m)
