@@ -1330,8 +1330,9 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
     The former in-sample formula (``theta^2 |col_perp|^2 = threshold |res|^2``) stated
     limits 2-23x below effects that real BAM and DFKI records then missed at G2 or G3:
     on a residual correlated over the whole record the effective sample size is ~10,
-    where G3 alone needs an in-sample gain of ~0.7 (docs/_incoming_detect.md). G6's
-    sampling stability and the rivals a candidate must beat are not included.
+    where G3 alone needs an in-sample gain of ~0.7 (docs/diagnose.md, "What the record
+    could have shown"). G6's sampling stability and the rivals a candidate must beat are
+    not included.
     """
     out: dict[str, dict[str, Any]] = {}
     for name, eff in EFFECTS.items():
@@ -1342,7 +1343,7 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
             # the smallest profiled value G1 admits (SHOOT_FLOOR samples: a one-sample
             # delay, stated here before, never passes it); the multiple-shooting gates
             # are not scanned: on BAM's 6 s runs 2-3 samples failed G2 (their costs hold
-            # the record's own misfit, docs/_incoming_detect.md)
+            # the record's own misfit, docs/realdata.md)
             sizes = [(nl, *eff.size(eff.params(np.zeros(0), nl, wd, eq.ctx), wd, eq.ctx))
                      for nl in eff.grid(wd, eq.ctx)]
             ok = [size for _nl, size, floor, _u in sizes if size >= floor]

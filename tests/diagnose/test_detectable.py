@@ -12,7 +12,7 @@ truth is the planted coefficient.
 
 On BAM's 6 s runs the former in-sample formula stated ``k`` = 0.026 N m/rad (servo gain
 100, ``sin_sin``) where 6.4x that (1 Fc) was still missed at G3: the record's effective
-sample size is ~10 (docs/_incoming_detect.md).
+sample size is ~10 (docs/diagnose.md, "What the record could have shown").
 """
 
 import json
