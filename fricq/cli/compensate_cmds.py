@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
+from fricq.choices import COMPENSATORS, INDICES
 from fricq.cli._common import (
     Command,
     jobs_option,
@@ -18,18 +19,11 @@ from fricq.cli._common import (
     write_json,
 )
 from fricq.cli.run_cmds import RENAMED, DriverArgs, driver_options, run_on_driver
-from fricq.compensate import COMPENSATORS, load_model
-from fricq.compensate.evaluate import (
-    INDICES,
-    EvalConfig,
-    compare,
-    robustness,
-    sweep,
-    tune,
-)
 from fricq.errors import ExitCode, UsageError, check_choice
-from fricq.report.compensate_report import format_indices_table
 from fricq.rig import load_rig
+
+if TYPE_CHECKING:
+    from fricq.compensate.evaluate import EvalConfig
 
 __all__ = ["register"]
 
@@ -82,6 +76,11 @@ def compensate_cmd(rig_path: Path | None, model_path: str | None, sweeps: tuple[
 
     Without --sweep, --robustness or --tune: every compensator and none (seed Table 4.4).
     """
+    # scipy, numba: imported when the command runs, not for --help
+    from fricq.compensate import load_model
+    from fricq.compensate.evaluate import EvalConfig, robustness, tune
+    from fricq.report.compensate_report import format_indices_table
+
     rig = load_rig(rig_path)
     model = load_model(model_path) if model_path is not None else None
     options = parse_options(option_items, names=COMPENSATORS, kind="compensator")
@@ -121,6 +120,9 @@ def compensate_cmd(rig_path: Path | None, model_path: str | None, sweeps: tuple[
 
 def _compare_part(rig: Any, model: Any, options: dict[str, dict[str, Any]],
                   config: EvalConfig, plots_dir: Path | None) -> tuple[dict[str, Any], str]:
+    from fricq.compensate.evaluate import compare
+    from fricq.report.compensate_report import format_indices_table
+
     cmp = compare(rig, model, options=options, config=config)
     title = (f"compensators on {rig.source} (t in [{config.duration - config.window:g}, "
              f"{config.duration:g}] s)")
@@ -135,6 +137,9 @@ def _compare_part(rig: Any, model: Any, options: dict[str, dict[str, Any]],
 def _sweep_part(rig: Any, model: Any, grid: tuple[str, dict[str, list[Any]]],
                 options: dict[str, dict[str, Any]], config: EvalConfig, jobs: int,
                 plots_dir: Path | None) -> tuple[dict[str, Any], str]:
+    from fricq.compensate.evaluate import sweep
+    from fricq.report.compensate_report import format_indices_table
+
     name, values = grid
     sw = sweep(rig, name, values, model, options=options.get(name), config=config,
                jobs=jobs)

@@ -18,10 +18,9 @@ from typing import Any
 
 import click
 
+from fricq.choices import COMPENSATORS
 from fricq.cli._common import Command, json_option, parse_options, rig_option, write_json
-from fricq.compensate import COMPENSATORS, load_model
 from fricq.errors import ExitCode, UsageError
-from fricq.report.runner_text import format_runner_stats
 from fricq.rig import FrictionParams, Rig, load_rig
 from fricq.rt.safety import WATCHDOG_MS, SafetyLimits
 
@@ -214,6 +213,8 @@ def run_on_driver(runner: DriverArgs, *, rig: Rig, model: FrictionParams | None,
     if not runner.quiet and err.isatty():
         err.write("\n")
     if json_path != "-":
+        from fricq.report.runner_text import format_runner_stats
+
         click.echo(format_runner_stats(stats))
     if json_path is not None:
         write_json(stats.to_dict(), json_path)
@@ -255,6 +256,8 @@ def run_cmd(rig_path: Path | None, model_path: str | None, option_items: tuple[s
     exit code 4 on a safety stop, 130 after Ctrl-C or SIGTERM (the current is zeroed on
     every path).
     """
+    from fricq.compensate import load_model  # scipy, numba: when the command runs
+
     rig = load_rig(rig_path)
     model = load_model(model_path) if model_path is not None else None
     name = runner.compensator or "none"

@@ -15,27 +15,31 @@ described in ``docs/realtime.md``; the log is an ingest format (:mod:`fricq.io.f
 
 from __future__ import annotations
 
-from fricq.rt.clock import Clock, MonotonicClock, VirtualClock
-from fricq.rt.driver import (
-    DRIVERS,
-    CartDriver,
-    DriverInfo,
-    DriverRequest,
-    DriverSpec,
-    Sample,
-    driver_status,
-    open_driver,
-)
-from fricq.rt.estimator import Estimator
-from fricq.rt.fake_driver import FakeCart, FaultConfig, MemoryLink, serve_udp
-from fricq.rt.rtsetup import RtSession, apply_rt, environment
-from fricq.rt.runner import RunConfig, run
-from fricq.rt.safety import TRIP_REASONS, SafetyLimits, SafetySupervisor
-from fricq.rt.scheduler import PeriodicScheduler
-from fricq.rt.sim import SimCart, SimDriver
-from fricq.rt.stats import CONTRACT_KEYS, Histogram, RunStats, Status
-from fricq.rt.ticklog import TickLogWriter
-from fricq.rt.udp import Frq1Driver, UdpTransport
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the names for type checkers; at run time they load on first use
+    from fricq.rt.clock import Clock, MonotonicClock, VirtualClock
+    from fricq.rt.driver import (
+        DRIVERS,
+        CartDriver,
+        DriverInfo,
+        DriverRequest,
+        DriverSpec,
+        Sample,
+        driver_status,
+        open_driver,
+    )
+    from fricq.rt.estimator import Estimator
+    from fricq.rt.fake_driver import FakeCart, FaultConfig, MemoryLink, serve_udp
+    from fricq.rt.rtsetup import RtSession, apply_rt, environment
+    from fricq.rt.runner import RunConfig, run
+    from fricq.rt.safety import TRIP_REASONS, SafetyLimits, SafetySupervisor
+    from fricq.rt.scheduler import PeriodicScheduler
+    from fricq.rt.sim import SimCart, SimDriver
+    from fricq.rt.stats import CONTRACT_KEYS, Histogram, RunStats, Status
+    from fricq.rt.ticklog import TickLogWriter
+    from fricq.rt.udp import Frq1Driver, UdpTransport
 
 __all__ = [
     "CONTRACT_KEYS",
@@ -73,3 +77,57 @@ __all__ = [
     "run",
     "serve_udp",
 ]
+
+#: Where each public name lives: the package imports a submodule when a name of it is
+#: first asked for (PEP 562), so ``fricq run --help`` and ``fricq.rt.safety`` do not
+#: pay for the runner, the simulator and numba.
+_EXPORTS = {
+    "Clock": "clock",
+    "MonotonicClock": "clock",
+    "VirtualClock": "clock",
+    "DRIVERS": "driver",
+    "CartDriver": "driver",
+    "DriverInfo": "driver",
+    "DriverRequest": "driver",
+    "DriverSpec": "driver",
+    "Sample": "driver",
+    "driver_status": "driver",
+    "open_driver": "driver",
+    "Estimator": "estimator",
+    "FakeCart": "fake_driver",
+    "FaultConfig": "fake_driver",
+    "MemoryLink": "fake_driver",
+    "serve_udp": "fake_driver",
+    "RtSession": "rtsetup",
+    "apply_rt": "rtsetup",
+    "environment": "rtsetup",
+    "RunConfig": "runner",
+    "run": "runner",
+    "TRIP_REASONS": "safety",
+    "SafetyLimits": "safety",
+    "SafetySupervisor": "safety",
+    "PeriodicScheduler": "scheduler",
+    "SimCart": "sim",
+    "SimDriver": "sim",
+    "CONTRACT_KEYS": "stats",
+    "Histogram": "stats",
+    "RunStats": "stats",
+    "Status": "stats",
+    "TickLogWriter": "ticklog",
+    "Frq1Driver": "udp",
+    "UdpTransport": "udp",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        msg = f"module 'fricq.rt' has no attribute {name!r}"
+        raise AttributeError(msg)
+    value = getattr(importlib.import_module(f"fricq.rt.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

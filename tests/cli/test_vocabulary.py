@@ -65,10 +65,14 @@ def test_parallel_commands_take_jobs_and_artefacts_take_output():
 
 def test_the_written_out_choices_are_the_library_registries():
     from fricq import choices
+    from fricq.compensate import COMPENSATORS
+    from fricq.compensate.evaluate import INDICES
     from fricq.diagnose.pipeline import NULL_KINDS
     from fricq.identify import DEFAULT_METHODS, METHODS, REFINE_MODES
 
     assert choices.IDENTIFY_METHODS == tuple(METHODS)
+    assert choices.COMPENSATORS == tuple(COMPENSATORS)
+    assert choices.INDICES == tuple(INDICES)
     assert set(choices.DEFAULT_METHODS) <= set(METHODS)
     assert (DEFAULT_METHODS, REFINE_MODES, NULL_KINDS) == (
         choices.DEFAULT_METHODS, choices.REFINE_MODES, choices.NULL_KINDS)
@@ -77,14 +81,15 @@ def test_the_written_out_choices_are_the_library_registries():
         assert all(m in help_text for m in METHODS), name
 
 
-def test_help_of_the_analysis_commands_does_not_import_numpy():
+def test_help_of_the_commands_does_not_import_numpy():
     # start-up (fricq.cli): a command's --help imports its module, which must leave the
     # library (numpy, scipy, numba) to the command's run
     import subprocess
     import sys
 
     code = ("import sys; from fricq.cli import main\n"
-            "for c in ('identify', 'diagnose', 'validate', 'batch'):\n"
+            "for c in ('identify', 'diagnose', 'validate', 'batch', 'compensate', 'run',\n"
+            "          'fake-driver'):\n"
             "    try:\n"
             "        main([c, '--help'])\n"
             "    except SystemExit:\n"
