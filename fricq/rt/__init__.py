@@ -15,8 +15,9 @@ described in ``docs/realtime.md``; the log is an ingest format (:mod:`fricq.io.f
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from fricq._lazy import lazy_exports
 
 if TYPE_CHECKING:  # the names for type checkers; at run time they load on first use
     from fricq.rt.clock import Clock, MonotonicClock, VirtualClock
@@ -119,15 +120,4 @@ _EXPORTS = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        msg = f"module 'fricq.rt' has no attribute {name!r}"
-        raise AttributeError(msg)
-    value = getattr(importlib.import_module(f"fricq.rt.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, __all__)
