@@ -1493,6 +1493,11 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
         sse0 = float(np.sum(base_res**2))
         dbic = -n_eff * np.log(max(sse, 1e-300) / max(sse0, 1e-300)) - k * np.log(n_eff)
         size, floor, _u = eff.size(params(theta), wd, eq.ctx)
+        return gates_failed(size, floor, gain, won, dbic)
+
+    def gates_failed(size: float, floor: float, gain: float, won: int, dbic: float
+                     ) -> list[str]:
+        # G1-G3 as the selection applies them, G2 at this step's threshold
         return [g for g, bad in (
             ("G1 effect size", size < floor),
             ("G2 held out", gain < threshold or won < MIN_FOLDS_WON),
@@ -1509,10 +1514,7 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
     def failed_here(theta: float) -> list[str]:
         y = y0 + theta * col
         f = _score(name, nl, X0, y, X, y, rows, eq, wd, k)
-        return [g for g, bad in (
-            ("G1 effect size", f.size < f.floor),
-            ("G2 held out", f.gain < threshold or f.folds_won < MIN_FOLDS_WON),
-            ("G3 BIC", f.dbic < MIN_DBIC)) if bad]
+        return gates_failed(f.size, f.floor, f.gain, f.folds_won, f.dbic)
 
     perp, res = r0[:, 1], r0[:, 0]
     theta0 = float(np.sqrt(threshold * np.dot(res, res) / max(np.dot(perp, perp), 1e-300)))
