@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import click
+import pytest
 
 from fricq.cli import COMMANDS, SECTIONS, cli
 
@@ -47,6 +48,39 @@ def test_rig_show_imports_no_numpy():
     loaded = _modules_after("import contextlib, io\nfrom fricq.cli import main\n"
                             "with contextlib.redirect_stdout(io.StringIO()):\n"
                             "    main(['rig', 'show'])")
+    assert "numpy" not in loaded
+
+
+def test_every_commands_help_imports_no_heavy_library():
+    # a command's --help imports its module, which leaves the library (scipy, numba,
+    # pandas, and numpy but for simulate, whose options are the simulator's own types)
+    # to the command's run (the names the others list: fricq/choices.py)
+    for name in COMMANDS:
+        loaded = _modules_after("import contextlib, io\nfrom fricq.cli import main\n"
+                                "with contextlib.redirect_stdout(io.StringIO()):\n"
+                                f"    main([{name!r}, '--help'])")
+        heavy = set(HEAVY) if name == "simulate" else {*HEAVY, "numpy"}
+        assert not loaded & heavy, (name, loaded & heavy)
+
+
+@pytest.mark.parametrize("name", ["identify", "diagnose", "validate"])
+@pytest.mark.parametrize("problem", ["missing", "empty"])
+def test_a_bad_log_fails_in_one_line_before_the_library_loads(tmp_path, name, problem):
+    log = tmp_path / "run.csv"
+    if problem == "empty":
+        log.write_bytes(b"")
+    args = [name, str(log)] + (["--model", str(log)] if name == "validate" else [])
+    probe = ("import contextlib, io, sys\nfrom fricq.cli import main\n"
+             "err = io.StringIO()\n"
+             "with contextlib.redirect_stderr(err):\n"
+             f"    code = main({args!r})\n"
+             "print(json.dumps([code, err.getvalue()]))")
+    out = subprocess.run([sys.executable, "-c", "import json\n" + probe + "\n"
+                          "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))"],
+                         capture_output=True, text=True, cwd=ROOT, env=_env(), check=False)
+    (code, err), loaded = (json.loads(line) for line in out.stdout.splitlines()[-2:])
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert ("file not found" if problem == "missing" else "file is empty") in err
     assert "numpy" not in loaded
 
 

@@ -81,25 +81,6 @@ def test_the_written_out_choices_are_the_library_registries():
         assert all(m in help_text for m in METHODS), name
 
 
-def test_help_of_the_commands_does_not_import_numpy():
-    # start-up (fricq.cli): a command's --help imports its module, which must leave the
-    # library (numpy, scipy, numba) to the command's run
-    import subprocess
-    import sys
-
-    code = ("import sys; from fricq.cli import main\n"
-            "for c in ('identify', 'diagnose', 'validate', 'batch', 'compensate', 'run',\n"
-            "          'fake-driver'):\n"
-            "    try:\n"
-            "        main([c, '--help'])\n"
-            "    except SystemExit:\n"
-            "        pass\n"
-            "print(sorted(m for m in ('numpy', 'scipy', 'numba', 'pandas') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout
-    assert out.strip().splitlines()[-1] == "[]"
-
-
 def test_the_runner_option_defaults_are_the_safety_defaults():
     from fricq.rt.safety import WATCHDOG_MS, SafetyLimits
 
