@@ -24,7 +24,7 @@ import json
 import math
 import sys
 from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -342,18 +342,24 @@ def write_json(data: Any, path: str | Path, *,
 
 @contextmanager
 def progress_bar(label: str, *, enabled: bool = True) -> Iterator[Callable[[float], None]]:
-    """Yield a ``progress(fraction)`` callback drawing a click progress bar on stderr."""
+    """Yield a ``progress(fraction)`` callback drawing a click progress bar on stderr.
+
+    The bar is drawn at the first progress reported, so that the checks a library call
+    makes before its work (files read, rig refused) fail with their one line alone."""
     if not enabled:
         yield lambda _f: None
         return
-    with click.progressbar(length=1000, label=label, file=sys.stderr,
-                           show_eta=True) as bar:
+    with ExitStack() as stack:
+        bars: list[Any] = []
         done = [0]
 
         def update(fraction: float) -> None:
+            if not bars:
+                bars.append(stack.enter_context(click.progressbar(
+                    length=1000, label=label, file=sys.stderr, show_eta=True)))
             step = int(fraction * 1000) - done[0]
             if step > 0:
-                bar.update(step)
+                bars[0].update(step)
                 done[0] += step
 
         yield update

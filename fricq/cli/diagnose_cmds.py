@@ -17,8 +17,7 @@ from fricq.cli._common import (
     write_json,
     write_text,
 )
-from fricq.errors import ExitCode, RigError, UsageError
-from fricq.rig import load_rig, stated_keys
+from fricq.errors import ExitCode
 
 __all__ = ["register"]
 
@@ -55,32 +54,12 @@ def diagnose_cmd(logs: tuple[Path, ...], rig_paths: tuple[Path, ...], map_path: 
     """
     for log in logs:  # a missing log fails before numpy, scipy, numba are imported
         existing_log(log)
-    from fricq.diagnose import diagnose
-    from fricq.diagnose.rigs import check_diagnosable
+    from fricq.diagnose.files import diagnose_logs
     from fricq.diagnose.text import format_diagnosis, markdown_diagnosis
-    from fricq.io import read_log
-    from fricq.validate import load_models
 
-    paths: tuple[Path | None, ...] = rig_paths or (None,)
-    if len(paths) not in (1, len(logs)):
-        msg = f"{len(paths)} rig files for {len(logs)} logs: give one, or one per log"
-        raise UsageError(msg, key="--rig")
-    rigs = [load_rig(p) for p in paths]
-    for rig in rigs:
-        check_diagnosable(rig)  # before the log is read and the progress bar drawn
-    # a key counts as stated only where every rig file states it
-    given = frozenset.intersection(*(stated_keys(p) for p in paths))
-    recs = [read_log(log, map_path) for log in logs]
-    model = None
-    if model_path is not None:
-        models = load_models(model_path)
-        if not models:
-            msg = "holds no friction model"
-            raise RigError(msg, key=str(model_path))
-        model = next(iter(models.values()))
     with progress_bar("diagnosing", enabled=json_path != "-") as bar:
-        result = diagnose(recs, rigs[0] if len(rigs) == 1 else rigs, model=model,
-                          n_boot=n_boot, progress=bar, given=given, null=null)
+        result = diagnose_logs(logs, rig_paths, map_path=map_path, model_path=model_path,
+                               n_boot=n_boot, null=null, progress=bar)
     data = result.to_dict()
     figures: list[str] = []
     if plots_dir is not None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 import click
@@ -10,21 +9,8 @@ import click
 from fricq._files import existing_log
 from fricq.cli._common import json_option, map_option, plots_option, rig_option, write_json
 from fricq.errors import ExitCode
-from fricq.rig import FrictionParams, load_rig
 
 __all__ = ["register"]
-
-
-def _merge(paths: Sequence[Path]) -> dict[str, FrictionParams]:
-    """Models of every file, a name repeated across files prefixed by its file's stem."""
-    from fricq.validate import load_models
-
-    out: dict[str, FrictionParams] = {}
-    for path in paths:
-        for name, model in load_models(path).items():
-            key = name if name not in out else f"{path.name.split('.')[0]}/{name}"
-            out[key] = model
-    return out
 
 
 @click.command("validate")
@@ -44,23 +30,20 @@ def validate_cmd(log: Path, model_paths: tuple[Path, ...], rig_path: Path | None
                  json_path: str | None) -> int:
     """Simulate each friction model in the recording's conditions and compare."""
     existing_log(log)  # a missing log fails before numpy, scipy, numba are imported
-    from fricq.io import read_log
     from fricq.report.validate_report import format_validation, plot_validation
     from fricq.units import axis_units
-    from fricq.validate import validate_models
+    from fricq.validate import validate_log
 
-    rig = load_rig(rig_path)
-    models = _merge(model_paths)
-    rec = read_log(log, map_path)
-    results = validate_models(rec, rig, models, mode=mode)  # type: ignore[arg-type]
+    run = validate_log(log, model_paths, rig_path=rig_path, map_path=map_path,
+                       mode=mode)  # type: ignore[arg-type]
+    results = run.results
     if json_path != "-":
-        click.echo(format_validation(results, axis_units(rig.mechanics.kind)))
+        click.echo(format_validation(results, axis_units(run.rig.mechanics.kind)))
     if plots_dir is not None:
         path = plot_validation(results, log, plots_dir)
         click.echo(f"wrote {path}", err=True)
     if json_path is not None:
-        write_json({"source": rec.source, "mode": results[0].mode,
-                    "models": {r.model: r.to_dict() for r in results}}, json_path)
+        write_json(run.to_dict(), json_path)
     return ExitCode.OK
 
 

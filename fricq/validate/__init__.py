@@ -4,7 +4,8 @@
 open loop driven by its current), and returns a :class:`ValidationResult` with the measures
 a control engineer reads: fit % of x and theta, limit-cycle amplitude and period, stick
 positions and stick fraction, and both trajectories for the figures. :func:`load_models`
-reads the models from an identify output or a rig file. See ``docs/validation.md``.
+reads the models from an identify output or a rig file; :func:`validate_log` does it all
+from the files' paths (what ``fricq validate`` runs). See ``docs/validation.md``.
 """
 
 from fricq.validate.compare import (
@@ -14,6 +15,7 @@ from fricq.validate.compare import (
     validate,
     validate_models,
 )
+from fricq.validate.files import ValidationRun, load_model_files, validate_log
 from fricq.validate.measures import (
     StickPhases,
     amplitude,
@@ -27,12 +29,15 @@ __all__ = [
     "Pair",
     "StickPhases",
     "ValidationResult",
+    "ValidationRun",
     "ValidationTrajectory",
     "amplitude",
     "fit_percent",
+    "load_model_files",
     "load_models",
     "oscillation_period",
     "stick_phases",
     "validate",
+    "validate_log",
     "validate_models",
 ]

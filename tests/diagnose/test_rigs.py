@@ -14,6 +14,7 @@ import pytest
 
 from fricq.cli import main
 from fricq.diagnose import diagnose
+from fricq.diagnose.files import diagnose_logs
 from fricq.diagnose.rigs import DIAGNOSABLE_KINDS, check_diagnosable, known_force
 from fricq.errors import RigError, UsageError
 from fricq.io import read_log
@@ -155,6 +156,19 @@ def test_unknown_combination_is_refused_with_one_line_and_exit_code_2(tmp_path, 
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "does not handle rig kind" in lines[0]
     assert "Traceback" not in err
+
+
+def test_diagnose_logs_checks_the_rig_files_before_reading_a_log(tmp_path):
+    # the library call behind ``fricq diagnose``: a refused rig kind or a wrong number of
+    # rig files fails before any log is read (the log here does not exist)
+    path = tmp_path / "rig.toml"
+    path.write_text('[rig]\nkind = "cart"\n[controller]\nkind = "none"\n')
+    missing = tmp_path / "absent.csv"
+    with pytest.raises(RigError, match="does not handle rig kind"):
+        diagnose_logs([missing], [path])
+    with pytest.raises(UsageError, match="3 rig files for 2 logs"):
+        diagnose_logs([missing, missing], [path] * 3)
+    assert not missing.exists()
 
 
 def test_replicate_null_on_a_plant_rig_is_a_usage_error():

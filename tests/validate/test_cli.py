@@ -6,6 +6,7 @@ from fricq.cli import main
 from fricq.io import write_csv
 from fricq.physics import simulate
 from fricq.rig import Rig, dump_rig
+from fricq.validate import load_model_files, validate_log
 
 MODEL = {"model": "karnopp", "Fs_pos": 6.0, "Fs_neg": 10.0, "Fc_pos": 5.0, "Fc_neg": 9.0,
          "Fv_pos": 30.0, "Fv_neg": 25.0, "DV": 0.002}
@@ -72,3 +73,16 @@ def test_a_missing_log_is_an_input_error(capsys, files, tmp_path):
 def test_model_is_required(capsys, files):
     code, _, err = run(capsys, "validate", files / "lc.csv")
     assert code == 3 and "--model" in err
+
+
+def test_validate_log_names_a_model_repeated_across_files_by_its_file(files, tmp_path):
+    # the library call behind ``fricq validate``: the second file's "model" keeps its
+    # values under the file's stem
+    other = {"source": "b.csv", "methods": {}, "model": {**MODEL, "Fc_pos": 4.0}}
+    (tmp_path / "other.json").write_text(json.dumps(other))
+    run_ = validate_log(files / "lc.csv", [files / "id.json", tmp_path / "other.json"],
+                        rig_path=files / "rig.toml")
+    assert [r.model for r in run_.results] == ["ellipse", "model", "other/model"]
+    models = load_model_files([files / "id.json", tmp_path / "other.json"])
+    assert models["model"].Fc_pos == 5.0 and models["other/model"].Fc_pos == 4.0
+    assert run_.to_dict()["models"]["other/model"]["model"] == "other/model"
