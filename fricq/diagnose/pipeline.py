@@ -1311,7 +1311,8 @@ _MDE_UNITS = {"stribeck": ("delta_F", "N"), "position_dependent_friction": ("gai
 _MDE_SCAN = 2.0 ** (np.arange(-48, 49) / 4.0)
 
 
-def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, dict[str, Any]]:
+def _min_detectable(wd: WeakData, eq: Equations, threshold: float,
+                    shoot: _Shooting | None = None) -> dict[str, dict[str, Any]]:
     """Per effect, the smallest coefficient that would pass gates G1-G3 here.
 
     Each linear effect is planted into the record's own weak-form target (the accepted
@@ -1333,6 +1334,10 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
     where G3 alone needs an in-sample gain of ~0.7 (docs/diagnose.md, "What the record
     could have shown"). G6's sampling stability and the rivals a candidate must beat are
     not included.
+
+    The delay and the lag (:data:`SHOOTING`, selected by held-out multiple shooting) are
+    planted into the record's own command and profiled as the selection profiles them
+    (:func:`_shooting_limit`, given `shoot`); without it, G1's floor alone.
     """
     out: dict[str, dict[str, Any]] = {}
     for name, eff in EFFECTS.items():
@@ -1340,17 +1345,8 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
             out[name] = {"detectable": False, "note": "not fitted by this version"}
             continue
         if name in SHOOTING:
-            # the smallest profiled value G1 admits (SHOOT_FLOOR samples: a one-sample
-            # delay, stated here before, never passes it); the multiple-shooting gates
-            # are not scanned: on BAM's 6 s runs 2-3 samples failed G2 (their costs hold
-            # the record's own misfit, docs/realdata.md)
-            sizes = [(nl, *eff.size(eff.params(np.zeros(0), nl, wd, eq.ctx), wd, eq.ctx))
-                     for nl in eff.grid(wd, eq.ctx)]
-            ok = [size for _nl, size, floor, _u in sizes if size >= floor]
-            out[name] = {eff.parameters[0]: round(min(ok) if ok else sizes[-1][1], 6),
-                         "unit": "s", "basis": "effect-size floor (G1) only" if ok
-                         else "not reached: G1 effect size fails on the whole grid",
-                         "note": "held-out multiple shooting (G2, G3, G4) not included"}
+            out[name] = (_shooting_limit(name, wd, eq, shoot, threshold) if shoot else
+                         _shooting_floor(name, wd, eq))
             continue
         if name == "presliding":
             # the largest stiffness whose creep Fc/sigma0 still reaches one count
@@ -1381,27 +1377,33 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float) -> dict[str, 
     return out
 
 
-def detection_limit(result: DiagnosisResult, effect: str, at: Any) -> dict[str, Any]:
+def detection_limit(result: DiagnosisResult, effect: str, at: Any = None) -> dict[str, Any]:
     """``minimum_detectable`` of a linear `effect` at any profiled value `at` (a cogging's
     pitch [m or rad], a patch's ``(x_lo, x_hi)``, a Stribeck velocity), not only at the
     grid values the diagnosis states: the smallest coefficient that, added to the
-    diagnosed record, passes gates G1-G3 there (:func:`_min_detectable`).
+    diagnosed record, passes gates G1-G3 there (:func:`_min_detectable`). For the delay
+    and the lag (no profiled value: `at` is not used) the smallest delay or time constant
+    [s] that, planted into the record's command, passes them by held-out multiple
+    shooting (:func:`_shooting_limit`), as ``minimum_detectable`` states it.
 
     Raises
     ------
     UsageError
-        For an effect without a weak-form column (the delay and lag, presliding,
-        backlash, rail tilt, saturation) or a result without its maps.
+        For an effect without a weak-form column (presliding, backlash, rail tilt,
+        saturation), a linear effect without `at`, or a result without its maps.
     """
     eff = EFFECTS.get(effect)
-    if eff is None or "wd" not in result.maps or effect in SHOOTING or effect in (
-            "presliding", "backlash"):
-        msg = f"no detection limit of {effect!r} at a profiled value"
+    msg = f"no detection limit of {effect!r} at a profiled value"
+    if eff is not None and effect in SHOOTING and "shooting" in result.maps:
+        return _shooting_limit(effect, result.maps["wd"], result.maps["eq_after"],
+                               result.maps["shooting"], result.maps["detect_threshold"],
+                               _SHOOT_FINE)
+    if eff is None or "wd" not in result.maps or effect in SHOOTING or at is None or (
+            effect in ("presliding", "backlash")):
         raise UsageError(msg)
     lim = _detect_limit(effect, at, result.maps["wd"], result.maps["eq_after"],
                         result.maps["detect_threshold"])
     if lim is None:
-        msg = f"no detection limit of {effect!r} at a profiled value"
         raise UsageError(msg)
     key, unit = _MDE_UNITS.get(effect, ("coefficient", ""))
     return {key: lim[0], "unit": unit, "at": _at(at), **lim[1]}
@@ -1548,6 +1550,167 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
         top = float(next(t for t in thetas[thetas > hi] if not in_range(float(t))))
         out["note"] = f"G6: beyond ~{top:.3g} the fitted value leaves the catalogue's range"
     return round(hi, 6), out
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class _Shooting:
+    """What the delay and lag limits (:func:`_shooting_limit`) need beside the weak form.
+
+    Attributes
+    ----------
+    eq_first : Equations
+        The model of the selection's first step (the baseline).
+    select_until : float
+        End of the selection part [s].
+    q : float
+        Position quantum of the segment costs [m or rad].
+    Fs : (float, float)
+        Break-away forces (+, -) [N or N m].
+    segment_bound : bool
+        The null is the block bootstrap, where G4 also needs the lower 5 % bound of a
+        shooting candidate's segment-bootstrapped gain at ``MIN_CV_GAIN``.
+    """
+
+    eq_first: Equations
+    select_until: float
+    q: float
+    Fs: tuple[float, float]
+    segment_bound: bool
+
+
+#: The delay and lag limit scans (:func:`_shooting_limit`): ``(sizes, bisections)``,
+#: the planted sizes from the top of the effect's grid down to G1's floor, geometric,
+#: then bisections (in ratio) between the first size that fails and the one above it.
+#: The diagnosis states the coarse one (the top and the floor, bisected between them
+#: when only the top passes: on EMPS's 24.8 s log each profile costs 24 ms for the
+#: delay, 49 ms for the lag, against ~2 s for the whole diagnosis; with the middle too
+#: the diagnosis took 17 % longer); :func:`detection_limit` scans in steps of 2^(1/2),
+#: every size checked, and bisects to ~4 %.
+_SHOOT_COARSE = (2, 3)
+_SHOOT_FINE = (0, 3)  # 0: steps of 2^(1/2)
+
+
+def _planted_command(wd: WeakData, name: str, size: float) -> FloatArray:
+    """The record's current with an input-path effect of `size` [s] concealed in it, each
+    pooled piece on its own: ``u(t + d)`` (linear between samples, the last value held)
+    conceals a delay ``d``, as ``benchmarks/diagnose/planted.py`` does; ``u + tau du/dt``
+    (central differences) a first-order lag ``tau`` (the catalogue's lag of it returns
+    ``u`` to first order; its exact discrete inverse has a pole near -1: it rings)."""
+    i = np.asarray(wd.i, dtype=np.float64)
+    out = np.empty_like(i)
+    bounds = [0, i.size] if wd.pieces is None else [int(b) for b in wd.pieces]
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        seg = i[a:b]
+        if name == "actuator_delay":
+            k = np.arange(seg.size, dtype=np.float64)
+            out[a:b] = np.interp(k + size / wd.dt, k, seg)
+        else:
+            out[a:b] = seg + size * np.gradient(seg, wd.dt) if seg.size > 1 else seg
+    return out
+
+
+def _shooting_floor(name: str, wd: WeakData, eq: Equations) -> dict[str, Any]:
+    """The delay's or lag's smallest profiled value G1 admits [s] (``SHOOT_FLOOR`` log
+    samples), the limit stated without the multiple-shooting gates."""
+    eff = EFFECTS[name]
+    sizes = [(nl, *eff.size(eff.params(np.zeros(0), nl, wd, eq.ctx), wd, eq.ctx))
+             for nl in eff.grid(wd, eq.ctx)]
+    ok = [size for _nl, size, floor, _u in sizes if size >= floor]
+    return {eff.parameters[0]: round(min(ok) if ok else sizes[-1][1], 6),
+            "unit": "s", "basis": "effect-size floor (G1) only" if ok
+            else "not reached: G1 effect size fails on the whole grid",
+            "note": "held-out multiple shooting (G2, G3, G4) not included"}
+
+
+def _shooting_fails(name: str, size: float, wd: WeakData, eq: Equations, shoot: _Shooting,
+                    threshold: float) -> tuple[list[str], CandidateFit]:
+    """The gates `name`'s profile fails with `size` [s] of it planted (see
+    :func:`_shooting_limit`), on top of `eq`'s accepted effects, and its fit."""
+    w = replace(wd, i=_planted_command(wd, name, size))
+    e = build_equations(w, eq.ctx.mech, eq.accepted, select_until=shoot.select_until,
+                        Fc=eq.ctx.Fc)
+    f = fit_one(name, w, e, select_until=shoot.select_until, q=shoot.q, Fs=shoot.Fs)
+    bound = shoot.segment_bound and (f.ci_low is None or f.ci_low < MIN_CV_GAIN)
+    return [g for g, bad in (
+        ("G1 effect size", f.size < f.floor),
+        ("G2 held out", f.gain < threshold or f.folds_won < MIN_FOLDS_WON),
+        ("G3 BIC", f.dbic < MIN_DBIC), ("G6 range", not f.physical),
+        ("G4 segment bound", bound)) if bad], f
+
+
+def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
+                    threshold: float, scan: tuple[int, int] = _SHOOT_COARSE
+                    ) -> dict[str, Any]:
+    """``minimum_detectable`` of the delay or the lag: the smallest planted size [s] from
+    which on, up to the top of the effect's grid, its multiple-shooting profile passes
+    G1-G3 as the selection scores it.
+
+    The effect is concealed in the record's own command (:func:`_planted_command`), the
+    weak form built again on it with the accepted effects (the baseline's timing column
+    takes up what it can of a delay, as on a planted record) and the candidate alone
+    profiled (:func:`fricq.diagnose.select.fit_one`: segment costs, each fold's pick on
+    the other folds, G2 at `threshold` and ``MIN_FOLDS_WON``, G3 on the segment count,
+    G1 on the picked value, the catalogue's range; under the block bootstrap also G4's
+    segment bound). It must pass on the accepted model and on the selection's first-step
+    model (``shoot.eq_first``): a delay planted into a BAM run whose first step accepts
+    a load-dependent friction passed at 1.5 log samples on top of that friction, but 3
+    and 4 samples hid it (nothing named at all) and failed G3 against the baseline alone.
+    The scan (`scan`, :data:`_SHOOT_COARSE`) runs down from the grid's top to the first
+    size that fails and bisects above it; G1's floor is its bottom. The pick at the limit
+    is stated (``fitted``): the profile reads the record's own timing too.
+    """
+    eff = EFFECTS[name]
+    key = eff.parameters[0]
+    if name in {f.effect for f in eq.accepted}:
+        return {key: None, "unit": "s", "basis": "found on this record"}
+    grid = eff.grid(wd, eq.ctx)
+    top = float(eff.params(np.zeros(0), grid[-1], wd, eq.ctx)[key])
+    floor = float(eff.size(eff.params(np.zeros(0), grid[0], wd, eq.ctx), wd, eq.ctx)[1])
+    models = [("", eq)] if shoot.eq_first is eq else [("", eq), (" on the baseline",
+                                                               shoot.eq_first)]
+
+    def fails(size: float) -> tuple[list[str], CandidateFit]:
+        out: tuple[list[str], CandidateFit] | None = None
+        for where, e in models:  # the accepted model first: it passes more often
+            bad, f = _shooting_fails(name, size, wd, e, shoot, threshold)
+            out = out or ([g + where for g in bad], f)
+            if bad:
+                return [g + where for g in bad], f
+        assert out is not None
+        return out
+
+    form = "u(t + d)" if name == "actuator_delay" else "u + tau du/dt"
+    basis = f"planted in the command ({form}) and profiled by held-out multiple shooting"
+    n_sizes, n_bisect = scan
+    if n_sizes == 0:  # steps of 2^(1/2), G1's floor the last
+        n_sizes = 2 + int(np.floor(np.log(top / floor) / np.log(2.0**0.5) - 1e-9))
+    sizes = list(np.geomspace(top, floor, max(n_sizes, 2))) if top > floor else [top]
+    why, fit = fails(top)
+    if why:
+        return {key: round(top, 6), "unit": "s", "basis": f"{basis}; not reached: "
+                + ", ".join(why) + " still fail(s) at the grid's top",
+                "note": "not detectable at or below this value"}
+    passed, fit_pass, lo = top, fit, None
+    for size in sizes[1:]:
+        why, fit = fails(size)
+        if why:
+            lo, why_lo = size, why
+            break
+        passed, fit_pass = size, fit
+    if lo is None:
+        text = f"{basis}: G1-G3 pass down to G1's floor"
+    else:
+        for _ in range(n_bisect):
+            mid = float(np.sqrt(lo * passed))
+            bad, f = fails(mid)
+            if bad:
+                lo, why_lo = mid, bad
+            else:
+                passed, fit_pass = mid, f
+        text = (f"{basis}: G1-G3 pass from here on to the grid's top (below: "
+                + ", ".join(why_lo) + ")")
+    return {key: round(float(passed), 6), "unit": "s", "basis": text,
+            "fitted": round(float(fit_pass.params[key]), 6), "grid_top": round(top, 6)}
 
 
 # --- selection ---------------------------------------------------------------------------
@@ -2020,7 +2183,10 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
     threshold = max(MIN_CV_GAIN, MIN_CV_GAIN if h0 is None else h0)
     maps = {"wd": base.wd, "eq_before": base.eq, "eq_after": sel.eq, "Fs": base.Fs,
             "t_sel": base.t_sel, "q": base.q, "detect_threshold": threshold}
-    minimum = _min_detectable(base.wd, sel.eq, threshold)
+    shoot = _Shooting(eq_first=base.eq, select_until=base.t_sel, q=base.q, Fs=base.Fs,
+                      segment_bound=null.kind == "block_bootstrap")
+    maps["shooting"] = shoot
+    minimum = _min_detectable(base.wd, sel.eq, threshold, shoot)
     if is_plant(base.rig):
         candidates, minimum, evidence = without_rod(
             candidates, minimum, evidence, sel.last if sel.findings else sel.first)
