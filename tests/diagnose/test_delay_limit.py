@@ -1,0 +1,129 @@
+"""Does the stated detection limit of a delay or lag tell the truth? (issue 14)
+
+``minimum_detectable["actuator_delay"]`` is the smallest delay that, planted into the
+record's own command, passes gates G1-G3 of the held-out multiple-shooting profile
+(:func:`fricq.diagnose.pipeline._shooting_limit`). Checked on the fixtures' real records
+(``fixtures/realdata``, see its ATTRIBUTION.md; skipped when absent) against planted
+truth, the delay planted as ``benchmarks/diagnose/planted.py`` plants it (``u'(t) = u(t +
+d)``): on EMPS (1 kHz) 3x the stated limit is named within 30 % and 0.3x is not; on BAM's
+``sin_time_square`` run (189 Hz, 6 s), where 2-3 log samples planted were not named
+(docs/realdata.md, "Delays on a slow log"), the limit is not reached on the profile's grid,
+and the stated value planted is not named within 30 %.
+"""
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fricq.diagnose import diagnose
+from fricq.diagnose.catalogue import EFFECTS, Context
+from fricq.diagnose.pipeline import _planted_command, detection_limit
+from fricq.io import read_log
+from fricq.io.recording import Recording
+from fricq.rig import Rig, load_rig, stated_keys
+
+ROOT = Path(__file__).resolve().parents[2]
+FIX = ROOT / "fixtures" / "realdata"
+BAM_LOG = FIX / "bam" / "2026-01-15_10h29m37.json"  # sin_time_square, servo gain 400
+EMPS_MAT = ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat"
+N_BOOT = 19
+
+
+def _late(rec: Recording, d: float) -> Recording:
+    """`rec` logged as if its command acted `d` [s] after its stamp (the planted delay)."""
+    return replace(rec, i=np.interp(rec.t + d, rec.t, rec.i))
+
+
+def _named_delay(rec: Recording, rig: Rig, given: frozenset[str], old: set[str]
+                 ) -> float | None:
+    """The delay of the first finding the untouched record lacks, if it names one (the
+    delay, or the lag listing it as an equal alternative)."""
+    res = diagnose(rec, rig, n_boot=N_BOOT, given=given, closed_loop=False)
+    new = [f for f in res.findings if f.effect not in old]
+    if not new:
+        return None
+    p = new[0].parameters_for("actuator_delay")
+    return None if p is None else float(p["delay"])
+
+
+def _emps() -> tuple[Recording, Rig, frozenset[str]]:
+    if not EMPS_MAT.exists():
+        pytest.skip("EMPS fixture absent")
+    rig_path = FIX / "emps" / "rig.toml"
+    rec = read_log(EMPS_MAT, FIX / "emps" / "map.toml")
+    k = rec.t <= rec.t[0] + 8.0  # the first 8 s, as test_detectable's
+    rec = replace(rec, t=rec.t[k], i=rec.i[k], x=rec.x[k],
+                  xdot=None if rec.xdot is None else rec.xdot[k],
+                  x_ref=None if rec.x_ref is None else rec.x_ref[k])
+    return rec, load_rig(rig_path), stated_keys(rig_path)
+
+
+def test_planted_command_is_the_delay_and_the_inverse_lag_piece_by_piece():
+    # the command the limit plants into: a whole-sample delay is the log shifted exactly;
+    # the lag's inverse, lagged by the catalogue's own lag, returns the command; pooled
+    # pieces are shifted each on its own
+    dt = 0.001
+    t = np.arange(4000) * dt
+    u = np.sin(2 * np.pi * 3.0 * t) + 0.3 * np.sin(2 * np.pi * 11.0 * t)
+    wd = type("W", (), {"i": u, "dt": dt, "pieces": None})()
+    late = _planted_command(wd, "actuator_delay", 3 * dt)  # type: ignore[arg-type]
+    assert np.allclose(late[:-3], u[3:])
+    lead = _planted_command(wd, "actuator_lag", 0.004)  # type: ignore[arg-type]
+    ctx = Context(mech=None, Fc=1.0, current=lead)  # type: ignore[arg-type]
+    back = EFFECTS["actuator_lag"].design(wd, ctx, 4.0)[1]  # 4 samples = 4 ms
+    assert np.max(np.abs(back[200:] - u[200:])) < 0.02 * np.max(np.abs(u))
+    pooled = type("W", (), {"i": u, "dt": dt, "pieces": np.array([0, 2000, 4000])})()
+    two = _planted_command(pooled, "actuator_delay", 3 * dt)  # type: ignore[arg-type]
+    assert np.allclose(two[:1997], u[3:2000]) and np.all(two[1997:2000] == u[1999])
+    assert np.allclose(two[2000:3997], u[2003:])
+
+
+@pytest.mark.skipif(not EMPS_MAT.exists(), reason="EMPS fixture absent")
+def test_emps_delay_at_three_times_the_stated_limit_is_named_and_not_at_a_third():
+    rec, rig, given = _emps()
+    base = diagnose(rec, rig, n_boot=N_BOOT, given=given, closed_loop=False)
+    stated = base.minimum_detectable["actuator_delay"]
+    assert "note" not in stated, stated  # reached on the grid (1-12 ms at 1 kHz)
+    limit = float(stated["delay"])
+    # at least G1's floor (1.49 samples), and no coarser than the finer scan's (5 %)
+    assert limit >= 1.49 * rec.sample_time * (1 - 1e-6)
+    fine = float(detection_limit(base, "actuator_delay")["delay"])
+    assert limit == pytest.approx(fine, rel=0.05)
+    old = {f.effect for f in base.findings}
+    got = _named_delay(_late(rec, 3.0 * limit), rig, given, old)
+    assert got is not None, "a delay at 3x the stated limit was not named"
+    assert got == pytest.approx(3.0 * limit, rel=0.3)
+    assert _named_delay(_late(rec, 0.3 * limit), rig, given, old) is None
+
+
+def _bam() -> tuple[Recording, Rig, frozenset[str]]:
+    # J, mgl and the command timing calibrated on the untouched run, as planted.py does
+    from benchmarks.diagnose.planted import BAM_KP_PER_REGISTER, calibrated
+
+    rig_path = FIX / "bam" / "rig.toml"
+    rec = read_log(BAM_LOG, FIX / "bam" / "map.toml")
+    rig = load_rig(rig_path)
+    kp = float(json.loads(BAM_LOG.read_text())["kp"]) * BAM_KP_PER_REGISTER
+    rig = replace(rig, controller=replace(rig.controller, kp=kp))
+    given = stated_keys(rig_path)
+    rig, _meta = calibrated([rec], rig, given)
+    return rec, rig, given | {"rig.J", "rig.mgl"}
+
+
+@pytest.mark.skipif(not BAM_LOG.exists(), reason="BAM fixture absent")
+def test_bam_delay_limit_is_not_reached_and_delays_up_to_it_are_not_named():
+    # the G1 floor stated before (1.49 samples, 7.9 ms) promised 2-3 samples; the held-out
+    # profile does not pass G3 on the baseline up to the grid's top (5 samples)
+    rec, rig, given = _bam()
+    base = diagnose(rec, rig, n_boot=N_BOOT, given=given, closed_loop=False)
+    for effect, key in (("actuator_delay", "delay"), ("actuator_lag", "tau")):
+        stated = base.minimum_detectable[effect]
+        assert stated.get("note") == "not detectable at or below this value", stated
+        assert float(stated[key]) > 4.5 * rec.sample_time
+    old = {f.effect for f in base.findings}
+    for d in (3 * rec.sample_time, float(base.minimum_detectable["actuator_delay"]["delay"])):
+        got = _named_delay(_late(rec, d), rig, given, old)
+        assert got is None or abs(got - d) > 0.3 * d, (d, got)
