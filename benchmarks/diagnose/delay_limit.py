@@ -43,6 +43,7 @@ from benchmarks.diagnose.planted import RECORDS, calibrated  # noqa: E402
 from benchmarks.plant2 import write  # noqa: E402
 from fricq.diagnose import diagnose  # noqa: E402
 from fricq.diagnose.pipeline import DiagnosisResult, detection_limit  # noqa: E402
+from fricq.errors import FricqError  # noqa: E402
 from fricq.io import read_log  # noqa: E402
 from fricq.io.recording import Recording  # noqa: E402
 from fricq.rig import Rig, load_rig, stated_keys  # noqa: E402
@@ -115,8 +116,12 @@ def run(names: list[str], out: Path, effects: tuple[str, ...]) -> dict[str, Any]
             recs, rig, given, seed = load(name, Path(tmp))
             base_name = name.replace(":S7l:", ":N0:").replace(":S7:", ":N0:")
             t0 = time.perf_counter()
-            res = diagnose(recs if len(recs) > 1 else recs[0], rig, n_boot=N_BOOT,
-                           seed=seed, given=given)
+            try:
+                res = diagnose(recs if len(recs) > 1 else recs[0], rig, n_boot=N_BOOT,
+                               seed=seed, given=given)
+            except FricqError as err:  # refused (as planted.py keeps it): reported
+                store(f"{name}/untouched", {"error": str(err), "findings": []})
+                continue
             sec = round(time.perf_counter() - t0, 1)
             old = {f.effect for f in res.findings}
             entry: dict[str, Any] = {"seconds": sec, "findings": [
@@ -181,6 +186,9 @@ def table(results: dict[str, Any]) -> str:
                                      f"{'yes' if p['named'] else 'no'} "
                                      f"({(p['first_new'] or ['-'])[0]}) | "
                                      f"{ms(p['value'])} | {p['error_pct']} |")
+        elif cid.endswith("/untouched") and "error" in e:
+            lines.append(f"| {cid[:-len('/untouched')]} | refused: {e['error'][:60]} "
+                         "| | | | | | | |")
         elif cid.endswith("/untouched"):
             lines.append(f"| {cid[:-len('/untouched')]} | found: "
                          f"{', '.join(f[0] for f in e['findings']) or '-'} | | | | | | | |")

@@ -1578,16 +1578,19 @@ class _Shooting:
     segment_bound: bool
 
 
-#: The delay and lag limit scans (:func:`_shooting_limit`): ``(sizes, bisections)``,
-#: the planted sizes from the top of the effect's grid down to G1's floor, geometric,
-#: then bisections (in ratio) between the first size that fails and the one above it.
+#: The delay and lag limit scans (:func:`_shooting_limit`): ``(sizes, bisections,
+#: below)``, the planted sizes from the top of the effect's grid down to G1's floor,
+#: geometric, and `below` steps of 2^(1/2) under it (a delay planted below the floor can
+#: still pass: the profile picks the grid value above it, plant2 light-1k N0 seed 100 a
+#: 0.75 ms lag as 1.5 ms), then bisections (in ratio) between the first size that fails
+#: and the one above it.
 #: The diagnosis states the coarse one (the top and the floor, bisected between them
 #: when only the top passes: on EMPS's 24.8 s log each profile costs 24 ms for the
 #: delay, 49 ms for the lag, against ~2 s for the whole diagnosis; with the middle too
 #: the diagnosis took 17 % longer); :func:`detection_limit` scans in steps of 2^(1/2),
 #: every size checked, and bisects to ~4 %.
-_SHOOT_COARSE = (2, 3)
-_SHOOT_FINE = (0, 3)  # 0: steps of 2^(1/2)
+_SHOOT_COARSE = (2, 3, 0)
+_SHOOT_FINE = (0, 3, 2)  # 0: steps of 2^(1/2)
 
 
 def _planted_command(wd: WeakData, name: str, size: float) -> FloatArray:
@@ -1622,11 +1625,10 @@ def _shooting_floor(name: str, wd: WeakData, eq: Equations) -> dict[str, Any]:
             "note": "held-out multiple shooting (G2, G3, G4) not included"}
 
 
-def _shooting_fails(name: str, size: float, wd: WeakData, eq: Equations, shoot: _Shooting,
+def _shooting_fails(name: str, w: WeakData, eq: Equations, shoot: _Shooting,
                     threshold: float) -> tuple[list[str], CandidateFit]:
-    """The gates `name`'s profile fails with `size` [s] of it planted (see
+    """The gates `name`'s profile fails on the planted record `w` (see
     :func:`_shooting_limit`), on top of `eq`'s accepted effects, and its fit."""
-    w = replace(wd, i=_planted_command(wd, name, size))
     e = build_equations(w, eq.ctx.mech, eq.accepted, select_until=shoot.select_until,
                         Fc=eq.ctx.Fc)
     f = fit_one(name, w, e, select_until=shoot.select_until, q=shoot.q, Fs=shoot.Fs)
@@ -1638,8 +1640,25 @@ def _shooting_fails(name: str, size: float, wd: WeakData, eq: Equations, shoot: 
         ("G4 segment bound", bound)) if bad], f
 
 
+def _lost_findings(w: WeakData, eq: Equations, shoot: _Shooting, threshold: float
+                   ) -> list[str]:
+    """The accepted effects of `eq` that no longer pass G1-G3 and G6 at their own step
+    (G2 at `threshold`) on the planted record `w`: each refitted on the model of the
+    effects accepted before it."""
+    lost = []
+    for k, fit in enumerate(eq.accepted):
+        e = build_equations(w, eq.ctx.mech, eq.accepted[:k], select_until=shoot.select_until,
+                            Fc=eq.ctx.Fc)
+        f = fit_one(fit.effect, w, e, select_until=shoot.select_until, q=shoot.q,
+                    Fs=shoot.Fs)
+        if (f.size < f.floor or f.gain < threshold or f.folds_won < MIN_FOLDS_WON
+                or f.dbic < MIN_DBIC or not f.physical):
+            lost.append(fit.effect)
+    return lost
+
+
 def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
-                    threshold: float, scan: tuple[int, int] = _SHOOT_COARSE
+                    threshold: float, scan: tuple[int, int, int] = _SHOOT_COARSE
                     ) -> dict[str, Any]:
     """``minimum_detectable`` of the delay or the lag: the smallest planted size [s] from
     which on, up to the top of the effect's grid, its multiple-shooting profile passes
@@ -1651,10 +1670,14 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
     profiled (:func:`fricq.diagnose.select.fit_one`: segment costs, each fold's pick on
     the other folds, G2 at `threshold` and ``MIN_FOLDS_WON``, G3 on the segment count,
     G1 on the picked value, the catalogue's range; under the block bootstrap also G4's
-    segment bound). It must pass on the accepted model and on the selection's first-step
-    model (``shoot.eq_first``): a delay planted into a BAM run whose first step accepts
-    a load-dependent friction passed at 1.5 log samples on top of that friction, but 3
-    and 4 samples hid it (nothing named at all) and failed G3 against the baseline alone.
+    segment bound). It must pass on the accepted model and, where a finding of the
+    record no longer passes its own gates at its step with the effect planted
+    (:func:`_lost_findings`), on the selection's first-step model (``shoot.eq_first``)
+    too: a delay planted into BAM's kp 400 ``sin_time_square`` run, whose first step
+    accepts a load-dependent friction, passed at 1.5 log samples on top of that friction,
+    but 3 and 4 samples hid the friction (nothing named at all) and failed G3 against the
+    baseline alone; in the pools of two runs at kp 200 and 800 the friction survived and
+    5 samples planted were named.
     The scan (`scan`, :data:`_SHOOT_COARSE`) runs down from the grid's top to the first
     size that fails and bisects above it; G1's floor is its bottom. The pick at the limit
     is stated (``fitted``): the profile reads the record's own timing too.
@@ -1662,29 +1685,32 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
     eff = EFFECTS[name]
     key = eff.parameters[0]
     if name in {f.effect for f in eq.accepted}:
-        return {key: None, "unit": "s", "basis": "found on this record"}
+        return {"unit": "s", "basis": "found on this record"}
     grid = eff.grid(wd, eq.ctx)
     top = float(eff.params(np.zeros(0), grid[-1], wd, eq.ctx)[key])
     floor = float(eff.size(eff.params(np.zeros(0), grid[0], wd, eq.ctx), wd, eq.ctx)[1])
-    models = [("", eq)] if shoot.eq_first is eq else [("", eq), (" on the baseline",
-                                                               shoot.eq_first)]
 
     def fails(size: float) -> tuple[list[str], CandidateFit]:
-        out: tuple[list[str], CandidateFit] | None = None
-        for where, e in models:  # the accepted model first: it passes more often
-            bad, f = _shooting_fails(name, size, wd, e, shoot, threshold)
-            out = out or ([g + where for g in bad], f)
-            if bad:
-                return [g + where for g in bad], f
-        assert out is not None
-        return out
+        w = replace(wd, i=_planted_command(wd, name, size))
+        bad, f = _shooting_fails(name, w, eq, shoot, threshold)
+        if bad or not eq.accepted:
+            return bad, f
+        # the accepted model is reached only while the record's findings survive the
+        # planted effect; a lost one leaves the delay to pass on the baseline alone
+        lost = _lost_findings(w, eq, shoot, threshold)
+        if not lost:
+            return [], f
+        bad, f0 = _shooting_fails(name, w, shoot.eq_first, shoot, threshold)
+        where = f" on the baseline ({', '.join(lost)} lost with it planted)"
+        return [g + where for g in bad], f0 if bad else f
 
     form = "u(t + d)" if name == "actuator_delay" else "u + tau du/dt"
     basis = f"planted in the command ({form}) and profiled by held-out multiple shooting"
-    n_sizes, n_bisect = scan
+    n_sizes, n_bisect, below = scan
     if n_sizes == 0:  # steps of 2^(1/2), G1's floor the last
         n_sizes = 2 + int(np.floor(np.log(top / floor) / np.log(2.0**0.5) - 1e-9))
     sizes = list(np.geomspace(top, floor, max(n_sizes, 2))) if top > floor else [top]
+    sizes += [floor * 2.0 ** (-0.5 * j) for j in range(1, below + 1)]
     why, fit = fails(top)
     if why:
         return {key: round(top, 6), "unit": "s", "basis": f"{basis}; not reached: "
@@ -1698,7 +1724,11 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
             break
         passed, fit_pass = size, fit
     if lo is None:
-        text = f"{basis}: G1-G3 pass down to G1's floor"
+        text = (f"{basis}: G1-G3 pass down to G1's floor" if not below else
+                f"{basis}: G1-G3 pass down to {2.0 ** (-0.5 * below):.2g} x G1's floor")
+        if not below:
+            text += (" (below it a smaller one may pass at the grid value above the "
+                     "floor: detection_limit scans there)")
     else:
         for _ in range(n_bisect):
             mid = float(np.sqrt(lo * passed))

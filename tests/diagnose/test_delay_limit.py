@@ -88,10 +88,11 @@ def test_emps_delay_at_three_times_the_stated_limit_is_named_and_not_at_a_third(
     stated = base.minimum_detectable["actuator_delay"]
     assert "note" not in stated, stated  # reached on the grid (1-12 ms at 1 kHz)
     limit = float(stated["delay"])
-    # at least G1's floor (1.49 samples), and no coarser than the finer scan's (5 %)
+    # the stated scan stops at G1's floor (1.49 samples); the finer one goes below it (a
+    # delay planted there may pass at the grid's 2 samples) and is never above it
     assert limit >= 1.49 * rec.sample_time * (1 - 1e-6)
     fine = float(detection_limit(base, "actuator_delay")["delay"])
-    assert limit == pytest.approx(fine, rel=0.05)
+    assert 0.5 * limit <= fine <= limit
     old = {f.effect for f in base.findings}
     got = _named_delay(_late(rec, 3.0 * limit), rig, given, old)
     assert got is not None, "a delay at 3x the stated limit was not named"
