@@ -128,3 +128,25 @@ def test_bam_delay_limit_is_not_reached_and_delays_up_to_it_are_not_named():
     for d in (3 * rec.sample_time, float(base.minimum_detectable["actuator_delay"]["delay"])):
         got = _named_delay(_late(rec, d), rig, given, old)
         assert got is None or abs(got - d) > 0.3 * d, (d, got)
+
+
+@pytest.mark.parametrize(("case", "effect", "key", "rel"),
+                         [("S7", "actuator_delay", "delay", 0.3),
+                          ("S7l", "actuator_lag", "tau", 0.35)])
+def test_plant2_limit_on_the_null_lies_below_the_delay_and_lag_it_names(
+        tmp_path_factory, case, effect, key, rel):
+    # the independent plant's truth: the light rig's null (1 kHz log) states a limit
+    # below the 4 ms delay (S7) and the 3 ms lag (S7l) the same rig is named with, to
+    # the plant2 benchmark's own tolerances (benchmarks/plant2/cases.py)
+    from tests.diagnose.plant2_records import diagnosis
+
+    null, _ = diagnosis(tmp_path_factory, "light-1k-obs1", "N0")
+    stated = null.minimum_detectable[effect]
+    assert "note" not in stated, stated
+    res, truth = diagnosis(tmp_path_factory, "light-1k-obs1", case)
+    true = truth["parameters"][key]
+    assert float(stated[key]) < true
+    assert res.findings, res.evidence
+    p = res.findings[0].parameters_for(effect)
+    assert p is not None, [f.effect for f in res.findings]
+    assert p[key] == pytest.approx(true, rel=rel)
