@@ -1706,6 +1706,7 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
 
     form = "u(t + d)" if name == "actuator_delay" else "u + tau du/dt"
     basis = f"planted in the command ({form}) and profiled by held-out multiple shooting"
+    gates = "G1-G3, G6" + (" and G4's segment bound" if shoot.segment_bound else "")
     n_sizes, n_bisect, below = scan
     if n_sizes == 0:  # steps of 2^(1/2), G1's floor the last
         n_sizes = 2 + int(np.floor(np.log(top / floor) / np.log(2.0**0.5) - 1e-9))
@@ -1724,8 +1725,8 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
             break
         passed, fit_pass = size, fit
     if lo is None:
-        text = (f"{basis}: G1-G3 pass down to G1's floor" if not below else
-                f"{basis}: G1-G3 pass down to {2.0 ** (-0.5 * below):.2g} x G1's floor")
+        text = (f"{basis}: {gates} pass down to G1's floor" if not below else
+                f"{basis}: {gates} pass down to {2.0 ** (-0.5 * below):.2g} x G1's floor")
         if not below:
             text += (" (below it a smaller one may pass at the grid value above the "
                      "floor: detection_limit scans there)")
@@ -1737,7 +1738,7 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
                 lo, why_lo = mid, bad
             else:
                 passed, fit_pass = mid, f
-        text = (f"{basis}: G1-G3 pass from here on to the grid's top (below: "
+        text = (f"{basis}: {gates} pass from here on to the grid's top (below: "
                 + ", ".join(why_lo) + ")")
     return {key: round(float(passed), 6), "unit": "s", "basis": text,
             "fitted": round(float(fit_pass.params[key]), 6), "grid_top": round(top, 6)}
