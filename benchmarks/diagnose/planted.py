@@ -94,6 +94,7 @@ from scipy.signal import savgol_filter
 
 from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
+from fricq.diagnose.catalogue import EFFECTS
 from fricq.diagnose.pipeline import (
     SELECT_SHARE,
     DiagnosisResult,
@@ -124,6 +125,8 @@ from fricq.rig import Rig, load_rig, stated_keys
 ROOT = Path(__file__).resolve().parents[2]
 FIX = ROOT / "fixtures" / "realdata"
 OUT = Path(__file__).with_name("results_planted.json")
+#: The limit-sized experiment's results (``--sizing limit``).
+OUT_LIMIT = Path(__file__).with_name("results_planted_limit.json")
 #: The 16 BAM runs in ``<repo>/../shared/realdata`` (or two levels up, from a worktree;
 #: read-only; the fixture holds two of them).
 BAM_RAW = next((p / "shared" / "realdata" / "rhoban-bam-xl330" / "raw"
@@ -348,9 +351,15 @@ def plant(recs: list[Recording], rig: Rig, effect: str, level: float, fc: float,
             for k, r in enumerate(recs)], truth
 
 
-def cases(name: str) -> list[tuple[str, str, float]]:
-    """``(case id, effect, level)`` of one record, the untouched one first."""
+def cases(name: str, sizing: str = "fc") -> list[tuple[str, str, float]]:
+    """``(case id, effect, level)`` of one record, the untouched one first. With `sizing`
+    ``"limit"`` (:data:`LIMIT_MULTIPLES`) the level is the multiple of the untouched
+    record's stated limit, converted when the case runs (:func:`limit_level`), and the
+    case id ends in ``x<multiple>``."""
     out = [(f"{name}/untouched", "", 0.0)]
+    if sizing == "limit":
+        return out + [(f"{name}/{eff}/x{m:g}", eff, m) for eff in LIMIT_KEY
+                      for m in LIMIT_MULTIPLES]
     for eff in ("cable_spring", "position_dependent_friction", "cogging", "payload_mass"):
         out += [(f"{name}/{eff}/{lv:g}", eff, lv) for lv in FORCE_LEVELS[family(name)]]
     out += [(f"{name}/actuator_delay/{d:g}", "actuator_delay", d) for d in DELAYS[family(name)]]
@@ -520,6 +529,96 @@ def detectability(effect: str, truth: dict[str, float], s: dict[str, Any] | None
     return out
 
 
+#: The multiples of the untouched record's stated detection limit ``--sizing limit``
+#: plants each effect at (fixed before any result: at 2x-4x the limit the gates G1-G3
+#: pass by the limit's own account, so a miss there is the limit or the selection).
+LIMIT_MULTIPLES = (2.0, 4.0)
+#: The catalogue parameter (its G6 range, ``fricq.diagnose.catalogue``) of each planted
+#: effect, from the scored truth: a patch's gain, a force constant's scale, a cogging's
+#: pitch.
+_G6_PARAM = {"cable_spring": "k", "position_dependent_friction": "gain",
+             "cogging": "pitch", "payload_mass": "delta_M", "actuator_delay": "delay",
+             "force_constant_error": "scale"}
+
+
+def stated_limit(effect: str, untouched: dict[str, Any], base: DiagnosisResult | None,
+                 truth: dict[str, float]) -> tuple[float | None, dict[str, Any]]:
+    """The untouched record's stated limit of `effect` (:data:`LIMIT_KEY`; a cogging's
+    or patch's at the pitch or band of `truth`, :func:`_limit_at_planted`) and what the
+    record states with it (basis, note); ``None`` with a ``reason`` where it states none
+    (no coefficient, or a scan that never passed: "not reached")."""
+    stated = untouched.get("minimum_detectable", {}).get(effect, {})
+    info = {k: stated[k] for k in ("basis", "note") if k in stated}
+    lim = stated.get(LIMIT_KEY[effect])
+    if effect in ("cogging", "position_dependent_friction"):
+        if base is None:
+            return None, {**info, "reason": "no untouched diagnosis to state the limit at "
+                          "the planted pitch or band"}
+        at = detection_limit(base, effect, truth["pitch"] if effect == "cogging"
+                             else (truth["x_lo"], truth["x_hi"]))
+        lim, info = at[LIMIT_KEY[effect]], {k: at[k] for k in ("basis", "note") if k in at}
+    if lim is None or not np.isfinite(lim) or lim <= 0:
+        return None, {**info, "reason": "no stated limit"}
+    if info.get("basis", "").startswith("not reached"):
+        return None, {**info, "limit": float(lim), "reason": "no stated limit: "
+                      + info["basis"]}
+    return float(lim), info
+
+
+def limit_level(recs: list[Recording], rig: Rig, effect: str, target: float, fc: float,
+                name: str) -> float:
+    """The :func:`plant` level that plants `effect` with its limit coefficient
+    (:data:`LIMIT_KEY`) equal to `target`: a spring's ``k`` [N/m or N m/rad], a patch's
+    gain (``dF / fc``, `fc` the untouched record's Coulomb level as :func:`detectability`
+    converts it), a cogging's amplitude, a payload's ``dM``, a delay [s], a force
+    constant's ``1 - s``. Every plant but the force constant's is linear in its level, so
+    the level is `target` over the parameter :func:`plant` gives at level 1 (one way to
+    size them: :func:`plant`'s)."""
+    if effect == "force_constant_error":
+        return 1.0 - target
+    if effect == "position_dependent_friction":
+        return target
+    unit = plant(recs, rig, effect, 1.0, fc, name)[1][SCORED[effect]]
+    return target / unit
+
+
+def planted_value(effect: str, truth: dict[str, float], fc: float) -> float:
+    """The planted limit coefficient (:data:`LIMIT_KEY`) of `truth`: a patch's gain
+    ``dF / fc``, else the scored parameter (:data:`SCORED`)."""
+    if effect == "position_dependent_friction":
+        return truth["delta_F"] / fc
+    return truth[SCORED[effect]]
+
+
+def limit_levels(recs: list[Recording], rig: Rig, name: str, effect: str, multiple: float,
+                 untouched: dict[str, Any], base: DiagnosisResult | None
+                 ) -> dict[str, Any]:
+    """`effect` at `multiple` times the untouched record's stated limit: ``level`` (for
+    :func:`plant`), ``limit``, ``target`` (the planted coefficient) and what the record
+    states with the limit; or, not plantable, ``level`` None and the ``reason`` (no stated
+    limit; ``s <= 0``; the planted parameter outside the catalogue's G6 range)."""
+    fc = untouched["fc_weak"]
+    unit_truth = plant(recs, rig, effect, 1.0, fc, name)[1]  # the planted pitch and band
+    lim, info = stated_limit(effect, untouched, base, unit_truth)
+    out: dict[str, Any] = {"multiple": multiple, "limit": lim, **info, "level": None}
+    if lim is None:
+        return out
+    target = multiple * lim
+    level = limit_level(recs, rig, effect, target, fc, name)
+    out["target"] = target
+    p = _G6_PARAM[effect]
+    value = {"gain": target, "scale": level, "pitch": unit_truth.get("pitch")}.get(p, target)
+    lo, hi = EFFECTS[effect].ranges.get(p, (-np.inf, np.inf))
+    if effect == "force_constant_error" and level <= 0:
+        out["reason"] = f"not physical: s = 1 - {target:.3g} <= 0"
+    elif not lo <= value <= hi:
+        out["reason"] = (f"G6: the planted {p} = {value:.4g} lies outside the catalogue's "
+                         f"range [{lo:g}, {hi:g}]")
+    else:
+        out["level"] = level
+    return out
+
+
 def _diagnosed(rec: list[Recording], rig: Rig | list[Rig], n_boot: int,
                given: frozenset[str]
                ) -> tuple[dict[str, Any] | None, str, float, DiagnosisResult | None]:
@@ -536,12 +635,17 @@ def _diagnosed(rec: list[Recording], rig: Rig | list[Rig], n_boot: int,
 
 
 def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
-        effects: frozenset[str] | None = None, limits_only: bool = False) -> dict[str, Any]:
+        effects: frozenset[str] | None = None, limits_only: bool = False,
+        sizing: str = "fc") -> dict[str, Any]:
     """Diagnose the untouched and planted records of ``names`` (only the planted ``effects``
     when given; the untouched record always), storing each case in ``out`` as it ends.
     `limits_only`: diagnose the untouched records only and re-score the stored planted
     ones against their new stated limits (``detect``; a change of ``minimum_detectable``
-    alone leaves every diagnosis as it was)."""
+    alone leaves every diagnosis as it was). `sizing` ``"limit"``: each effect at
+    :data:`LIMIT_MULTIPLES` times the untouched record's stated limit
+    (:func:`limit_levels`; the untouched record is diagnosed again, its limits at the
+    planted pitch and band need the result), a case it cannot be planted at stored with
+    its reason."""
     results: dict[str, Any] = json.loads(out.read_text()) if out.exists() else {}
 
     def store(cid: str, entry: dict[str, Any]) -> None:
@@ -568,7 +672,7 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
         given = stated_keys(rig_path)
         meta: dict[str, Any] = {}
         if calib:
-            if force or f"{name}_published/untouched" not in results:
+            if sizing == "fc" and (force or f"{name}_published/untouched" not in results):
                 s, err, sec, _res = _diagnosed(rec, rigs if len(rigs) > 1 else rig, n_boot,
                                                given)
                 store(f"{name}_published/untouched",
@@ -585,9 +689,9 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
             given = given | {"rig.J", "rig.mgl"}
         untouched = results.get(f"{name}/untouched", {}).get("summary")
         base: DiagnosisResult | None = None  # the untouched diagnosis, when run here
-        for cid, effect, level in cases(name):
-            if (cid in results and not force) or (effect and effects is not None
-                                                  and effect not in effects):
+        for cid, effect, level in cases(name, sizing):
+            if (cid in results and not force and (effect or sizing == "fc")) or (
+                    effect and effects is not None and effect not in effects):
                 continue
             if effect and untouched is None:
                 break  # the untouched record was refused: nothing to plant into
@@ -599,6 +703,15 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                                                 _limit_at_planted(base, effect, e["truth"]))
                     store(cid, e)
                 continue
+            sized: dict[str, Any] = {}
+            if effect and sizing == "limit":
+                sized = limit_levels(rec, rig, name, effect, level, untouched, base)
+                if sized["level"] is None:
+                    store(cid, {"effect": effect, "level": None, "sizing": sized,
+                                "truth": {}, "summary": None, "seconds": 0.0,
+                                "error": f"not plantable: {sized['reason']}"})
+                    continue
+                level = sized["level"]
             r, truth = (rec, {}) if not effect else plant(rec, rig, effect, level,
                                                          untouched["fc_weak"], name)
             s, err, sec, res = _diagnosed(r, rigs if len(rigs) > 1 else rig, n_boot, given)
@@ -607,6 +720,8 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                      "error": err, "seconds": sec, "n_boot": n_boot,
                      "rig": {"kind": rig.kind, "kp": kps[0] if len(kps) == 1 else kps,
                              "inertia": rig.mechanics.inertia, **meta}}
+            if sized:
+                entry["sizing"] = sized
             if effect and s is not None:
                 entry["score"] = score(effect, truth, s, untouched,
                                        inertia=rig.mechanics.inertia)
@@ -639,7 +754,10 @@ def _limit_at_planted(base: DiagnosisResult | None, effect: str, truth: dict[str
 
 
 def table(results: dict[str, Any]) -> str:
-    """The Markdown tables of ``docs/realdata.md``: per record, then per set and effect."""
+    """The Markdown tables of ``docs/realdata.md``: per record, then per set and effect
+    (for the limit-sized experiment, ``--sizing limit``, per set, effect and multiple, with
+    the records not plantable and the untouched findings kept), then the hits and misses
+    by the gate that stopped them."""
     rows = ["| record | planted effect | magnitude | verdict | first finding | first new "
             "finding | its parameter | planted | error % | untouched findings kept | "
             "planted / stated limit | miss: why |",
@@ -648,9 +766,11 @@ def table(results: dict[str, Any]) -> str:
     # the misses above it by the gate that stopped them
     det: dict[str, dict[str, int]] = {}
     named = named_new = ok = total = kept = 0
-    per: dict[tuple[str, str], list[int]] = {}
+    # per (set, effect[, multiple]): records planted, named, within 30 %, kept, not plantable
+    per: dict[tuple[str, ...], list[int]] = {}
     order = [c for n in RECORDS
-             for c in [f"{n}_published/untouched"] + [c for c, _e, _l in cases(n)]]
+             for c in [f"{n}_published/untouched"] + [c for c, _e, _l in cases(n)]
+             + [c for c, _e, _l in cases(n, "limit")[1:]]]
     for cid in sorted(results, key=lambda c: order.index(c) if c in order else len(order)):
         e = results[cid]
         rec = cid.split("/")[0]
@@ -666,6 +786,15 @@ def table(results: dict[str, Any]) -> str:
                         f"{_fmt_params(first['parameters']) if first else '-'} | - | - | - | "
                         "- | - |")
             continue
+        sz = e.get("sizing")
+        key: tuple[str, ...] = (rec if rec == BAM_ALL else family(rec), e["effect"]) + (
+            () if sz is None else (f"x{sz['multiple']:g}",))
+        if "score" not in e:  # limit-sized, not plantable: reported with its reason
+            per.setdefault(key, [0, 0, 0, 0, 0])[4] += 1
+            lim = "-" if sz["limit"] is None else _g(sz["limit"])
+            rows.append(f"| {rec} | {e['effect']} | {_magnitude(rec, e)} | {e['error']} | - | "
+                        f"- | - | - | - | - | limit {lim} | - |")
+            continue
         sc = e["score"]
         total += 1
         named += sc["named_first"]
@@ -674,11 +803,11 @@ def table(results: dict[str, Any]) -> str:
         ok += bool(sc["named_first_new"] and within)
         kept += sc["kept"]
         # the pool of every gain is its own set (bampool's tally stays the single gains')
-        tally = per.setdefault((rec if rec == BAM_ALL else family(rec), e["effect"]),
-                               [0, 0, 0])
+        tally = per.setdefault(key, [0, 0, 0, 0, 0])
         tally[0] += 1
         tally[1] += sc["named_first_new"]
         tally[2] += bool(sc["named_first_new"] and within)
+        tally[3] += sc["kept"]
         mag = _magnitude(rec, e)
         first_txt = "-" if first is None else first["effect"] + (
             f" (alt. {', '.join(first['alternatives'])})" if first["alternatives"] else "")
@@ -699,18 +828,32 @@ def table(results: dict[str, Any]) -> str:
         rows.append(f"| {rec} | {e['effect']} | {mag} | {verdict} | {first_txt} | "
                     f"{sc['first_new'] or '-'} | {_g(sc['value'])} | {_g(sc['truth'])} | {err} | "
                     f"{'yes' if sc['kept'] else 'no'} | {ratio} | {why} |")
+    unplantable = sum(v[4] for v in per.values())
     if total:
         rows.append("")
         rows.append(f"Planted records: {total}; named first (or among equal alternatives): "
                     f"{named} ({100 * named / total:.0f} %); first among the findings the "
                     f"untouched record lacks: {named_new} ({100 * named_new / total:.0f} %), "
                     f"of them with the parameter within 30 %: {ok} "
-                    f"({100 * ok / total:.0f} %); untouched findings kept: {kept} of {total}.")
+                    f"({100 * ok / total:.0f} %); untouched findings kept: {kept} of {total}."
+                    + (f" Not plantable: {unplantable}." if unplantable else ""))
+    fc_sets = {k: v for k, v in per.items() if len(k) == 2}
+    if fc_sets:
         rows += ["", "| set | planted effect | records | named first (new) | and within 30 % "
                  "| target (>= 80 %) |", "|---|---|---|---|---|---|"]
-        for (fam, eff), (n, nn, nk) in per.items():
+        for (fam, eff), (n, nn, nk, _kept, _u) in fc_sets.items():
             rows.append(f"| {fam} | {eff} | {n} | {nn} ({100 * nn / n:.0f} %) | {nk} "
                         f"({100 * nk / n:.0f} %) | {'met' if nk >= 0.8 * n else 'not met'} |")
+    limit_sets = {k: v for k, v in per.items() if len(k) == 3}
+    if limit_sets:
+        rows += ["", "| set | planted effect | x stated limit | planted | not plantable | "
+                 "named first (new) | and within 30 % | untouched findings kept | "
+                 "target (>= 80 %) |", "|---|---|---|---|---|---|---|---|---|"]
+        for (fam, eff, m), (n, nn, nk, nkept, nu) in limit_sets.items():
+            nn_, nk_, kept_ = (f"{c} ({100 * c / n:.0f} %)" if n else "0"
+                               for c in (nn, nk, nkept))
+            rows.append(f"| {fam} | {eff} | {m} | {n} | {nu} | {nn_} | {nk_} | {kept_} | "
+                        f"{'-' if not n else 'met' if nk >= 0.8 * n else 'not met'} |")
     if det:
         rows += ["", "| set | hits above the stated limit | hits below | misses above | "
                  "misses below | misses above, by the gate that stopped them |",
@@ -725,6 +868,8 @@ def table(results: dict[str, Any]) -> str:
 
 
 def _magnitude(rec: str, e: dict[str, Any]) -> str:
+    if e.get("sizing") is not None:
+        return f"{e['sizing']['multiple']:g}x limit"
     if e["effect"] == "actuator_delay":
         return f"{1e3 * e['truth']['delay']:.3g} ms"
     if e["effect"] == "force_constant_error":
@@ -748,6 +893,12 @@ def main() -> int:
     ap.add_argument("--force", action="store_true", help="re-run cases already stored")
     ap.add_argument("--table", action="store_true", help="print the stored table only")
     ap.add_argument("--out", type=Path, default=OUT, help="results file (default %(default)s)")
+    ap.add_argument("--sizing", choices=("fc", "limit"), default="fc",
+                    help="fc: magnitudes relative to the record's Coulomb level; limit: "
+                    "2x and 4x the untouched record's stated detection limit, into "
+                    "--limit-out")
+    ap.add_argument("--limit-out", type=Path, default=OUT_LIMIT,
+                    help="results file of --sizing limit (default %(default)s)")
     ap.add_argument("--effects", help="comma-separated planted effects to run (default all;"
                     " the untouched record is always run)")
     ap.add_argument("--limits-only", action="store_true", help="diagnose the untouched "
@@ -757,13 +908,18 @@ def main() -> int:
     args = ap.parse_args()
     global CALIBRATE_TIMING
     CALIBRATE_TIMING = not args.no_timing
-    if args.table:
-        results = json.loads(args.out.read_text()) if args.out.exists() else {}
-    else:
-        only = args.only or list(RECORDS)
-        effects = frozenset(args.effects.split(",")) if args.effects else None
-        results = run([n for n in RECORDS if n in only or family(n) in only], args.boot,
-                      args.force or args.limits_only, args.out, effects, args.limits_only)
+    if args.table:  # both experiments' tables, each from its own file
+        for path, title in ((args.out, "Magnitudes relative to Fc"),
+                            (args.limit_out, "At 2x and 4x the stated limit")):
+            if path.exists():
+                print(f"## {title} ({path.name})\n\n{table(json.loads(path.read_text()))}\n")
+        return 0
+    only = args.only or list(RECORDS)
+    effects = frozenset(args.effects.split(",")) if args.effects else None
+    out = args.limit_out if args.sizing == "limit" else args.out
+    results = run([n for n in RECORDS if n in only or family(n) in only], args.boot,
+                  args.force or args.limits_only, out, effects, args.limits_only,
+                  args.sizing)
     print(table(results))
     return 0
 

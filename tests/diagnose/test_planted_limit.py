@@ -1,0 +1,71 @@
+"""The limit-sized planted experiment (``benchmarks/diagnose/planted.py --sizing limit``):
+each effect's stated limit converts to the planted parameter exactly (planted coefficient
+== multiple x limit), on the EMPS record (linear, delay in s) and a BAM run (rotary, delay
+in log samples, pooled runs), and a multiple that is not physical is not planted."""
+
+import pytest
+
+planted = pytest.importorskip("benchmarks.diagnose.planted")
+
+from fricq.io import read_log  # noqa: E402
+from fricq.rig import load_rig  # noqa: E402
+
+FIX = planted.FIX
+EMPS = planted.ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat"
+BAM_LOGS = sorted((FIX / "bam").glob("*.json"))
+
+#: Limits of the size EMPS and BAM state (results_planted.json), any positive value does
+LIMITS = {"cable_spring": 9.3, "position_dependent_friction": 0.096, "cogging": 1.14,
+          "payload_mass": 3.54, "actuator_delay": 0.002, "force_constant_error": 0.036}
+
+
+def _records(name):
+    if name == "emps":
+        if not EMPS.exists():
+            pytest.skip("EMPS fixture absent")
+        return [read_log(EMPS, FIX / "emps" / "map.toml")], load_rig(FIX / "emps" / "rig.toml")
+    if len(BAM_LOGS) < 2:
+        pytest.skip("BAM fixture absent")
+    return ([read_log(p, FIX / "bam" / "map.toml") for p in BAM_LOGS],
+            load_rig(FIX / "bam" / "rig.toml"))
+
+
+@pytest.mark.parametrize("name", ["emps", "bampool-400"])
+@pytest.mark.parametrize("effect", sorted(LIMITS))
+def test_limit_level_plants_multiple_times_the_limit(name, effect):
+    recs, rig = _records(name)
+    if name != "emps":
+        recs = recs[:1] if effect == "actuator_delay" else recs  # one run and a pool
+    fc = 21.6 if name == "emps" else 0.042
+    lim = LIMITS[effect] * (1.0 if name == "emps" else 0.01)
+    for m in planted.LIMIT_MULTIPLES:
+        level = planted.limit_level(recs, rig, effect, m * lim, fc, name)
+        truth = planted.plant(recs, rig, effect, level, fc, name)[1]
+        assert planted.planted_value(effect, truth, fc) == pytest.approx(m * lim, rel=1e-12)
+    if effect == "actuator_delay" and name != "emps":  # BAM's delay is in log samples
+        dt = float(recs[0].t[1] - recs[0].t[0])
+        assert level == pytest.approx(4.0 * lim / dt, rel=0.05)
+
+
+def test_not_plantable_cases_are_reported_with_their_reason():
+    recs, rig = _records("emps")
+    md = {"force_constant_error": {"one_minus_scale": 0.3, "basis": "G1-G3 pass"},
+          "payload_mass": {"delta_M": 3.0, "basis": "G1-G3 pass"},
+          "cable_spring": {"k": 0.5, "basis": "not reached: G2 held out still fail(s) here"},
+          "actuator_delay": {"delay": 0.02, "basis": "effect-size floor (G1) only"}}
+    untouched = {"fc_weak": 21.6, "minimum_detectable": md}
+
+    def sized(effect, m):
+        return planted.limit_levels(recs, rig, "emps", effect, m, untouched, None)
+
+    # s = 1 - 0.6 = 0.4 lies below the catalogue's range [0.5, 1.5]; s = 1 - 1.2 is no drive
+    assert "G6: the planted scale = 0.4 " in sized("force_constant_error", 2.0)["reason"]
+    assert "s = 1 - 1.2 <= 0" in sized("force_constant_error", 4.0)["reason"]
+    # the catalogue's G6 range of delta_M is [-1, 10] kg: 6 kg inside, 12 kg outside
+    assert sized("payload_mass", 2.0)["target"] == pytest.approx(6.0)
+    assert sized("payload_mass", 2.0)["level"] is not None
+    assert "G6" in sized("payload_mass", 4.0)["reason"]
+    assert sized("actuator_delay", 2.0)["level"] == pytest.approx(0.04)
+    assert "G6" in sized("actuator_delay", 4.0)["reason"]  # 80 ms > 50 ms
+    assert sized("cable_spring", 2.0)["reason"].startswith("no stated limit: not reached")
+    assert sized("cogging", 2.0)["reason"].startswith("no untouched diagnosis")
