@@ -1432,8 +1432,50 @@ def _detect_limit(name: str, nl: Any, wd: WeakData, eq: Equations, threshold: fl
     cols, _cur = _design(name, ewd, eq.ctx, nl)
     if not cols or name == "rail_tilt":
         return None
-    X = np.column_stack([X0, *cols])
-    k = len(cols) + (1 if len(eff.grid(wd, eq.ctx)) > 1 else 0)
+    grid = eff.grid(wd, eq.ctx)
+    fit_at = _fitted_at(nl, grid)
+    if fit_at is not nl:
+        # the selection fits the grid's values only: an effect between them is fitted at
+        # the nearest one (BAM's 0.04 rad cogging at the grid's 0.0397 over ~30 pitches of
+        # travel, DFKI's over ~90: the column's phase drifts by a quarter to 0.7 of a
+        # period, and the planted cogging stated at 2x-4x its exact-pitch limit failed G2
+        # with a negative held-out gain; at the exact pitch it gained 0.86-0.88)
+        lims = [lim for g in fit_at if (lim := _detect_limit_fitted(
+            name, nl, g, cols, X0, y0, rows, ewd, wd, eq, threshold, len(grid))) is not None]
+        if not lims:
+            return None
+        value, basis = min(lims, key=lambda lim: lim[0])
+        return value, basis
+    return _detect_limit_fitted(name, nl, nl, cols, X0, y0, rows, ewd, wd, eq, threshold,
+                                len(grid))
+
+
+def _fitted_at(nl: Any, grid: list[Any]) -> Any:
+    """`nl` itself where it is one of the profiled `grid` values (or the grid has one),
+    else the two grid values nearest it (a scalar: the nearest on a log scale, as the
+    pitch and velocity grids are spaced; a band: by the distance of its ends)."""
+    if len(grid) <= 1 or nl is None:
+        return nl
+    if isinstance(nl, tuple):
+        dist = [abs(g[0] - nl[0]) + abs(g[1] - nl[1]) for g in grid]
+    else:
+        dist = [abs(np.log(g / nl)) if g > 0 and nl > 0 else abs(g - nl) for g in grid]
+    order = np.argsort(dist)
+    if dist[order[0]] <= 1e-12 * (1.0 + float(np.max(np.abs(np.ravel(nl))))):
+        return nl
+    return [grid[j] for j in order[:2]]
+
+
+def _detect_limit_fitted(name: str, nl: Any, fit_nl: Any, cols: list[FloatArray],
+                         X0: FloatArray, y0: FloatArray, rows: np.ndarray, ewd: WeakData,
+                         wd: WeakData, eq: Equations, threshold: float, n_grid: int
+                         ) -> tuple[float, dict[str, Any]] | None:
+    """:func:`_detect_limit` of the effect planted at `nl` (its columns `cols`) and
+    fitted at the grid value `fit_nl` (`nl` itself where it is on the grid)."""
+    eff = EFFECTS[name]
+    fit_cols = cols if fit_nl is nl else _design(name, ewd, eq.ctx, fit_nl)[0]
+    X = np.column_stack([X0, *fit_cols])
+    k = len(cols) + (1 if n_grid > 1 else 0)
     # the directions a real effect can take: each column with either sign whose
     # coefficient is a valid effect (G1's size function flags a wrong sign): a spring's
     # k > 0 only; a patch, a mass or a gain error either way (the opposite sign is stated
@@ -1450,13 +1492,31 @@ def _detect_limit(name: str, nl: Any, wd: WeakData, eq: Equations, threshold: fl
         return None
     if sum(len(v) for v in dirs.values()) > 2:  # phases: one direction set
         dirs = {1.0: [c for v in dirs.values() for c in v]}
-    lims = {sign: max((_limit_along(name, nl, col, X0, y0, rows, X, k, wd, eq, threshold)
-                       for col in v), key=lambda lim: lim[0]) for sign, v in dirs.items()}
+    per = {sign: [_limit_along(name, fit_nl, col, X0, y0, rows, X, k, wd, eq, threshold)
+                  for col in v] for sign, v in dirs.items()}
+    unreached = 0
+    if fit_nl is not nl:
+        # between grid values the fitted column's phase drifts against the effect's, by
+        # an amount that depends on the effect's own phase: some phases may never pass
+        # (BAM kp 400 sin_sin, 0.04 rad fitted at 0.0397: the sine from 0.5 N m, the
+        # cosine not at 5 N m, 5 of 8 folds won): the largest over those that do, said
+        reached = {sign: [lim for lim in v if not lim[1]["basis"].startswith("not reached")]
+                   for sign, v in per.items()}
+        unreached = sum(len(v) - len(reached[sign]) for sign, v in per.items())
+        per = {sign: reached[sign] or v for sign, v in per.items()}
+    lims = {sign: max(v, key=lambda lim: lim[0]) for sign, v in per.items()}
     value, basis = lims.get(1.0, lims.get(-1.0))
     if len(dirs) == 1 and len(next(iter(dirs.values()))) > 1:
         basis = {**basis, "basis": basis["basis"] + "; the largest over its phase"}
+        if unreached and not basis["basis"].startswith("not reached"):
+            basis = {**basis, "note": f"{unreached} of {len(dirs[1.0])} phase directions "
+                     "are not named at any size here"
+                     + (f"; {basis['note']}" if basis.get("note") else "")}
     if 1.0 in lims and -1.0 in lims:
         basis = {**basis, "opposite_sign": lims[-1.0][0]}
+    if fit_nl is not nl:
+        basis = {**basis, "fitted_at": _at(fit_nl),
+                 "basis": basis["basis"] + "; fitted at the grid value nearest it"}
     return value, basis
 
 
@@ -2021,6 +2081,18 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
     maps = {"wd": base.wd, "eq_before": base.eq, "eq_after": sel.eq, "Fs": base.Fs,
             "t_sel": base.t_sel, "q": base.q, "detect_threshold": threshold}
     minimum = _min_detectable(base.wd, sel.eq, threshold)
+    # the limit judges G1-G3; gate G6's sampling check refuses these at any size (on BAM
+    # and DFKI 10 of 20 payloads and force-constant errors planted at 2x-4x their limit
+    # were refused by the untouched record's own check): say so beside the number
+    sampling = sel.current_sampling
+    for name in sampling.get("not_identified", []):
+        if name in minimum:
+            m = minimum[name]
+            minimum[name] = {**m, "note": "G6: not identified from this log's sampling "
+                             "(evidence.current_sampling)" + (
+                                 ", unless read on the longer windows" if
+                                 sampling.get("long_windows_fit") else ": not named at "
+                                 "any size") + (f"; {m['note']}" if m.get("note") else "")}
     if is_plant(base.rig):
         candidates, minimum, evidence = without_rod(
             candidates, minimum, evidence, sel.last if sel.findings else sel.first)

@@ -3,6 +3,7 @@ each effect's stated limit converts to the planted parameter exactly (planted co
 == multiple x limit), on the EMPS record (linear, delay in s) and a BAM run (rotary, delay
 in log samples, pooled runs), and a multiple that is not physical is not planted."""
 
+import numpy as np
 import pytest
 
 planted = pytest.importorskip("benchmarks.diagnose.planted")
@@ -69,3 +70,49 @@ def test_not_plantable_cases_are_reported_with_their_reason():
     assert "G6" in sized("actuator_delay", 4.0)["reason"]  # 80 ms > 50 ms
     assert sized("cable_spring", 2.0)["reason"].startswith("no stated limit: not reached")
     assert sized("cogging", 2.0)["reason"].startswith("no untouched diagnosis")
+
+
+BAM_SIN = FIX / "bam" / "2026-01-15_10h29m14.json"  # sin_sin, servo gain 400
+
+
+@pytest.mark.skipif(not BAM_SIN.exists(), reason="BAM fixture absent")
+def test_cogging_limit_between_grid_pitches_is_the_fitted_grid_values():
+    """A cogging at 0.04 rad lies between the cogging grid's 0.0397 and 0.0429 rad: the
+    selection fits it at 0.0397, where over the ~53 pitches this run travels the column's
+    phase drifts against the effect's. The stated limit there is fitted at the grid
+    value and says which phases are never named: the sine phase at 3x the limit is
+    named within 30 %, the cosine phase at 3x is not (the limit at the exact pitch,
+    0.265 N m before, promised it from 0.27 N m)."""
+    import json
+    from dataclasses import replace
+
+    from fricq.diagnose import diagnose
+    from fricq.diagnose.pipeline import detection_limit
+    from fricq.diagnose.rigs import drive_gain
+    from fricq.rig import stated_keys
+
+    rig_path = FIX / "bam" / "rig.toml"
+    rec = read_log(BAM_SIN, FIX / "bam" / "map.toml")
+    rig = load_rig(rig_path)
+    kp = float(json.loads(BAM_SIN.read_text())["kp"]) * planted.BAM_KP_PER_REGISTER
+    rig = replace(rig, controller=replace(rig.controller, kp=kp))
+    given = stated_keys(rig_path)
+    rig, _meta = planted.calibrated([rec], rig, given)
+    given = given | {"rig.J", "rig.mgl"}
+    base = diagnose(rec, rig, n_boot=19, given=given)
+    lim = detection_limit(base, "cogging", 0.04)
+    assert lim["fitted_at"] == pytest.approx(0.0397, rel=1e-3)
+    assert "phase directions are not named at any size" in lim["note"]
+    amp = 3.0 * lim["amplitude"]
+
+    def named(phase: float) -> float | None:
+        fe = -amp * np.sin(2 * np.pi * rec.x / 0.04 + phase)
+        res = diagnose(replace(rec, i=np.asarray(rec.i) - fe / drive_gain(rig)), rig,
+                       n_boot=19, given=given)
+        f = next((f for f in res.findings if f.effect not in {g.effect for g in
+                                                                base.findings}), None)
+        return None if f is None or f.effect != "cogging" else f.parameters["amplitude"]
+
+    got = named(0.0)
+    assert got is not None and got == pytest.approx(amp, rel=0.3)
+    assert named(np.pi / 2) is None
