@@ -72,6 +72,12 @@ finding of the untouched record is still found. The second table counts, per set
 effect, the planted records named and those also within 30 % (the issue's target:
 >= 80 %).
 
+**Sized by the stated limit** (``--sizing limit``, a second experiment into ``--limit-out``):
+each effect at :data:`LIMIT_MULTIPLES` (2x and 4x) the untouched record's own stated limit
+(:func:`limit_levels`; a cogging's and patch's at the planted pitch and band), case ids
+``<record>/<effect>/x2``; a record stating no limit (or a multiple with ``s <= 0`` or outside
+the catalogue's G6 range) is stored as "not plantable" with its reason.
+
 Run: ``PYTHONPATH=. python benchmarks/diagnose/planted.py [--boot 19] [--only bam]
 [--force]``; results go to ``benchmarks/diagnose/results_planted.json`` (resumable: a case
 already there is not run again), the table is printed (``--table`` prints it without
