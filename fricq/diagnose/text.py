@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["format_diagnosis", "markdown_diagnosis"]
+__all__ = ["format_diagnosis", "limits_text", "markdown_diagnosis"]
 
 
 #: The cart's units (a result without ``baseline.units``: older JSON, a cart rig).
@@ -70,6 +70,20 @@ def _num(v: float | None) -> str:
     return "-" if v is None else f"{v:.2f}"
 
 
+def limits_text(minimum: dict[str, dict[str, Any]], u: dict[str, str]) -> str:
+    """``minimum_detectable`` in one line, units of the rig (`u`); a limit not reached is
+    a lower bound (the gates still fail at that size) and reads ``> value (not reached)``."""
+    sizes = []
+    for name, v in minimum.items():
+        keys = [k for k in v if k not in ("unit", "at", "basis", "note", "detectable")]
+        if keys and "unit" in v:
+            unit = _plant_unit(v["unit"], u)
+            over = "not reached" in str(v.get("basis", ""))
+            sizes.append(f"{name} {keys[0]} {'> ' if over else ''}{v[keys[0]]:.3g} "
+                         f"{unit}{' (not reached)' if over else ''}".rstrip())
+    return "; ".join(sizes)
+
+
 def format_diagnosis(d: dict[str, Any]) -> str:
     """A short account for the terminal, from :meth:`DiagnosisResult.to_dict`."""
     u, plant = _units(d), _is_plant(d)
@@ -133,13 +147,7 @@ def format_diagnosis(d: dict[str, Any]) -> str:
         lines.append(f"  Nothing is missing: no catalogue effect passes the gates, the "
                      f"50 ms prediction error is {ev['floor_ratio']:.2f} x the quantisation "
                      f"floor; whiteness: {ev.get('whiteness_test', '')}.")
-        sizes = []
-        for name, v in d["minimum_detectable"].items():
-            keys = [k for k in v if k not in ("unit", "at", "basis", "note", "detectable")]
-            if keys and "unit" in v:
-                unit = _plant_unit(v["unit"], u)
-                sizes.append(f"{name} {keys[0]} {v[keys[0]]:.3g} {unit}".rstrip())
-        lines.append("  Smallest detectable: " + "; ".join(sizes))
+        lines.append("  Smallest detectable: " + limits_text(d["minimum_detectable"], u))
     elif d["verdict"] == "unexplained":
         where = ev.get("unexplained_where", {})
         lines.append(f"  Unexplained: the prediction error is {ev['floor_ratio']:.2f} x the "

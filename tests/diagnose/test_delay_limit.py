@@ -21,6 +21,7 @@ import pytest
 from fricq.diagnose import diagnose
 from fricq.diagnose.catalogue import EFFECTS, Context
 from fricq.diagnose.pipeline import _planted_command, detection_limit
+from fricq.diagnose.text import limits_text
 from fricq.io import read_log
 from fricq.io.recording import Recording
 from fricq.rig import Rig, load_rig, stated_keys
@@ -150,3 +151,17 @@ def test_plant2_limit_on_the_null_lies_below_the_delay_and_lag_it_names(
     p = res.findings[0].parameters_for(effect)
     assert p is not None, [f.effect for f in res.findings]
     assert p[key] == pytest.approx(true, rel=rel)
+
+
+def test_a_limit_not_reached_reads_as_a_lower_bound_in_the_text():
+    # "not reached": the gates still fail at the stated size, so it is no smallest size
+    u = {"force": "N", "stiffness": "N/m", "inertia": "kg", "viscous": "N s/m",
+         "position": "m"}
+    line = limits_text({
+        "actuator_delay": {"delay": 0.0266, "unit": "s", "basis": "held-out multiple "
+                           "shooting; not reached: G2 held out still fail(s) at the grid's "
+                           "top", "note": "not detectable at or below this value"},
+        "cable_spring": {"k": 12.5, "unit": "N/m", "basis": "G1-G3 as the gates score it"},
+    }, u)
+    assert line == ("actuator_delay delay > 0.0266 s (not reached); "
+                    "cable_spring k 12.5 N/m")
