@@ -100,7 +100,13 @@ from fricq.diagnose.pipeline import (
     detection_limit,
     pool_records,
 )
-from fricq.diagnose.rigs import drive_gain, plant_mechanics, plant_weak_data
+from fricq.diagnose.rigs import (
+    back_emf,
+    drive_gain,
+    known_force,
+    plant_mechanics,
+    plant_weak_data,
+)
 from fricq.diagnose.select import (
     MIN_CV_GAIN,
     MIN_FOLDS_WON,
@@ -306,12 +312,20 @@ def smoothed(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     return v, a
 
 
-def plant(recs: list[Recording], rig: Rig, effect: str, level: float, fc: float, name: str
-          ) -> tuple[list[Recording], dict[str, float]]:
+def plant(recs: list[Recording], rig: Rig, effect: str, level: float, fc: float, name: str,
+          load_mu: float = 0.0) -> tuple[list[Recording], dict[str, float]]:
     """`recs` with `effect` concealed in their logged commands; returns them and the
     truth. Pooled records get the same effect, sized on all of them together (anchor,
-    band and rms over their samples)."""
-    g = drive_gain(rig)
+    band and rms over their samples).
+
+    `load_mu`: the untouched record's own load-dependent friction ``mu`` (its finding;
+    0 without one). ``u' = u - F_e / g`` is exact only for a friction that does not
+    depend on the drive: the record's real friction follows the real drive ``D``, a
+    model reading ``u'`` evaluates ``mu |F_ext - D'|`` on ``D' = D - F_e``. With
+    `load_mu` the force effects (spring, patch, cogging, payload) are concealed exactly
+    for the record's own found model instead (:func:`_conceal`); delay and force
+    constant stay as they are (a real delay or gain error shifts the load the same way).
+    """
     x = np.concatenate([r.x for r in recs])
     v, a = (np.concatenate(c) for c in zip(*(smoothed(r) for r in recs), strict=True))
     truth: dict[str, float]
@@ -343,9 +357,32 @@ def plant(recs: list[Recording], rig: Rig, effect: str, level: float, fc: float,
     else:
         raise ValueError(effect)
     ends = np.cumsum([0] + [r.t.size for r in recs])
-    return [replace(r, i=np.asarray(r.i) - fe[ends[k]:ends[k + 1]] / g,
+    u = np.concatenate([np.asarray(r.i, dtype=float) for r in recs])
+    du = _conceal(rig, x, v, u, fe, load_mu) - u
+    return [replace(r, i=np.asarray(r.i) + du[ends[k]:ends[k + 1]],
                     source=f"{r.source}+{effect}{level:g}")
             for k, r in enumerate(recs)], truth
+
+
+def _conceal(rig: Rig, x: np.ndarray, v: np.ndarray, u: np.ndarray, fe: np.ndarray,
+             mu: float) -> np.ndarray:
+    """The logged command ``u'`` that makes a model with the load friction ``mu |F_ext -
+    D| sgn(v)`` (:func:`fricq.diagnose.catalogue.gear_load`: ``D = g u + emf`` the drive
+    torque, ``F_ext`` the gravity load) and the extra force `fe` reproduce the motion
+    that ``u`` drove: ``D' - mu sgn(v) |F_ext - D'| = D - mu sgn(v) |F_ext - D| - fe``
+    [N or N m], solved per sample (its left side rises with ``D'``, slopes ``1 +/- mu``,
+    so there is one solution, on the side of ``F_ext`` where ``c`` lies). ``mu = 0``
+    gives ``u - fe / g``. Exact for that model up to the smoothed ``v`` (back-EMF, the
+    sign of the motion) standing in for the weak form's own."""
+    g = drive_gain(rig)
+    emf = back_emf(rig, v)
+    ext = known_force(rig, x, v) - emf
+    s = np.sign(v)
+    drive = g * u + emf
+    c = drive - mu * s * np.abs(ext - drive) - fe
+    above = (c - mu * s * ext) / (1.0 - mu * s)
+    below = (c + mu * s * ext) / (1.0 + mu * s)
+    return (np.where(c >= ext, above, below) - emf) / g
 
 
 def cases(name: str) -> list[tuple[str, str, float]]:

@@ -67,11 +67,13 @@ from fricq.diagnose.select import (
     cart_model,
     fit_candidate_multi,
     fit_one,
+    heldout_sse,
     lsq,
     rod_free_params,
     run_step,
     slide_segments,
     stick_breakaway_segments,
+    weak_form,
 )
 from fricq.diagnose.shooting import fit_percent_kstep, kstep_errors
 from fricq.errors import FricqError, InputError, MethodError, RigError, UsageError
@@ -1635,6 +1637,45 @@ def _confounded(name: str, findings: list[Finding]) -> bool:
     return False
 
 
+def _unabsorbed(f: CandidateFit, findings: list[Finding], at: list[int],
+                step_fits: list[dict[str, CandidateFit]], step_sse: list[float]) -> bool:
+    """`f` (a candidate of the last step) is not confounded with an accepted finding
+    (:func:`_confounded`), or no finding it is confounded with took its share.
+
+    A confound rule keeps a candidate from following a finding because the finding
+    explains what it would (its gain after it is the finding's misfit). Whether it did is
+    measured on the weak form's own footing: the held-out SSE the candidate removes on
+    top of the finding (its CV gain times the accepted model's held-out SSE,
+    :func:`fricq.diagnose.select.heldout_sse`) against what it removed in the step the
+    finding was accepted in, and so must its exact twins. Where they remove no less after
+    the finding, the finding did not explain them and the pair is separable on this
+    record; a near confound that the finding absorbs removes less (an exact one nothing).
+    All must be weak-form effects (multiple shooting scores segments, not these rows).
+    Measured on BAM's pools with a planted 2 Fc payload (docs/_incoming_keep.md): the
+    record's own load-dependent friction, which the unmodelled payload had hidden
+    (CV gain 0.05-0.18, 3-6 folds), passed every gate after it (0.57-0.69, mu within 2-9 %
+    of the untouched record's) and was dropped as the alternative of the payload's twin.
+    """
+    k = len(step_fits) - 1
+    # an exact twin reads the candidate's column (EXACT_TWINS): what the finding took
+    # from the twin it took from the candidate (BAM's pool of all gains with a planted
+    # 1 Fc cogging: the force constant's CV gain 0.22 before the load friction, -0.02
+    # after it; the payload's -0.001 before, 0.09-0.12 after, named third: the load
+    # friction's misfit, as on plant2 S12)
+    kin = (f.effect, *EXACT_TWINS.get(f.effect, ()))
+    for F, j in zip(findings, at, strict=True):
+        if not _confounded(f.effect, [F]):
+            continue
+        if F.effect in kin or not weak_form(F.effect):
+            return False
+        for n in kin:
+            before, now = step_fits[j].get(n), step_fits[k].get(n)
+            if (before is None or now is None or not weak_form(n)
+                    or now.gain * step_sse[k] < before.gain * step_sse[j]):
+                return False
+    return True
+
+
 def _prefer_nesting(best: CandidateFit, ok: list[CandidateFit]) -> CandidateFit:
     """`best`, or a candidate that holds it or its exact alternative as a special case and
     is its equal in the weak form (within :data:`TIE_GAIN`) or beats its model held out
@@ -1720,11 +1761,17 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
     path = [eq]  # the accepted model after 0, 1, ... findings
     sampling = current_sampling(base)
     pending: list[tuple[str, dict[str, float]]] | None = None
+    # each step's candidates and held-out SSE, and the step of each finding (_unabsorbed)
+    step_fits: list[dict[str, CandidateFit]] = []
+    step_sse: list[float] = []
+    at: list[int] = []
     for step in range(MAX_TERMS):
         fits = run_step(wd, eq, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
         if sampling.get("not_identified"):
             fits = {n: replace(f, identified=False) if n in sampling["not_identified"] else f
                     for n, f in fits.items()}
+        step_fits.append(fits)
+        step_sse.append(heldout_sse(eq))
         if step == 0:
             first = fits
         if not any(f.passes() and f.effect != "rail_tilt" for f in fits.values()):
@@ -1746,13 +1793,14 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
         report(0.3 + 0.6 * (step + 1) / MAX_TERMS)
         history.append(null_max)
         ok = [f for f in fits.values() if f.passes() and _g4(f, null_max, per, null.kind)
-              and not _confounded(f.effect, findings)]
+              and _unabsorbed(f, findings, at, step_fits, step_sse)]
         if not ok:
             break
         best = _prefer_nesting(max(ok, key=lambda f: f.gain), ok)
         new_eq = build_equations(wd, base.mech, [*eq.accepted, best], select_until=base.t_sel,
                                  Fc=eq.ctx.Fc)
         done = [(f.effect, f.parameters) for f in findings]
+        at.append(step)
         n_null = len(null_eqs) if null.kind == "replicates" else null.n_boot
         # the closed-loop re-simulations are run once per model after the selection
         findings.append(_finding(base, rec, best, fits, eq, new_eq, done, null_max, n_null,

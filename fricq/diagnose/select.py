@@ -23,9 +23,9 @@ from fricq.diagnose.shooting import CartModel, kstep_errors, segment_starts
 from fricq.rig import Mechanics
 
 __all__ = ["CandidateFit", "Equations", "N_FOLDS", "build_equations", "cart_model",
-           "fit_candidate_multi", "fit_one", "lsq",
+           "fit_candidate_multi", "fit_one", "heldout_sse", "lsq",
            "presliding_given_input", "rod_free_params", "rod_free_target", "run_step",
-           "shooting_horizon", "slide_segments", "stick_breakaway_segments"]
+           "shooting_horizon", "slide_segments", "stick_breakaway_segments", "weak_form"]
 
 #: Multiple-shooting horizon for the delay and lag profiles [samples at 1 kHz: 60 ms].
 SHOOT_S = 0.06
@@ -1008,6 +1008,19 @@ def _segment_ci_low(new: FloatArray, old: FloatArray, n_boot: int = 200) -> floa
     return float(np.percentile(gains, 5))
 
 
+def weak_form(name: str) -> bool:
+    """`name` is scored on the weak form's rows (not by multiple shooting)."""
+    return not (name in SHOOTING or name in ("presliding", "backlash"))
+
+
+def heldout_sse(eq: Equations, equation: str = "cart") -> float:
+    """Held-out SSE of the accepted model on the selection rows of `equation`, summed
+    over the folds: the reference of its candidates' CV gains (their held-out SSE is
+    ``(1 - gain)`` times it) [N^2 or (N m)^2]."""
+    X, y, rows = eq._rows(equation)  # noqa: SLF001 - same module
+    return float(_fold_sse(X, y, rows, eq, equation).sum())
+
+
 def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
              Fs: tuple[float, float] = (0.0, 0.0), weak_only: bool = False,
              cache: dict | None = None) -> dict[str, CandidateFit]:
@@ -1035,7 +1048,7 @@ def run_step(wd: WeakData, eq: Equations, *, select_until: float, q: float,
     for name, eff in EFFECTS.items():
         if not eff.detectable or name in done:
             continue
-        shooting = name in SHOOTING or name in ("presliding", "backlash")
+        shooting = not weak_form(name)
         if weak_only and shooting:
             continue
         out[name] = (fit_one(name, wd, eq, select_until=select_until, q=q, Fs=Fs)

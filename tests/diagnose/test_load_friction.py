@@ -141,3 +141,52 @@ def test_bam_servo_names_load_friction_near_the_published_m4():
     first = res.findings[0]
     assert first.effect == "load_dependent_friction", [f.effect for f in res.findings]
     assert first.parameters["mu"] == pytest.approx(_m4_mu(recs, rig), rel=0.3)
+
+
+@pytest.mark.skipif(not all(p.exists() for p in BAM_LOGS), reason="BAM fixture absent")
+def test_a_planted_payload_keeps_the_servos_own_load_friction():
+    # the fixture's kp-400 pool with a 2 Fc payload concealed in its duty (the planted
+    # benchmark's plant()): the payload is named first, within 30 % of the planted mass,
+    # and the record's own load friction still follows it (within 30 % of BAM m4's term)
+    # although it is an alternative of the payload's exact twin, the force constant: the
+    # payload did not absorb it (issue 14: a planted record keeps the untouched findings)
+    from benchmarks.diagnose.planted import calibrated, plant
+
+    rig_path = BAM / "rig.toml"
+    recs = [read_log(p, BAM / "map.toml") for p in BAM_LOGS]
+    given = stated_keys(rig_path)
+    rig, _meta = calibrated(recs, load_rig(rig_path), given)
+    given = given | {"rig.J", "rig.mgl"}
+    wf = diagnose(recs, rig, n_boot=0, given=given).baseline["weak_form"]
+    fc = 0.5 * (abs(wf["Fc_pos"]) + abs(wf["Fc_neg"]))
+    planted, truth = plant(recs, rig, "payload_mass", 2.0, fc, "bampool-400")
+    res = diagnose(planted, rig, n_boot=19, given=given)
+    found = {f.effect: f.parameters for f in res.findings}
+    assert res.findings[0].effect == "payload_mass", list(found)
+    assert found["payload_mass"]["delta_M"] == pytest.approx(truth["delta_M"], rel=0.3)
+    assert "load_dependent_friction" in found, list(found)
+    assert found["load_dependent_friction"]["mu"] == pytest.approx(_m4_mu(recs, rig),
+                                                                     rel=0.3)
+
+
+def test_concealment_under_a_load_friction_is_exact_for_that_model():
+    # planted.plant's command u' for a model with mu |F_ext - D| sgn(v): its drive less
+    # that friction, plus the planted force, is the untouched command's, sample by sample
+    from benchmarks.diagnose.planted import _conceal
+    from fricq.diagnose.rigs import back_emf, drive_gain, known_force
+
+    rig = load_rig(BAM / "rig.toml")
+    rng = np.random.default_rng(0)
+    x, v = rng.uniform(-1.5, 1.5, 500), rng.normal(0.0, 2.0, 500)
+    u, fe = rng.normal(0.0, 0.3, 500), rng.normal(0.0, 0.05, 500)
+    mu = 0.18
+    emf, ext = back_emf(rig, v), known_force(rig, x, v) - back_emf(rig, v)
+
+    def net(cmd):
+        drive = drive_gain(rig) * cmd + emf
+        return drive - mu * np.sign(v) * np.abs(ext - drive)
+
+    u2 = _conceal(rig, x, v, u, fe, mu)
+    assert np.allclose(net(u2) + fe, net(u), rtol=0, atol=1e-12)
+    # without a load friction it is the plain u - F_e / g
+    assert np.allclose(_conceal(rig, x, v, u, fe, 0.0), u - fe / drive_gain(rig))
