@@ -1647,7 +1647,8 @@ def _unabsorbed(f: CandidateFit, findings: list[Finding], at: list[int],
     measured on the weak form's own footing: the held-out SSE the candidate removes on
     top of the finding (its CV gain times the accepted model's held-out SSE,
     :func:`fricq.diagnose.select.heldout_sse`) against what it removed in the step the
-    finding was accepted in, and so must its exact twins. Where they remove no less after
+    finding was accepted in (the same term: :func:`_same_term`), and so must its exact
+    twins. Where they remove no less after
     the finding, the finding did not explain them and the pair is separable on this
     record; a near confound that the finding absorbs removes less (an exact one nothing).
     All must be weak-form effects (multiple shooting scores segments, not these rows).
@@ -1671,9 +1672,20 @@ def _unabsorbed(f: CandidateFit, findings: list[Finding], at: list[int],
         for n in kin:
             before, now = step_fits[j].get(n), step_fits[k].get(n)
             if (before is None or now is None or not weak_form(n)
+                    or not _same_term(before, now)
                     or now.gain * step_sse[k] < before.gain * step_sse[j]):
                 return False
     return True
+
+
+def _same_term(a: CandidateFit, b: CandidateFit) -> bool:
+    """`a` and `b` fit one term: the same profiled value and coefficients of the same
+    signs. Only then does the gain of one against the other's say what a finding took
+    from it: BAM's kp-400 sin_time_square run with a planted 1 Fc spring had a patch of
+    gain -0.65 before its load friction (the load friction's image) and one of +0.62 on
+    another band after it (the spring's), which came before the spring."""
+    return (repr(a.nl) == repr(b.nl) and a.coef.shape == b.coef.shape
+            and bool(np.all(np.sign(a.coef) == np.sign(b.coef))))
 
 
 def _prefer_nesting(best: CandidateFit, ok: list[CandidateFit]) -> CandidateFit:
