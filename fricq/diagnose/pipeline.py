@@ -1638,30 +1638,33 @@ def _confounded(name: str, findings: list[Finding]) -> bool:
 
 
 def _unabsorbed(f: CandidateFit, findings: list[Finding], at: list[int],
-                step_fits: list[dict[str, CandidateFit]], step_sse: list[float]) -> bool:
+                step_fits: list[dict[str, CandidateFit]], path: list[Equations]) -> bool:
     """`f` (a candidate of the last step) is not confounded with an accepted finding
     (:func:`_confounded`), or no finding it is confounded with took its share.
+
+    `at`: the step of each finding; `step_fits`, `path`: each step's candidates and the
+    accepted model it fitted them on.
 
     A confound rule keeps a candidate from following a finding because the finding
     explains what it would (its gain after it is the finding's misfit). Whether it did is
     measured on the weak form's own footing: the held-out SSE the candidate removes on
     top of the finding (its CV gain times the accepted model's held-out SSE,
-    :func:`fricq.diagnose.select.heldout_sse`) against what it removed in the step the
-    finding was accepted in (the same term: :func:`_same_term`), and so must its exact
-    twins. Where they remove no less after
-    the finding, the finding did not explain them and the pair is separable on this
-    record; a near confound that the finding absorbs removes less (an exact one nothing).
-    All must be weak-form effects (multiple shooting scores segments, not these rows).
-    Measured on BAM's pools with a planted 2 Fc payload (docs/_incoming_keep.md): the
-    record's own load-dependent friction, which the unmodelled payload had hidden
-    (CV gain 0.05-0.18, 3-6 folds), passed every gate after it (0.57-0.69, mu within 2-9 %
-    of the untouched record's) and was dropped as the alternative of the payload's twin.
+    :func:`fricq.diagnose.select.heldout_sse`) against what the same term
+    (:func:`_same_term`) removed in the step the finding was accepted in, and so for its
+    exact twins. Where they remove no less after the finding, the finding did not explain
+    them and the pair is separable on this record; a near confound that the finding
+    absorbs removes less (an exact one nothing). All must be weak-form effects (multiple
+    shooting scores segments, not these rows). Measured on BAM's pools with a planted
+    2 Fc payload (docs/_incoming_keep.md): the record's own load-dependent friction,
+    which the unmodelled payload had hidden (CV gain 0.05-0.18, 3-7 folds), passed every
+    gate after it (0.57-0.69, mu within 2-9 % of the untouched record's) and had been
+    dropped as the alternative of the payload's twin.
     """
     k = len(step_fits) - 1
     # an exact twin reads the candidate's column (EXACT_TWINS): what the finding took
     # from the twin it took from the candidate (BAM's pool of all gains with a planted
-    # 1 Fc cogging: the force constant's CV gain 0.22 before the load friction, -0.02
-    # after it; the payload's -0.001 before, 0.09-0.12 after, named third: the load
+    # cogging: the force constant's CV gain 0.22-0.28 before the load friction, -0.02
+    # after it; the payload's 0.00 before, 0.08-0.15 after, named third: the load
     # friction's misfit, as on plant2 S12)
     kin = (f.effect, *EXACT_TWINS.get(f.effect, ()))
     for F, j in zip(findings, at, strict=True):
@@ -1671,9 +1674,12 @@ def _unabsorbed(f: CandidateFit, findings: list[Finding], at: list[int],
             return False
         for n in kin:
             before, now = step_fits[j].get(n), step_fits[k].get(n)
-            if (before is None or now is None or not weak_form(n)
-                    or not _same_term(before, now)
-                    or now.gain * step_sse[k] < before.gain * step_sse[j]):
+            if before is None or now is None or not weak_form(n):
+                return False
+            equation = EFFECTS[n].equation
+            if (not _same_term(before, now)
+                    or now.gain * heldout_sse(path[k], equation)
+                    < before.gain * heldout_sse(path[j], equation)):
                 return False
     return True
 
@@ -1773,9 +1779,8 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
     path = [eq]  # the accepted model after 0, 1, ... findings
     sampling = current_sampling(base)
     pending: list[tuple[str, dict[str, float]]] | None = None
-    # each step's candidates and held-out SSE, and the step of each finding (_unabsorbed)
+    # each step's candidates and the step of each finding (_unabsorbed)
     step_fits: list[dict[str, CandidateFit]] = []
-    step_sse: list[float] = []
     at: list[int] = []
     for step in range(MAX_TERMS):
         fits = run_step(wd, eq, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
@@ -1783,7 +1788,6 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
             fits = {n: replace(f, identified=False) if n in sampling["not_identified"] else f
                     for n, f in fits.items()}
         step_fits.append(fits)
-        step_sse.append(heldout_sse(eq))
         if step == 0:
             first = fits
         if not any(f.passes() and f.effect != "rail_tilt" for f in fits.values()):
@@ -1805,7 +1809,7 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
         report(0.3 + 0.6 * (step + 1) / MAX_TERMS)
         history.append(null_max)
         ok = [f for f in fits.values() if f.passes() and _g4(f, null_max, per, null.kind)
-              and _unabsorbed(f, findings, at, step_fits, step_sse)]
+              and _unabsorbed(f, findings, at, step_fits, path)]
         if not ok:
             break
         best = _prefer_nesting(max(ok, key=lambda f: f.gain), ok)
