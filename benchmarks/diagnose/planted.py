@@ -276,6 +276,9 @@ def calibrated(recs: list[Recording], rig: Rig, given: frozenset[str]
 
 #: Calibrate the command's timing on the untouched record (:func:`command_timing`).
 CALIBRATE_TIMING = True
+#: Conceal the force effects exactly for the untouched record's own load-dependent
+#: friction (``--exact-load``, :func:`own_load_mu`); off, the issue's ``u' = u - F_e / g``.
+EXACT_LOAD = False
 #: The command shifts [log samples] the timing calibration tries.
 TIMING_SHIFTS = np.arange(-6.0, 6.25, 0.25)
 
@@ -677,6 +680,13 @@ def _diagnosed(rec: list[Recording], rig: Rig | list[Rig], n_boot: int,
     return s, err, round(time.time() - t0, 1), res
 
 
+def own_load_mu(untouched: dict[str, Any]) -> float:
+    """The untouched record's own load-dependent friction ``mu`` (its finding; 0 without
+    one): what :func:`plant` conceals exactly under ``--exact-load``."""
+    return next((float(f["parameters"]["mu"]) for f in untouched["findings"]
+                 if f["effect"] == "load_dependent_friction"), 0.0)
+
+
 def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
         effects: frozenset[str] | None = None, limits_only: bool = False,
         sizing: str = "fc") -> dict[str, Any]:
@@ -755,8 +765,9 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                                 "error": f"not plantable: {sized['reason']}"})
                     continue
                 level = sized["level"]
-            r, truth = (rec, {}) if not effect else plant(rec, rig, effect, level,
-                                                         untouched["fc_weak"], name)
+            r, truth = (rec, {}) if not effect else plant(
+                rec, rig, effect, level, untouched["fc_weak"], name,
+                load_mu=own_load_mu(untouched) if EXACT_LOAD else 0.0)
             s, err, sec, res = _diagnosed(r, rigs if len(rigs) > 1 else rig, n_boot, given)
             kps = [g.controller.kp for g in rigs]
             entry = {"effect": effect, "level": level, "truth": truth, "summary": s,
@@ -948,9 +959,13 @@ def main() -> int:
                     "records only; re-score the stored planted ones against their limits")
     ap.add_argument("--no-timing", action="store_true", help="do not calibrate the "
                     "command timing on the untouched record (command_delay 0)")
+    ap.add_argument("--exact-load", action="store_true", help="conceal the force effects "
+                    "exactly for the untouched record's own load-dependent friction (plant's "
+                    "load_mu; off: u' = u - F_e / g, the issue's concealment)")
     args = ap.parse_args()
-    global CALIBRATE_TIMING
+    global CALIBRATE_TIMING, EXACT_LOAD
     CALIBRATE_TIMING = not args.no_timing
+    EXACT_LOAD = args.exact_load
     if args.table:  # both experiments' tables, each from its own file
         for path, title in ((args.out, "Magnitudes relative to Fc"),
                             (args.limit_out, "At 2x and 4x the stated limit")):
