@@ -263,19 +263,40 @@ def _cogging_design(wd: WeakData, _ctx: Context, pitch: float) -> Design:
 
 # --- actuator path --------------------------------------------------------------------
 
-#: The delay and lag grids reach this far [s] or this many log samples, whichever is
-#: longer: 12 ms alone was 2 samples of a 189 Hz log (BAM), where a delay must exceed 1.5
-#: samples to be told from the command's own timing (gate G1), so nothing could be found.
-DELAY_MAX_S = 0.012
-DELAY_MIN_SAMPLES = 5
+#: The delay's and lag's range (G6) [s]: the catalogue's physical bound, and the reach of
+#: their grids (below).
+DELAY_MAX_S = 0.05
+#: Every log sample of the grids up to this far [s] or this many log samples, whichever is
+#: longer (the lag's in half samples): a short delay is read to the sample. 12 ms alone was
+#: 2 samples of a 189 Hz log (BAM), where a delay must exceed 1.5 samples to be told from
+#: the command's own timing (gate G1).
+DELAY_FINE_S = 0.012
+DELAY_FINE_SAMPLES = 5
+#: Beyond it, whole samples about this ratio apart up to DELAY_MAX_S: a delay between two
+#: is read within ~9 %, and the grid grows by ~8 values whatever the log rate (every sample
+#: to 50 ms was 4x the profile's cost on a 1 kHz log). The fine part alone ended at 26.5 ms
+#: on BAM, where a delay planted at 42 ms was named at that top, -37 %.
+DELAY_STEP = 2.0**0.25
 
 
 def _delay_samples(wd: WeakData) -> int:
-    return max(int(round(DELAY_MAX_S / wd.dt)), DELAY_MIN_SAMPLES)
+    """The grids' fine part [log samples] (see :data:`DELAY_FINE_S`)."""
+    return max(int(round(DELAY_FINE_S / wd.dt)), DELAY_FINE_SAMPLES)
+
+
+def _delay_tail(wd: WeakData) -> list[int]:
+    """The grids' values beyond their fine part [log samples], :data:`DELAY_STEP` apart,
+    to the first beyond :data:`DELAY_MAX_S`: a longer delay is picked there and refused by
+    G6's range instead of named at the range's top."""
+    n, tail = _delay_samples(wd), []
+    while n * wd.dt <= DELAY_MAX_S * (1 + 1e-9):
+        n = max(n + 1, int(round(n * DELAY_STEP)))
+        tail.append(n)
+    return tail
 
 
 def _delay_grid(wd: WeakData, _ctx: Context) -> list[Any]:
-    return list(range(1, _delay_samples(wd) + 1))
+    return list(range(1, _delay_samples(wd) + 1)) + _delay_tail(wd)
 
 
 def _delay_design(_wd: WeakData, ctx: Context, n: int) -> Design:
@@ -283,8 +304,9 @@ def _delay_design(_wd: WeakData, ctx: Context, n: int) -> Design:
 
 
 def _lag_grid(wd: WeakData, _ctx: Context) -> list[Any]:
-    # half-sample steps: a lag is not tied to the sample grid
-    return list(np.arange(1, 2 * _delay_samples(wd) + 1) * 0.5)
+    # half-sample steps: a lag is not tied to the sample grid (the tail is the delay's)
+    fine = np.arange(1, 2 * _delay_samples(wd) + 1) * 0.5
+    return [float(v) for v in fine] + [float(n) for n in _delay_tail(wd)]
 
 
 def _lag_design(wd: WeakData, ctx: Context, n: float) -> Design:
@@ -590,14 +612,14 @@ _ENTRIES = (
            "a free-swing decay test of the hanging rod",
            _none, _pivot_design,
            lambda c, nl, wd, ctx: {"b": 0.0, "c": float(c[0])}, _pivot_size),
-    Effect("actuator_delay", "cart", ("delay",), {"delay": (0, 0.05)},
+    Effect("actuator_delay", "cart", ("delay",), {"delay": (0, DELAY_MAX_S)},
            "a pure delay between the logged and the applied current",
            "F_e = beta i(t - delay)",
            "residual proportional to di/dt; the cost minimum in the delay profile",
            "a current step with the current measured at the motor",
            _delay_grid, _delay_design, lambda c, n, wd, ctx: {"delay": n * wd.dt},
            lambda p, wd, ctx: (p["delay"], SHOOT_FLOOR * wd.dt, "s"), ("actuator_lag",)),
-    Effect("actuator_lag", "cart", ("tau",), {"tau": (0, 0.05)},
+    Effect("actuator_lag", "cart", ("tau",), {"tau": (0, DELAY_MAX_S)},
            "a first-order lag of the current loop", "tau di_a/dt = i - i_a",
            "like a delay at low frequency with roll-off at high frequency",
            "a current step with the current measured at the motor",

@@ -1638,19 +1638,19 @@ class _Shooting:
     segment_bound: bool
 
 
-#: The delay and lag limit scans (:func:`_shooting_limit`): ``(sizes, bisections,
+#: The delay and lag limit scans (:func:`_shooting_limit`): ``(ratio, bisections,
 #: below)``, the planted sizes from the top of the effect's grid down to G1's floor,
-#: geometric, and `below` steps of 2^(1/2) under it (a delay planted below the floor can
-#: still pass: the profile picks the grid value above it, plant2 light-1k N0 seed 100 a
-#: 0.75 ms lag as 1.5 ms), then bisections (in ratio) between the first size that fails
-#: and the one above it.
-#: The diagnosis states the coarse one (the top and the floor, bisected between them
-#: when only the top passes: on EMPS's 24.8 s log each profile costs 24 ms for the
-#: delay, 49 ms for the lag, against ~2 s for the whole diagnosis; with the middle too
-#: the diagnosis took 17 % longer); :func:`detection_limit` scans in steps of 2^(1/2),
-#: every size checked, and bisects to ~4 %.
-_SHOOT_COARSE = (2, 3, 0)
-_SHOOT_FINE = (0, 3, 2)  # 0: steps of 2^(1/2)
+#: geometric, at most `ratio` apart, and `below` steps of 2^(1/2) under it (a delay
+#: planted below the floor can still pass: the profile picks the grid value above it,
+#: plant2 light-1k N0 seed 100 a 0.75 ms lag as 1.5 ms), then bisections (in ratio)
+#: between the first size that fails and the one above it.
+#: The diagnosis states the coarse one (steps of at most 2x: with the grid to 50 ms the
+#: top and the floor alone were 4.7x apart on BAM's kp 400 ``sin_time_square`` run, both
+#: passed, and 3-5 samples between them planted were not named);
+#: :func:`detection_limit` scans in steps of 2^(1/2), every size checked, and bisects to
+#: ~4 %.
+_SHOOT_COARSE = (2.0, 3, 0)
+_SHOOT_FINE = (2.0**0.5, 3, 2)
 
 
 def _planted_command(wd: WeakData, name: str, size: float) -> FloatArray:
@@ -1718,7 +1718,7 @@ def _lost_findings(w: WeakData, eq: Equations, shoot: _Shooting, threshold: floa
 
 
 def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
-                    threshold: float, scan: tuple[int, int, int] = _SHOOT_COARSE
+                    threshold: float, scan: tuple[float, int, int] = _SHOOT_COARSE
                     ) -> dict[str, Any]:
     """``minimum_detectable`` of the delay or the lag: the smallest planted size [s] from
     which on, up to the top of the effect's grid, its multiple-shooting profile passes
@@ -1747,7 +1747,12 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
     if name in {f.effect for f in eq.accepted}:
         return {"unit": "s", "basis": "found on this record"}
     grid = eff.grid(wd, eq.ctx)
-    top = float(eff.params(np.zeros(0), grid[-1], wd, eq.ctx)[key])
+    # the top: the grid's last value with one above it inside G6's range (the grid ends
+    # one beyond the range; a size planted at the range's last value is picked beyond it
+    # as often as not, which G6 refuses)
+    vals = [float(eff.params(np.zeros(0), nl, wd, eq.ctx)[key]) for nl in grid]
+    inside = [v for v in vals if v <= eff.ranges[key][1]]
+    top = inside[-2] if len(inside) > 1 else vals[0]
     floor = float(eff.size(eff.params(np.zeros(0), grid[0], wd, eq.ctx), wd, eq.ctx)[1])
 
     def fails(size: float) -> tuple[list[str], CandidateFit]:
@@ -1767,9 +1772,8 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
     form = "u(t + d)" if name == "actuator_delay" else "u + tau du/dt"
     basis = f"planted in the command ({form}) and profiled by held-out multiple shooting"
     gates = "G1-G3, G6" + (" and G4's segment bound" if shoot.segment_bound else "")
-    n_sizes, n_bisect, below = scan
-    if n_sizes == 0:  # steps of 2^(1/2), G1's floor the last
-        n_sizes = 2 + int(np.floor(np.log(top / floor) / np.log(2.0**0.5) - 1e-9))
+    ratio, n_bisect, below = scan
+    n_sizes = 2 + int(np.floor(np.log(top / floor) / np.log(ratio) - 1e-9))
     sizes = list(np.geomspace(top, floor, max(n_sizes, 2))) if top > floor else [top]
     sizes += [floor * 2.0 ** (-0.5 * j) for j in range(1, below + 1)]
     why, fit = fails(top)

@@ -7,8 +7,8 @@ record's own command, passes gates G1-G3 of the held-out multiple-shooting profi
 truth, the delay planted as ``benchmarks/diagnose/planted.py`` plants it (``u'(t) = u(t +
 d)``): on EMPS (1 kHz) 3x the stated limit is named within 30 % and 0.3x is not; on BAM's
 ``sin_time_square`` run (189 Hz, 6 s), where 2-3 log samples planted were not named
-(docs/realdata.md, "Delays on a slow log"), the limit is not reached on the profile's grid,
-and the stated value planted is not named within 30 %.
+(docs/realdata.md, "Delays on a slow log"), the limit lies above them, and 8 samples (the
+profile's grid reaches G6's 50 ms) are named within 30 %.
 """
 
 import json
@@ -86,7 +86,7 @@ def test_emps_delay_at_three_times_the_stated_limit_is_named_and_not_at_a_third(
     rec, rig, given = _emps()
     base = diagnose(rec, rig, n_boot=N_BOOT, given=given, closed_loop=False)
     stated = base.minimum_detectable["actuator_delay"]
-    assert "note" not in stated, stated  # reached on the grid (1-12 ms at 1 kHz)
+    assert "note" not in stated, stated  # reached on the grid (1-48 ms at 1 kHz)
     limit = float(stated["delay"])
     # the stated scan stops at G1's floor (1.49 samples); the finer one goes below it (a
     # delay planted there may pass at the grid's 2 samples) and is never above it
@@ -115,19 +115,24 @@ def _bam() -> tuple[Recording, Rig, frozenset[str]]:
 
 
 @pytest.mark.skipif(not BAM_LOG.exists(), reason="BAM fixture absent")
-def test_bam_delay_limit_is_not_reached_and_delays_up_to_it_are_not_named():
-    # the G1 floor stated before (1.49 samples, 7.9 ms) promised 2-3 samples; the held-out
-    # profile does not pass G3 on the baseline up to the grid's top (5 samples)
+def test_bam_delay_at_eight_samples_is_named_and_one_below_the_limit_is_not():
+    # the grid reaches G6's 50 ms on the 189 Hz log (1-8 samples, and 10 beyond the
+    # range): 8 samples planted (42 ms) were named at the former grid's top, 5 samples
+    # (26.6 ms, -37 %); the limit is stated on the new grid (its G1 floor of 1.49
+    # samples the old one promised was never named within 30 %), and 3 samples planted,
+    # below it, are not named within 30 %
     rec, rig, given = _bam()
+    dt = rec.sample_time
     base = diagnose(rec, rig, n_boot=N_BOOT, given=given, closed_loop=False)
-    for effect, key in (("actuator_delay", "delay"), ("actuator_lag", "tau")):
-        stated = base.minimum_detectable[effect]
-        assert stated.get("note") == "not detectable at or below this value", stated
-        assert float(stated[key]) > 4.5 * rec.sample_time
+    stated = base.minimum_detectable["actuator_delay"]
+    assert "note" not in stated, stated
+    assert 4.5 * dt < float(stated["delay"]) < 8 * dt
+    assert float(stated["grid_top"]) > 6.5 * dt
     old = {f.effect for f in base.findings}
-    for d in (3 * rec.sample_time, float(base.minimum_detectable["actuator_delay"]["delay"])):
-        got = _named_delay(_late(rec, d), rig, given, old)
-        assert got is None or abs(got - d) > 0.3 * d, (d, got)
+    got = _named_delay(_late(rec, 8 * dt), rig, given, old)
+    assert got == pytest.approx(8 * dt, rel=0.3)
+    got = _named_delay(_late(rec, 3 * dt), rig, given, old)
+    assert got is None or abs(got - 3 * dt) > 0.3 * 3 * dt, got
 
 
 @pytest.mark.parametrize(("case", "effect", "key", "rel"),

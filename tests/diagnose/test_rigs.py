@@ -177,17 +177,25 @@ def test_replicate_null_on_a_plant_rig_is_a_usage_error():
         diagnose(rec, rig, n_boot=2, null="replicates")
 
 
-def test_delay_grid_reaches_a_few_samples_on_a_slow_log():
-    # 12 ms is 2 samples of BAM's 189 Hz log, where a delay must exceed 1.5 samples
-    # (gate G1): the grid reaches 5 samples there, and 12 ms on a 1 kHz log as before
+def test_delay_and_lag_grids_reach_their_range_on_slow_and_fast_logs():
+    # every sample to 12 ms or 5 samples (a delay must exceed 1.5 samples, gate G1: 12 ms
+    # is 2 samples of BAM's 189 Hz log), then ~2^(1/4) apart to one value beyond G6's
+    # 50 ms (the grid ended at 5 samples, 26.5 ms, on BAM), at a cost of ~8 more values
     from types import SimpleNamespace
 
-    from fricq.diagnose.catalogue import EFFECTS
+    from fricq.diagnose.catalogue import DELAY_MAX_S, EFFECTS
 
-    slow, fast = SimpleNamespace(dt=1 / 189), SimpleNamespace(dt=1e-3)
-    assert max(EFFECTS["actuator_delay"].grid(slow, None)) == 5
-    assert max(EFFECTS["actuator_delay"].grid(fast, None)) == 12
-    assert max(EFFECTS["actuator_lag"].grid(slow, None)) == pytest.approx(5.0)
+    for rate, fine in ((189.0, 5), (500.0, 6), (1000.0, 12), (2000.0, 24)):
+        wd = SimpleNamespace(dt=1 / rate)
+        for name, step in (("actuator_delay", 1.0), ("actuator_lag", 0.5)):
+            grid = np.asarray(EFFECTS[name].grid(wd, None), dtype=float)
+            assert EFFECTS[name].ranges[next(iter(EFFECTS[name].ranges))] == (0, DELAY_MAX_S)
+            assert np.array_equal(grid[: int(fine / step)], np.arange(1, fine / step + 1) * step)
+            ratios = grid[int(fine / step):] / grid[int(fine / step) - 1: -1]
+            assert np.all(ratios > 1.0) and np.all(ratios < 1.35), (rate, name, ratios)
+            assert grid[-1] * wd.dt > DELAY_MAX_S >= grid[-2] * wd.dt >= 0.8 * DELAY_MAX_S
+            assert grid.size - int(fine / step) <= 10
+    assert EFFECTS["actuator_delay"].grid(SimpleNamespace(dt=1 / 189), None)[-2] == 8
 
 
 def test_half_rate_weak_form_of_a_joint_keeps_its_known_forces():
