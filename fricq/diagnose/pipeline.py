@@ -1644,12 +1644,13 @@ class _Shooting:
 #: planted below the floor can still pass: the profile picks the grid value above it,
 #: plant2 light-1k N0 seed 100 a 0.75 ms lag as 1.5 ms), then bisections (in ratio)
 #: between the first size that fails and the one above it.
-#: The diagnosis states the coarse one (steps of at most 2x: with the grid to 50 ms the
+#: The diagnosis states the coarse one (steps of at most 3x: with the grid to 50 ms the
 #: top and the floor alone were 4.7x apart on BAM's kp 400 ``sin_time_square`` run, both
-#: passed, and 3-5 samples between them planted were not named);
-#: :func:`detection_limit` scans in steps of 2^(1/2), every size checked, and bisects to
-#: ~4 %.
-_SHOOT_COARSE = (2.0, 3, 0)
+#: passed, and 3-5 samples between them planted were not named; 3x checks 3 sizes there,
+#: 4 on EMPS's 1 kHz log, where it made the diagnosis ~25 % longer, 2.1 -> 2.6 s CPU, as
+#: 2x did); :func:`detection_limit` scans in steps of 2^(1/2), every size checked, and
+#: bisects to ~4 %.
+_SHOOT_COARSE = (3.0, 3, 0)
 _SHOOT_FINE = (2.0**0.5, 3, 2)
 
 
@@ -1740,7 +1741,10 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
     5 samples planted were named.
     The scan (`scan`, :data:`_SHOOT_COARSE`) runs down from the grid's top to the first
     size that fails and bisects above it; G1's floor is its bottom. The pick at the limit
-    is stated (``fitted``): the profile reads the record's own timing too.
+    is stated (``fitted``): the profile reads the record's own timing too. Where the top
+    fails but a size below it passes, the limit is that band's lower end and ``up_to``
+    [s] its upper one (bisected): on BAM's pools of kp 200 and 400 a delay of 7 log
+    samples (37 ms, the grid reaching G6's 50 ms) planted failed G2 while 3-5 passed.
     """
     eff = EFFECTS[name]
     key = eff.parameters[0]
@@ -1777,12 +1781,25 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
     sizes = list(np.geomspace(top, floor, max(n_sizes, 2))) if top > floor else [top]
     sizes += [floor * 2.0 ** (-0.5 * j) for j in range(1, below + 1)]
     why, fit = fails(top)
-    if why:
-        return {key: round(top, 6), "unit": "s", "basis": f"{basis}; not reached: "
-                + ", ".join(why) + " still fail(s) at the grid's top",
-                "note": "not detectable at or below this value"}
-    passed, fit_pass, lo = top, fit, None
-    for size in sizes[1:]:
+    up_to, why_up, start = top, why, 1
+    if why:  # the top fails: the band below it, if a size of the scan passes
+        start = 0
+        for k in range(1, len(sizes)):
+            bad, fit = fails(sizes[k])
+            if not bad:
+                start = k + 1
+                break
+        if not start:
+            return {key: round(top, 6), "unit": "s", "basis": f"{basis}; not reached: "
+                    + ", ".join(why) + " still fail(s) at the grid's top and below it",
+                    "note": "not detectable at or below this value"}
+        hi, up_to = sizes[start - 2], sizes[start - 1]
+        for _ in range(n_bisect):
+            mid = float(np.sqrt(hi * up_to))
+            bad = fails(mid)[0]
+            hi, up_to, why_up = (mid, up_to, bad) if bad else (hi, mid, why_up)
+    passed, fit_pass, lo = sizes[start - 1], fit, None
+    for size in sizes[start:]:
         why, fit = fails(size)
         if why:
             lo, why_lo = size, why
@@ -1804,8 +1821,13 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
                 passed, fit_pass = mid, f
         text = (f"{basis}: {gates} pass from here on to the grid's top (below: "
                 + ", ".join(why_lo) + ")")
-    return {key: round(float(passed), 6), "unit": "s", "basis": text,
-            "fitted": round(float(fit_pass.params[key]), 6), "grid_top": round(top, 6)}
+    out = {key: round(float(passed), 6), "unit": "s", "basis": text,
+           "fitted": round(float(fit_pass.params[key]), 6), "grid_top": round(top, 6)}
+    if up_to < top:  # a band: longer ones planted fail (the grid reaches G6's 50 ms)
+        out["basis"] = text.replace("the grid's top", f"{up_to:.3g} s") + (
+            f"; above {up_to:.3g} s: " + ", ".join(why_up))
+        out["up_to"] = round(float(up_to), 6)
+    return out
 
 
 # --- selection ---------------------------------------------------------------------------

@@ -7,8 +7,8 @@ record's own command, passes gates G1-G3 of the held-out multiple-shooting profi
 truth, the delay planted as ``benchmarks/diagnose/planted.py`` plants it (``u'(t) = u(t +
 d)``): on EMPS (1 kHz) 3x the stated limit is named within 30 % and 0.3x is not; on BAM's
 ``sin_time_square`` run (189 Hz, 6 s), where 2-3 log samples planted were not named
-(docs/realdata.md, "Delays on a slow log"), the limit lies above them, and 8 samples (the
-profile's grid reaches G6's 50 ms) are named within 30 %.
+(docs/realdata.md, "Delays on a slow log"), the limit lies above them; on the independent
+plant logged at 200 Hz a delay of 8 samples, beyond the former grid, is named within 30 %.
 """
 
 import json
@@ -115,12 +115,12 @@ def _bam() -> tuple[Recording, Rig, frozenset[str]]:
 
 
 @pytest.mark.skipif(not BAM_LOG.exists(), reason="BAM fixture absent")
-def test_bam_delay_at_eight_samples_is_named_and_one_below_the_limit_is_not():
+def test_bam_delay_limit_on_the_longer_grid_lies_above_the_delays_not_named():
     # the grid reaches G6's 50 ms on the 189 Hz log (1-8 samples, and 10 beyond the
-    # range): 8 samples planted (42 ms) were named at the former grid's top, 5 samples
-    # (26.6 ms, -37 %); the limit is stated on the new grid (its G1 floor of 1.49
-    # samples the old one promised was never named within 30 %), and 3 samples planted,
-    # below it, are not named within 30 %
+    # range; it ended at 5): the limit is reached on it, above the 3 samples that,
+    # planted, are not named within 30 % (G1's floor of 1.49 samples, the first limit
+    # stated, promised them). (8 samples planted are named, but this run's own delay
+    # profile falls to the grid's top untouched: docs/_incoming_delaygrid.md)
     rec, rig, given = _bam()
     dt = rec.sample_time
     base = diagnose(rec, rig, n_boot=N_BOOT, given=given, closed_loop=False)
@@ -129,10 +129,25 @@ def test_bam_delay_at_eight_samples_is_named_and_one_below_the_limit_is_not():
     assert 4.5 * dt < float(stated["delay"]) < 8 * dt
     assert float(stated["grid_top"]) > 6.5 * dt
     old = {f.effect for f in base.findings}
-    got = _named_delay(_late(rec, 8 * dt), rig, given, old)
-    assert got == pytest.approx(8 * dt, rel=0.3)
     got = _named_delay(_late(rec, 3 * dt), rig, given, old)
     assert got is None or abs(got - 3 * dt) > 0.3 * 3 * dt, got
+
+
+def test_plant2_delay_beyond_the_former_grid_is_named_on_a_slow_log(tmp_path_factory):
+    # the independent plant logged at 200 Hz (light-1k-dec5-obs2, its null): 8 samples
+    # (40 ms) planted were named at the former grid's top, 5 samples (25 ms, -37.5 %);
+    # the grid reaches G6's 50 ms now
+    from tests.diagnose.plant2_records import N_BOOT as N2
+    from tests.diagnose.plant2_records import files
+
+    csv, _truth, rig_path = files(tmp_path_factory, "light-1k-dec5-obs2", "N0")
+    rec, rig, given = read_log(csv), load_rig(rig_path), stated_keys(rig_path)
+    d = 8 * rec.sample_time
+    res = diagnose(_late(rec, d), rig, n_boot=N2, seed=7, given=given, closed_loop=False)
+    assert res.findings, res.evidence
+    p = res.findings[0].parameters_for("actuator_delay")
+    assert p is not None, [f.effect for f in res.findings]
+    assert p["delay"] == pytest.approx(d, rel=0.3)
 
 
 @pytest.mark.parametrize(("case", "effect", "key", "rel"),
