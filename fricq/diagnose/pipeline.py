@@ -1644,13 +1644,14 @@ class _Shooting:
 #: planted below the floor can still pass: the profile picks the grid value above it,
 #: plant2 light-1k N0 seed 100 a 0.75 ms lag as 1.5 ms), then bisections (in ratio)
 #: between the first size that fails and the one above it.
-#: The diagnosis states the coarse one (steps of at most 3x: with the grid to 50 ms the
+#: The diagnosis states the coarse one (steps of at most 2x: with the grid to 50 ms the
 #: top and the floor alone were 4.7x apart on BAM's kp 400 ``sin_time_square`` run, both
-#: passed, and 3-5 samples between them planted were not named; 3x checks 3 sizes there,
-#: 4 on EMPS's 1 kHz log, where it made the diagnosis ~25 % longer, 2.1 -> 2.6 s CPU, as
-#: 2x did); :func:`detection_limit` scans in steps of 2^(1/2), every size checked, and
-#: bisects to ~4 %.
-_SHOOT_COARSE = (3.0, 3, 0)
+#: passed, and 3-5 samples between them planted were not named; 3x steps (37, 17, 7.9 ms
+#: on BAM) missed the pools' bands, kp 800's 21-33 ms; 2x checks 4 sizes on BAM, 6 on
+#: EMPS's 1 kHz log, where the diagnosis took ~25 % longer, 2.1 -> 2.6 s CPU);
+#: :func:`detection_limit` scans in steps of 2^(1/2), every size checked, and bisects to
+#: ~4 %.
+_SHOOT_COARSE = (2.0, 3, 0)
 _SHOOT_FINE = (2.0**0.5, 3, 2)
 
 
