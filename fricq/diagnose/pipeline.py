@@ -1640,19 +1640,21 @@ class _Shooting:
     segment_bound: bool
 
 
-#: The delay and lag limit scans (:func:`_shooting_limit`): ``(sizes, bisections,
+#: The delay and lag limit scans (:func:`_shooting_limit`): ``(ratio, bisections,
 #: below)``, the planted sizes from the top of the effect's grid down to G1's floor,
-#: geometric, and `below` steps of 2^(1/2) under it (a delay planted below the floor can
-#: still pass: the profile picks the grid value above it, plant2 light-1k N0 seed 100 a
-#: 0.75 ms lag as 1.5 ms), then bisections (in ratio) between the first size that fails
-#: and the one above it.
-#: The diagnosis states the coarse one (the top and the floor, bisected between them
-#: when only the top passes: on EMPS's 24.8 s log each profile costs 24 ms for the
-#: delay, 49 ms for the lag, against ~2 s for the whole diagnosis; with the middle too
-#: the diagnosis took 17 % longer); :func:`detection_limit` scans in steps of 2^(1/2),
-#: every size checked, and bisects to ~4 %.
-_SHOOT_COARSE = (2, 3, 0)
-_SHOOT_FINE = (0, 3, 2)  # 0: steps of 2^(1/2)
+#: geometric, at most `ratio` apart, and `below` steps of 2^(1/2) under it (a delay
+#: planted below the floor can still pass: the profile picks the grid value above it,
+#: plant2 light-1k N0 seed 100 a 0.75 ms lag as 1.5 ms), then bisections (in ratio)
+#: between the first size that fails and the one above it.
+#: The diagnosis states the coarse one (steps of at most 2x: with the grid to 50 ms the
+#: top and the floor alone were 4.7x apart on BAM's kp 400 ``sin_time_square`` run, both
+#: passed, and 3-5 samples between them planted were not named; 3x steps (37, 17, 7.9 ms
+#: on BAM) missed the pools' bands, kp 800's 21-33 ms; 2x checks 4 sizes on BAM, 6 on
+#: EMPS's 1 kHz log, where the diagnosis took ~25 % longer, 2.1 -> 2.6 s CPU);
+#: :func:`detection_limit` scans in steps of 2^(1/2), every size checked, and bisects to
+#: ~4 %.
+_SHOOT_COARSE = (2.0, 3, 0)
+_SHOOT_FINE = (2.0**0.5, 3, 2)
 
 
 def _planted_command(wd: WeakData, name: str, size: float) -> FloatArray:
@@ -1720,7 +1722,7 @@ def _lost_findings(w: WeakData, eq: Equations, shoot: _Shooting, threshold: floa
 
 
 def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
-                    threshold: float, scan: tuple[int, int, int] = _SHOOT_COARSE
+                    threshold: float, scan: tuple[float, int, int] = _SHOOT_COARSE
                     ) -> dict[str, Any]:
     """``minimum_detectable`` of the delay or the lag: the smallest planted size [s] from
     which on, up to the top of the effect's grid, its multiple-shooting profile passes
@@ -1742,14 +1744,22 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
     5 samples planted were named.
     The scan (`scan`, :data:`_SHOOT_COARSE`) runs down from the grid's top to the first
     size that fails and bisects above it; G1's floor is its bottom. The pick at the limit
-    is stated (``fitted``): the profile reads the record's own timing too.
+    is stated (``fitted``): the profile reads the record's own timing too. Where the top
+    fails but a size below it passes, the limit is that band's lower end and ``up_to``
+    [s] its upper one (bisected): on BAM's pools of kp 200 and 400 a delay of 7 log
+    samples (37 ms, the grid reaching G6's 50 ms) planted failed G2 while 3-5 passed.
     """
     eff = EFFECTS[name]
     key = eff.parameters[0]
     if name in {f.effect for f in eq.accepted}:
         return {"unit": "s", "basis": "found on this record"}
     grid = eff.grid(wd, eq.ctx)
-    top = float(eff.params(np.zeros(0), grid[-1], wd, eq.ctx)[key])
+    # the top: the grid's last value with one above it inside G6's range (the grid ends
+    # one beyond the range; a size planted at the range's last value is picked beyond it
+    # as often as not, which G6 refuses)
+    vals = [float(eff.params(np.zeros(0), nl, wd, eq.ctx)[key]) for nl in grid]
+    inside = [v for v in vals if v <= eff.ranges[key][1]]
+    top = inside[-2] if len(inside) > 1 else vals[0]
     floor = float(eff.size(eff.params(np.zeros(0), grid[0], wd, eq.ctx), wd, eq.ctx)[1])
 
     def fails(size: float) -> tuple[list[str], CandidateFit]:
@@ -1769,18 +1779,30 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
     form = "u(t + d)" if name == "actuator_delay" else "u + tau du/dt"
     basis = f"planted in the command ({form}) and profiled by held-out multiple shooting"
     gates = "G1-G3, G6" + (" and G4's segment bound" if shoot.segment_bound else "")
-    n_sizes, n_bisect, below = scan
-    if n_sizes == 0:  # steps of 2^(1/2), G1's floor the last
-        n_sizes = 2 + int(np.floor(np.log(top / floor) / np.log(2.0**0.5) - 1e-9))
+    ratio, n_bisect, below = scan
+    n_sizes = 2 + int(np.floor(np.log(top / floor) / np.log(ratio) - 1e-9))
     sizes = list(np.geomspace(top, floor, max(n_sizes, 2))) if top > floor else [top]
     sizes += [floor * 2.0 ** (-0.5 * j) for j in range(1, below + 1)]
     why, fit = fails(top)
-    if why:
-        return {key: round(top, 6), "unit": "s", "basis": f"{basis}; not reached: "
-                + ", ".join(why) + " still fail(s) at the grid's top",
-                "note": "not detectable at or below this value"}
-    passed, fit_pass, lo = top, fit, None
-    for size in sizes[1:]:
+    up_to, why_up, start = top, why, 1
+    if why:  # the top fails: the band below it, if a size of the scan passes
+        start = 0
+        for k in range(1, len(sizes)):
+            bad, fit = fails(sizes[k])
+            if not bad:
+                start = k + 1
+                break
+        if not start:
+            return {key: round(top, 6), "unit": "s", "basis": f"{basis}; not reached: "
+                    + ", ".join(why) + " still fail(s) at the grid's top and below it",
+                    "note": "not detectable at or below this value"}
+        hi, up_to = sizes[start - 2], sizes[start - 1]
+        for _ in range(n_bisect):
+            mid = float(np.sqrt(hi * up_to))
+            bad = fails(mid)[0]
+            hi, up_to, why_up = (mid, up_to, bad) if bad else (hi, mid, why_up)
+    passed, fit_pass, lo = sizes[start - 1], fit, None
+    for size in sizes[start:]:
         why, fit = fails(size)
         if why:
             lo, why_lo = size, why
@@ -1802,8 +1824,13 @@ def _shooting_limit(name: str, wd: WeakData, eq: Equations, shoot: _Shooting,
                 passed, fit_pass = mid, f
         text = (f"{basis}: {gates} pass from here on to the grid's top (below: "
                 + ", ".join(why_lo) + ")")
-    return {key: round(float(passed), 6), "unit": "s", "basis": text,
-            "fitted": round(float(fit_pass.params[key]), 6), "grid_top": round(top, 6)}
+    out = {key: round(float(passed), 6), "unit": "s", "basis": text,
+           "fitted": round(float(fit_pass.params[key]), 6), "grid_top": round(top, 6)}
+    if up_to < top:  # a band: longer ones planted fail (the grid reaches G6's 50 ms)
+        out["basis"] = text.replace("the grid's top", f"{up_to:.3g} s") + (
+            f"; above {up_to:.3g} s: " + ", ".join(why_up))
+        out["up_to"] = round(float(up_to), 6)
+    return out
 
 
 # --- selection ---------------------------------------------------------------------------
