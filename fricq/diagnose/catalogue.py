@@ -95,6 +95,10 @@ class Effect:
     detectable : bool
         False for entries in the catalogue that this version cannot fit (reported, never
         selected).
+    refine : callable, optional
+        ``refine(wd, ctx, nl) -> list`` of values near the best interior grid value `nl`
+        to profile after the grid, where the profile is narrower than the grid's spacing
+        (a cogging pitch over many periods of travel); None: the grid only.
     """
 
     name: str
@@ -112,6 +116,7 @@ class Effect:
     alternatives: tuple[str, ...] = ()
     detectable: bool = True
     nests: tuple[str, ...] = ()
+    refine: Callable[[WeakData, Context, Any], list[Any]] | None = None
 
 
 def _none(_wd: WeakData, _ctx: Context) -> list[Any]:
@@ -252,8 +257,34 @@ def _spring_size(p: dict[str, float], wd: WeakData, _ctx: Context) -> tuple[floa
     return float(p["k"] * np.std(x)), _floor_force(_ctx), "N rms"
 
 
+#: The cogging pitch grid [m or rad]: 8 % steps.
+COGGING_PITCHES = np.geomspace(0.005, 0.05, 31)
+#: Most local pitch values on either side of the best grid pitch.
+COGGING_REFINE_MAX = 64
+
+
 def _cogging_grid(_wd: WeakData, _ctx: Context) -> list[Any]:
-    return list(np.geomspace(0.005, 0.05, 31))
+    return list(COGGING_PITCHES)
+
+
+def _cogging_refine(wd: WeakData, _ctx: Context, pitch: float) -> list[Any]:
+    """Pitches [m or rad] between the grid neighbours of `pitch`, in relative steps of
+    ``1 / (4 N)`` for the ``N = travel / pitch`` periods the record travels.
+
+    Why: a pitch off by ``dp`` drifts the column's phase by ``2 pi N dp / p`` over the
+    travel; at the grid's 8 % step that is several periods on a long travel (BAM's
+    0.04 rad cogging between the grid's 0.0397 and 0.0429 over 53 periods: held-out gain
+    -0.13 at 0.0397, 0.86 at the exact pitch). Half the local step drifts it by pi/4 at
+    most over the whole travel, an amplitude loss below 1 %.
+    """
+    n_per = float(np.ptp(wd.x)) / pitch
+    ratio = float(np.log(COGGING_PITCHES[1] / COGGING_PITCHES[0]))
+    step = 1.0 / (4.0 * max(n_per, 1e-9))
+    m = min(COGGING_REFINE_MAX, int(np.ceil(ratio / step) - 1))
+    if m < 1:
+        return []
+    h = ratio / (m + 1)  # the neighbours themselves are on the grid already
+    return [float(pitch * np.exp(j * h)) for j in range(-m, m + 1) if j != 0]
 
 
 def _cogging_design(wd: WeakData, _ctx: Context, pitch: float) -> Design:
@@ -630,7 +661,8 @@ _ENTRIES = (
            _cogging_grid, _cogging_design,
            lambda c, p, wd, ctx: {"amplitude": float(np.hypot(c[0], c[1])),
                                   "pitch": float(p)},
-           _abs_size("amplitude", _floor_force, "N"), ("position_dependent_friction",)),
+           _abs_size("amplitude", _floor_force, "N"), ("position_dependent_friction",),
+           refine=_cogging_refine),
     Effect("backlash", "cart", ("width", "motor_mass"),
            {"width": (0, 1e-3), "motor_mass": (0, 10)},
            "backlash at the pinion: a dead zone between the motor side and the cart",

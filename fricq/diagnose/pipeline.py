@@ -1435,7 +1435,8 @@ def _detect_limit(name: str, nl: Any, wd: WeakData, eq: Equations, threshold: fl
     if not cols or name == "rail_tilt":
         return None
     grid = eff.grid(wd, eq.ctx)
-    fit_at = _fitted_at(nl, grid)
+    # an effect refined between its grid values (Effect.refine) is fitted about where it is
+    fit_at = nl if eff.refine is not None else _fitted_at(nl, grid)
     if fit_at is not nl:
         # the selection fits the grid's values only: an effect between them is fitted at
         # the nearest one (BAM's 0.04 rad cogging at the grid's 0.0397 over ~30 pitches of

@@ -341,6 +341,25 @@ def fit_candidate_multi(name: str, wd: WeakData, eq: Equations, Y: FloatArray,
             best_sse = np.where(better, sse, best_sse)
             for j in np.flatnonzero(better):
                 best_nl[j] = nl
+    # each replicate refined about its own grid pick, as the record is (_fit_candidate)
+    picked: dict[str, list[int]] = {}
+    for j, nl in enumerate(best_nl):
+        picked.setdefault(repr(nl), []).append(j)
+    for js in picked.values():
+        for nl in _refinement(name, wd, eq.ctx, best_nl[js[0]], grid):
+            cols, cur = _design(name, ewd, eq.ctx, nl, cache)
+            Yc = (Y + (_target(wd, eq, cur, cache) - eq.cart_y)[:, None] if cur is not None
+                  else Y)
+            X = np.column_stack([X0, *cols]) if cols else X0
+            Xr, Yr = X[rows], Yc[rows][:, js]
+            sse = np.sum((Yr - Xr @ lsq(Xr, Yr)) ** 2, axis=0)
+            better = sse < best_sse[js]
+            if np.any(better):
+                designs[repr(nl)] = (X, Yc)
+                for j, s_j in zip(np.asarray(js)[better], sse[better], strict=True):
+                    best_sse[j] = s_j
+                    best_nl[j] = nl
+    # the refined pitch is the same one profiled parameter: k as for the grid
     k = len(eff.design(ewd, eq.ctx, grid[0])[0]) + (1 if len(grid) > 1 else 0)
     keyed = {repr(nl): nl for nl in best_nl}
     return _score_multi(name, best_nl, {keyed[key]: designs[key] for key in keyed}, X0, Y,
@@ -473,18 +492,36 @@ def _fit_candidate(name: str, wd: WeakData, eq: Equations, cache: dict | None = 
         return _score(name, None, _symmetric(X0), y0, X0, y0, rows, eq, wd, 1)
     best: tuple[float, Any, FloatArray, FloatArray, list[FloatArray]] | None = None
     ewd = eq.wd_for(eff.equation, wd)
-    for nl in eff.grid(wd, eq.ctx):
-        cols, cur = _design(name, ewd, eq.ctx, nl, cache)
-        y = _target(wd, eq, cur, cache) if cur is not None else y0
-        X = np.column_stack([X0, *cols]) if cols else X0
-        coef = lsq(X[rows], y[rows])
-        sse = float(np.sum((y[rows] - X[rows] @ coef) ** 2))
-        if best is None or sse < best[0]:
-            best = (sse, nl, X, y, cols)
+    grid = eff.grid(wd, eq.ctx)
+
+    def profile(values: list[Any]) -> None:
+        nonlocal best
+        for nl in values:
+            cols, cur = _design(name, ewd, eq.ctx, nl, cache)
+            y = _target(wd, eq, cur, cache) if cur is not None else y0
+            X = np.column_stack([X0, *cols]) if cols else X0
+            coef = lsq(X[rows], y[rows])
+            sse = float(np.sum((y[rows] - X[rows] @ coef) ** 2))
+            if best is None or sse < best[0]:
+                best = (sse, nl, X, y, cols)
+
+    profile(grid)
     assert best is not None
+    profile(_refinement(name, wd, eq.ctx, best[1], grid))
     _sse, nl, X, y, cols = best
-    k = len(cols) + (1 if len(eff.grid(wd, eq.ctx)) > 1 else 0)
+    # a refined value is the same one profiled parameter: k as for the grid
+    k = len(cols) + (1 if len(grid) > 1 else 0)
     return _score(name, nl, X0, y0, X, y, rows, eq, wd, k, cache)
+
+
+def _refinement(name: str, wd: WeakData, ctx: Context, nl: Any, grid: list[Any]
+                ) -> list[Any]:
+    """The effect's local values about its best grid value `nl` (``Effect.refine``);
+    none at the grid's ends, where G6 judges the pick as it stands."""
+    refine = EFFECTS[name].refine
+    if refine is None or len(grid) <= 2 or nl == grid[0] or nl == grid[-1]:
+        return []
+    return list(refine(wd, ctx, nl))
 
 
 def _score(name: str, nl: Any, X0: FloatArray, y0: FloatArray, X: FloatArray, y: FloatArray,

@@ -76,13 +76,14 @@ BAM_SIN = FIX / "bam" / "2026-01-15_10h29m14.json"  # sin_sin, servo gain 400
 
 
 @pytest.mark.skipif(not BAM_SIN.exists(), reason="BAM fixture absent")
-def test_cogging_limit_between_grid_pitches_is_the_fitted_grid_values():
-    """A cogging at 0.04 rad lies between the cogging grid's 0.0397 and 0.0429 rad: the
-    selection fits it at 0.0397, where over the ~53 pitches this run travels the column's
-    phase drifts against the effect's. The stated limit there is fitted at the grid
-    value and says which phases are never named: the sine phase at 3x the limit is
-    named within 30 %, the cosine phase at 3x is not (the limit at the exact pitch,
-    0.265 N m before, promised it from 0.27 N m)."""
+def test_cogging_between_grid_pitches_is_named_at_its_pitch():
+    """A cogging at 0.04 rad lies between the cogging grid's 0.0397 and 0.0429 rad; over
+    the ~53 pitches this run travels the column's phase at 0.0397 drifts against the
+    effect's (held-out gain -0.13 there, 2 of 4 phase directions never named). The
+    selection refines the pitch between the grid values (``Effect.refine``), so the
+    limit is stated at the pitch itself, and at 3x that limit both the sine and the
+    cosine phase are named with the planted amplitude within 30 % and the pitch within
+    1 %."""
     import json
     from dataclasses import replace
 
@@ -101,18 +102,14 @@ def test_cogging_limit_between_grid_pitches_is_the_fitted_grid_values():
     given = given | {"rig.J", "rig.mgl"}
     base = diagnose(rec, rig, n_boot=19, given=given)
     lim = detection_limit(base, "cogging", 0.04)
-    assert lim["fitted_at"] == pytest.approx(0.0397, rel=1e-3)
-    assert "phase directions are not named at any size" in lim["note"]
+    assert "fitted_at" not in lim
     amp = 3.0 * lim["amplitude"]
-
-    def named(phase: float) -> float | None:
+    for phase in (0.0, np.pi / 2):
         fe = -amp * np.sin(2 * np.pi * rec.x / 0.04 + phase)
         res = diagnose(replace(rec, i=np.asarray(rec.i) - fe / drive_gain(rig)), rig,
                        n_boot=19, given=given)
-        f = next((f for f in res.findings if f.effect not in {g.effect for g in
-                                                                base.findings}), None)
-        return None if f is None or f.effect != "cogging" else f.parameters["amplitude"]
-
-    got = named(0.0)
-    assert got is not None and got == pytest.approx(amp, rel=0.3)
-    assert named(np.pi / 2) is None
+        f = next(f for f in res.findings
+                 if f.effect not in {g.effect for g in base.findings})
+        assert f.effect == "cogging"
+        assert f.parameters["amplitude"] == pytest.approx(amp, rel=0.3)
+        assert f.parameters["pitch"] == pytest.approx(0.04, rel=0.01)
