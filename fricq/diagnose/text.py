@@ -72,15 +72,20 @@ def _num(v: float | None) -> str:
 
 def limits_text(minimum: dict[str, dict[str, Any]], u: dict[str, str]) -> str:
     """``minimum_detectable`` in one line, units of the rig (`u`); a limit not reached is
-    a lower bound (the gates still fail at that size) and reads ``> value (not reached)``."""
+    a lower bound (the gates still fail at that size) and reads ``> value (not reached)``;
+    a band (a delay passing from the limit ``up_to`` a larger size) reads ``value up to
+    value``."""
     sizes = []
     for name, v in minimum.items():
-        keys = [k for k in v if k not in ("unit", "at", "basis", "note", "detectable")]
+        keys = [k for k in v if k not in ("unit", "at", "basis", "note", "detectable",
+                                          "up_to", "fitted", "grid_top", "fitted_at",
+                                          "opposite_sign", "by_at")]
         if keys and "unit" in v:
             unit = _plant_unit(v["unit"], u)
             over = "not reached" in str(v.get("basis", ""))
+            band = f" up to {v['up_to']:.3g} {unit}" if "up_to" in v else ""
             sizes.append(f"{name} {keys[0]} {'> ' if over else ''}{v[keys[0]]:.3g} "
-                         f"{unit}{' (not reached)' if over else ''}".rstrip())
+                         f"{unit}{band}{' (not reached)' if over else ''}".rstrip())
     return "; ".join(sizes)
 
 

@@ -181,7 +181,9 @@ def test_a_limit_not_reached_reads_as_a_lower_bound_in_the_text():
         "actuator_delay": {"delay": 0.0266, "unit": "s", "basis": "held-out multiple "
                            "shooting; not reached: G2 held out still fail(s) at the grid's "
                            "top", "note": "not detectable at or below this value"},
+        "actuator_lag": {"tau": 0.0172, "up_to": 0.027, "unit": "s", "basis": "held-out "
+                         "multiple shooting; pass from here on to 0.027 s"},
         "cable_spring": {"k": 12.5, "unit": "N/m", "basis": "G1-G3 as the gates score it"},
     }, u)
     assert line == ("actuator_delay delay > 0.0266 s (not reached); "
-                    "cable_spring k 12.5 N/m")
+                    "actuator_lag tau 0.0172 s up to 0.027 s; cable_spring k 12.5 N/m")
