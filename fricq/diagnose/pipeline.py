@@ -1937,10 +1937,11 @@ def _unabsorbed(f: CandidateFit, findings: list[Finding], at: list[int],
     them and the pair is separable on this record; a near confound that the finding
     absorbs removes less (an exact one nothing). All must be weak-form effects (multiple
     shooting scores segments, not these rows). Measured on BAM's pools with a planted
-    2 Fc payload (docs/_incoming_keep.md): the record's own load-dependent friction,
-    which the unmodelled payload had hidden (CV gain 0.05-0.18, 3-7 folds), passed every
-    gate after it (0.57-0.69, mu within 2-9 % of the untouched record's) and had been
-    dropped as the alternative of the payload's twin.
+    2 Fc payload (docs/realdata.md, "Untouched findings a planted record loses"): the
+    record's own load-dependent friction, which the unmodelled payload had hidden (CV
+    gain 0.05-0.18, 3-7 folds), passed every gate after it (0.57-0.69, mu within 2-9 %
+    of the untouched record's) and had been dropped as the alternative of the payload's
+    twin.
     """
     k = len(step_fits) - 1
     # an exact twin reads the candidate's column (EXACT_TWINS): what the finding took

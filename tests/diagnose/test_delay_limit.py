@@ -121,7 +121,7 @@ def test_bam_delay_limit_on_the_longer_grid_lies_above_the_delays_not_named():
     # range; it ended at 5): the limit is reached on it, above the 3 samples that,
     # planted, are not named within 30 % (G1's floor of 1.49 samples, the first limit
     # stated, promised them). (8 samples planted are named, but this run's own delay
-    # profile falls to the grid's top untouched: docs/_incoming_delaygrid.md)
+    # profile falls to the grid's top untouched: docs/diagnose.md, Catalogue)
     rec, rig, given = _bam()
     dt = rec.sample_time
     base = diagnose(rec, rig, n_boot=N_BOOT, given=given, closed_loop=False)
