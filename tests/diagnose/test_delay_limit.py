@@ -11,7 +11,6 @@ d)``): on EMPS (1 kHz) 3x the stated limit is named within 30 % and 0.3x is not;
 plant logged at 200 Hz a delay of 8 samples, beyond the former grid, is named within 30 %.
 """
 
-import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -25,6 +24,7 @@ from fricq.diagnose.text import limits_text
 from fricq.io import read_log
 from fricq.io.recording import Recording
 from fricq.rig import Rig, load_rig, stated_keys
+from tests.diagnose.bam_fixture import calibrated_bam_run
 
 ROOT = Path(__file__).resolve().parents[2]
 FIX = ROOT / "fixtures" / "realdata"
@@ -101,18 +101,6 @@ def test_emps_delay_at_three_times_the_stated_limit_is_named_and_not_at_a_third(
     assert _named_delay(_late(rec, 0.3 * limit), rig, given, old) is None
 
 
-def _bam() -> tuple[Recording, Rig, frozenset[str]]:
-    # J, mgl and the command timing calibrated on the untouched run, as planted.py does
-    from benchmarks.diagnose.planted import BAM_KP_PER_REGISTER, calibrated
-
-    rig_path = FIX / "bam" / "rig.toml"
-    rec = read_log(BAM_LOG, FIX / "bam" / "map.toml")
-    rig = load_rig(rig_path)
-    kp = float(json.loads(BAM_LOG.read_text())["kp"]) * BAM_KP_PER_REGISTER
-    rig = replace(rig, controller=replace(rig.controller, kp=kp))
-    given = stated_keys(rig_path)
-    rig, _meta = calibrated([rec], rig, given)
-    return rec, rig, given | {"rig.J", "rig.mgl"}
 
 
 @pytest.mark.skipif(not BAM_LOG.exists(), reason="BAM fixture absent")
@@ -122,7 +110,7 @@ def test_bam_delay_limit_on_the_longer_grid_lies_above_the_delays_not_named():
     # planted, are not named within 30 % (G1's floor of 1.49 samples, the first limit
     # stated, promised them). (8 samples planted are named, but this run's own delay
     # profile falls to the grid's top untouched: docs/diagnose.md, Catalogue)
-    rec, rig, given = _bam()
+    rec, rig, given = calibrated_bam_run()
     dt = rec.sample_time
     base = diagnose(rec, rig, n_boot=N_BOOT, given=given, closed_loop=False)
     stated = base.minimum_detectable["actuator_delay"]

@@ -15,7 +15,6 @@ On BAM's 6 s runs the former in-sample formula stated ``k`` = 0.026 N m/rad (ser
 sample size is ~10 (docs/diagnose.md, "What the record could have shown").
 """
 
-import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -28,6 +27,7 @@ from fricq.diagnose.rigs import drive_gain
 from fricq.io import read_log
 from fricq.io.recording import Recording
 from fricq.rig import Rig, load_rig, stated_keys
+from tests.diagnose.bam_fixture import calibrated_bam_run
 
 ROOT = Path(__file__).resolve().parents[2]
 FIX = ROOT / "fixtures" / "realdata"
@@ -82,30 +82,18 @@ def _check(rec: Recording, rig: Rig, given: frozenset[str], effect: str = "cable
     return limit
 
 
-def _bam() -> tuple[Recording, Rig, frozenset[str]]:
-    # J and mgl calibrated on the untouched run, as the planted benchmark does
-    from benchmarks.diagnose.planted import BAM_KP_PER_REGISTER, calibrated
-
-    rig_path = FIX / "bam" / "rig.toml"
-    rec = read_log(BAM_LOG, FIX / "bam" / "map.toml")
-    rig = load_rig(rig_path)
-    kp = float(json.loads(BAM_LOG.read_text())["kp"]) * BAM_KP_PER_REGISTER
-    rig = replace(rig, controller=replace(rig.controller, kp=kp))
-    given = stated_keys(rig_path)
-    rig, _meta = calibrated([rec], rig, given)
-    return rec, rig, given | {"rig.J", "rig.mgl"}
 
 
 @pytest.mark.skipif(not BAM_LOG.exists(), reason="BAM fixture absent")
 def test_bam_spring_at_three_times_the_stated_limit_is_named_and_not_at_a_third():
-    limit = _check(*_bam())
+    limit = _check(*calibrated_bam_run())
     # G3 on a correlated residual: far above the in-sample 5 % formula's ~0.02 N m/rad
     assert limit > 0.05
 
 
 @pytest.mark.skipif(not BAM_LOG.exists(), reason="BAM fixture absent")
 def test_bam_cogging_at_three_times_its_limit_at_the_planted_pitch_is_named():
-    _check(*_bam(), effect="cogging")
+    _check(*calibrated_bam_run(), effect="cogging")
 
 
 @pytest.mark.skipif(not EMPS_MAT.exists(), reason="EMPS fixture absent")
