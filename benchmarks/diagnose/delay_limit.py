@@ -2,10 +2,10 @@
 
 ``minimum_detectable["actuator_delay"]`` (and ``["actuator_lag"]``) is the smallest delay
 (time constant) [s] that, planted into the record's own command, passes gates G1-G3 of
-its held-out multiple-shooting profile (:func:`fricq.diagnose.pipeline._shooting_limit`).
+its held-out multiple-shooting profile (:func:`fricq.diagnose.limits._shooting_limit`).
 This benchmark checks it against the truth of planted records: per record, the untouched
 record's stated limit (the diagnosis' coarse scan) and the finer one of
-:func:`fricq.diagnose.pipeline.detection_limit`; then the effect planted into the logged
+:func:`fricq.diagnose.limits.detection_limit`; then the effect planted into the logged
 command at :data:`FACTORS` times the finer limit (``u'(t) = u(t + d)`` as
 ``benchmarks/diagnose/planted.py`` plants a delay; ``u' = u + tau du/dt`` a first-order
 lag) and diagnosed: ``named`` when the first finding the untouched record lacks is the
@@ -42,7 +42,8 @@ if str(ROOT) not in sys.path:
 from benchmarks.diagnose.planted import RECORDS, calibrated  # noqa: E402
 from benchmarks.plant2 import write  # noqa: E402
 from fricq.diagnose import diagnose  # noqa: E402
-from fricq.diagnose.pipeline import DiagnosisResult, detection_limit  # noqa: E402
+from fricq.diagnose.limits import detection_limit  # noqa: E402
+from fricq.diagnose.pipeline import DiagnosisResult  # noqa: E402
 from fricq.errors import FricqError  # noqa: E402
 from fricq.io import read_log  # noqa: E402
 from fricq.io.recording import Recording  # noqa: E402

@@ -101,10 +101,10 @@ from scipy.signal import savgol_filter
 from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
 from fricq.diagnose.catalogue import EFFECTS
+from fricq.diagnose.limits import detection_limit
 from fricq.diagnose.pipeline import (
     SELECT_SHARE,
     DiagnosisResult,
-    detection_limit,
     pool_records,
 )
 from fricq.diagnose.rigs import (
@@ -524,7 +524,7 @@ def detectability(effect: str, truth: dict[str, float], s: dict[str, Any] | None
                   at_planted: float | None = None) -> dict[str, Any]:
     """The planted magnitude against the untouched record's stated ``minimum_detectable``
     (a cogging's or patch's at the planted pitch or band, `at_planted`, from
-    :func:`fricq.diagnose.pipeline.detection_limit` on the untouched record; else at the
+    :func:`fricq.diagnose.limits.detection_limit` on the untouched record; else at the
     stated one nearest it, ``by_at``) and, for a miss, why: ``below`` the limit (an
     honest miss) or ``above`` it and then the first gate the planted effect's first-step
     candidate failed (``candidates``), else G4 (its gain not above the first null's
@@ -800,7 +800,7 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
 def _limit_at_planted(base: DiagnosisResult | None, effect: str, truth: dict[str, float]
                       ) -> float | None:
     """The untouched record's detection limit of a cogging or patch at the planted pitch
-    or band (:func:`fricq.diagnose.pipeline.detection_limit`)."""
+    or band (:func:`fricq.diagnose.limits.detection_limit`)."""
     if base is None or effect not in ("cogging", "position_dependent_friction"):
         return None
     at = truth["pitch"] if effect == "cogging" else (truth["x_lo"], truth["x_hi"])

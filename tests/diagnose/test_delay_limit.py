@@ -2,7 +2,7 @@
 
 ``minimum_detectable["actuator_delay"]`` is the smallest delay that, planted into the
 record's own command, passes gates G1-G3 of the held-out multiple-shooting profile
-(:func:`fricq.diagnose.pipeline._shooting_limit`). Checked on the fixtures' real records
+(:func:`fricq.diagnose.limits._shooting_limit`). Checked on the fixtures' real records
 (``fixtures/realdata``, see its ATTRIBUTION.md; skipped when absent) against planted
 truth, the delay planted as ``benchmarks/diagnose/planted.py`` plants it (``u'(t) = u(t +
 d)``): on EMPS (1 kHz) 3x the stated limit is named within 30 % and 0.3x is not; on BAM's
@@ -19,7 +19,7 @@ import pytest
 
 from fricq.diagnose import diagnose
 from fricq.diagnose.catalogue import EFFECTS, Context
-from fricq.diagnose.pipeline import _planted_command, detection_limit
+from fricq.diagnose.limits import _planted_command, detection_limit
 from fricq.diagnose.text import limits_text
 from fricq.io import read_log
 from fricq.io.recording import Recording

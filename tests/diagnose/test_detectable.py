@@ -1,13 +1,13 @@
 """Does ``minimum_detectable`` tell the truth on a real record? (issue 14)
 
 The stated limit of an effect is the smallest coefficient that, added to the record's own
-weak-form target, passes gates G1-G3 (:func:`fricq.diagnose.pipeline._min_detectable`).
+weak-form target, passes gates G1-G3 (:func:`fricq.diagnose.limits._min_detectable`).
 Checked on real records of the fixtures (``fixtures/realdata``, see its ATTRIBUTION.md;
 skipped when absent): a cable spring concealed in the logged command as
 ``benchmarks/diagnose/planted.py`` conceals it (``u' = u - F_e / g``, ``F_e = -k (x -
 x0)``, ``g`` the drive gain) at 3x the untouched record's stated ``k`` is named, with
 ``k`` within 30 % of the planted one; at 0.3x it is not; so is a cogging at 3x and 0.3x
-its limit at the planted pitch (:func:`fricq.diagnose.pipeline.detection_limit`). The
+its limit at the planted pitch (:func:`fricq.diagnose.limits.detection_limit`). The
 truth is the planted coefficient.
 
 On BAM's 6 s runs the former in-sample formula stated ``k`` = 0.026 N m/rad (servo gain
@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from fricq.diagnose import diagnose
-from fricq.diagnose.pipeline import detection_limit
+from fricq.diagnose.limits import detection_limit
 from fricq.diagnose.rigs import drive_gain
 from fricq.io import read_log
 from fricq.io.recording import Recording

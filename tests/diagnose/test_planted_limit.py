@@ -88,7 +88,7 @@ def test_cogging_between_grid_pitches_is_named_at_its_pitch():
     from dataclasses import replace
 
     from fricq.diagnose import diagnose
-    from fricq.diagnose.pipeline import detection_limit
+    from fricq.diagnose.limits import detection_limit
     from fricq.diagnose.rigs import drive_gain
     from fricq.rig import stated_keys
 
