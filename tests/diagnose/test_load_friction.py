@@ -125,18 +125,25 @@ def _m4_mu(recs, rig):
     return float(L @ T / (T @ T))
 
 
-@pytest.mark.skipif(not all(p.exists() for p in BAM_LOGS), reason="BAM fixture absent")
-def test_bam_servo_names_load_friction_near_the_published_m4():
-    # the two kp-400 runs pooled, J and mgl calibrated as the planted benchmark does: BAM's
-    # own friction rises with the servo's load (its m4-m6 models); mu against m4's load
-    # term in fricq's torque units
+def _kp400_pool():
+    """The fixture's two kp-400 runs, J and mgl calibrated on both as the planted
+    benchmark does, and the keys the rig file (and the calibration) states."""
     from benchmarks.diagnose.planted import calibrated
 
     rig_path = BAM / "rig.toml"
     recs = [read_log(p, BAM / "map.toml") for p in BAM_LOGS]
     given = stated_keys(rig_path)
     rig, _meta = calibrated(recs, load_rig(rig_path), given)
-    res = diagnose(recs, rig, n_boot=19, given=given | {"rig.J", "rig.mgl"})
+    return recs, rig, given | {"rig.J", "rig.mgl"}
+
+
+@pytest.mark.skipif(not all(p.exists() for p in BAM_LOGS), reason="BAM fixture absent")
+def test_bam_servo_names_load_friction_near_the_published_m4():
+    # the two kp-400 runs pooled, J and mgl calibrated as the planted benchmark does: BAM's
+    # own friction rises with the servo's load (its m4-m6 models); mu against m4's load
+    # term in fricq's torque units
+    recs, rig, given = _kp400_pool()
+    res = diagnose(recs, rig, n_boot=19, given=given)
     assert res.findings, res.evidence
     first = res.findings[0]
     assert first.effect == "load_dependent_friction", [f.effect for f in res.findings]
@@ -150,13 +157,9 @@ def test_a_planted_payload_keeps_the_servos_own_load_friction():
     # and the record's own load friction still follows it (within 30 % of BAM m4's term)
     # although it is an alternative of the payload's exact twin, the force constant: the
     # payload did not absorb it (issue 14: a planted record keeps the untouched findings)
-    from benchmarks.diagnose.planted import calibrated, plant
+    from benchmarks.diagnose.planted import plant
 
-    rig_path = BAM / "rig.toml"
-    recs = [read_log(p, BAM / "map.toml") for p in BAM_LOGS]
-    given = stated_keys(rig_path)
-    rig, _meta = calibrated(recs, load_rig(rig_path), given)
-    given = given | {"rig.J", "rig.mgl"}
+    recs, rig, given = _kp400_pool()
     wf = diagnose(recs, rig, n_boot=0, given=given).baseline["weak_form"]
     fc = 0.5 * (abs(wf["Fc_pos"]) + abs(wf["Fc_neg"]))
     planted, truth = plant(recs, rig, "payload_mass", 2.0, fc, "bampool-400")
