@@ -56,8 +56,8 @@ _MDE_UNITS = {"stribeck": ("delta_F", "N"), "position_dependent_friction": ("gai
 _MDE_SCAN = 2.0 ** (np.arange(-48, 49) / 4.0)
 
 
-def _min_detectable(wd: WeakData, eq: Equations, threshold: float,
-                    shoot: _Shooting | None = None) -> dict[str, dict[str, Any]]:
+def _min_detectable(wd: WeakData, eq: Equations, threshold: float, shoot: _Shooting
+                    ) -> dict[str, dict[str, Any]]:
     """Per effect, the smallest coefficient that would pass gates G1-G3 here.
 
     Each linear effect is planted into the record's own weak-form target (the accepted
@@ -82,7 +82,7 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float,
 
     The delay and the lag (:data:`SHOOTING`, selected by held-out multiple shooting) are
     planted into the record's own command and profiled as the selection profiles them
-    (:func:`_shooting_limit`, given `shoot`); without it, G1's floor alone.
+    (:func:`_shooting_limit`).
     """
     out: dict[str, dict[str, Any]] = {}
     for name, eff in EFFECTS.items():
@@ -90,8 +90,7 @@ def _min_detectable(wd: WeakData, eq: Equations, threshold: float,
             out[name] = {"detectable": False, "note": "not fitted by this version"}
             continue
         if name in SHOOTING:
-            out[name] = (_shooting_limit(name, wd, eq, shoot, threshold) if shoot else
-                         _shooting_floor(name, wd, eq))
+            out[name] = _shooting_limit(name, wd, eq, shoot, threshold)
             continue
         if name == "presliding":
             # the largest stiffness whose creep Fc/sigma0 still reaches one count
@@ -268,6 +267,22 @@ def _detect_limit_fitted(name: str, nl: Any, fit_nl: Any, cols: list[FloatArray]
     return value, basis
 
 
+def _gates_failed(size: float, floor: float, gain: float, won: int, dbic: float,
+                  threshold: float) -> list[str]:
+    """Gates G1-G3 as the selection applies them, G2 at the step's `threshold` (the
+    first null's maximum or 5 %): the labels of those failed."""
+    return [g for g, bad in (
+        ("G1 effect size", size < floor),
+        ("G2 held out", gain < threshold or won < MIN_FOLDS_WON),
+        ("G3 BIC", dbic < MIN_DBIC)) if bad]
+
+
+def _fit_fails(f: CandidateFit, threshold: float) -> list[str]:
+    """:func:`_gates_failed` of a fitted candidate, and G6's range."""
+    return (_gates_failed(f.size, f.floor, f.gain, f.folds_won, f.dbic, threshold)
+            + (["G6 range"] if not f.physical else []))
+
+
 def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatArray,
                  rows: np.ndarray, X: FloatArray, k: int, wd: WeakData, eq: Equations,
                  threshold: float) -> tuple[float, dict[str, Any]]:
@@ -301,15 +316,7 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
         sse0 = float(np.sum(base_res**2))
         dbic = -n_eff * np.log(max(sse, 1e-300) / max(sse0, 1e-300)) - k * np.log(n_eff)
         size, floor, _u = eff.size(params(theta), wd, eq.ctx)
-        return gates_failed(size, floor, gain, won, dbic)
-
-    def gates_failed(size: float, floor: float, gain: float, won: int, dbic: float
-                     ) -> list[str]:
-        # G1-G3 as the selection applies them, G2 at this step's threshold
-        return [g for g, bad in (
-            ("G1 effect size", size < floor),
-            ("G2 held out", gain < threshold or won < MIN_FOLDS_WON),
-            ("G3 BIC", dbic < MIN_DBIC)) if bad]
+        return _gates_failed(size, floor, gain, won, dbic, threshold)
 
     def params(theta: float) -> dict[str, float]:
         return eff.params(c1[X0.shape[1]:, 0] + theta * c1[X0.shape[1]:, 1], nl, wd, eq.ctx)
@@ -322,7 +329,7 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
     def failed_here(theta: float) -> list[str]:
         y = y0 + theta * col
         f = _score(name, nl, X0, y, X, y, rows, eq, wd, k)
-        return gates_failed(f.size, f.floor, f.gain, f.folds_won, f.dbic)
+        return _gates_failed(f.size, f.floor, f.gain, f.folds_won, f.dbic, threshold)
 
     perp, res = r0[:, 1], r0[:, 0]
     theta0 = float(np.sqrt(threshold * np.dot(res, res) / max(np.dot(perp, perp), 1e-300)))
@@ -420,19 +427,6 @@ def _planted_command(wd: WeakData, name: str, size: float) -> FloatArray:
     return out
 
 
-def _shooting_floor(name: str, wd: WeakData, eq: Equations) -> dict[str, Any]:
-    """The delay's or lag's smallest profiled value G1 admits [s] (``SHOOT_FLOOR`` log
-    samples), the limit stated without the multiple-shooting gates."""
-    eff = EFFECTS[name]
-    sizes = [(nl, *eff.size(eff.params(np.zeros(0), nl, wd, eq.ctx), wd, eq.ctx))
-             for nl in eff.grid(wd, eq.ctx)]
-    ok = [size for _nl, size, floor, _u in sizes if size >= floor]
-    return {eff.parameters[0]: round(min(ok) if ok else sizes[-1][1], 6),
-            "unit": "s", "basis": "effect-size floor (G1) only" if ok
-            else "not reached: G1 effect size fails on the whole grid",
-            "note": "held-out multiple shooting (G2, G3, G4) not included"}
-
-
 def _shooting_fails(name: str, w: WeakData, eq: Equations, shoot: _Shooting,
                     threshold: float) -> tuple[list[str], CandidateFit]:
     """The gates `name`'s profile fails on the planted record `w` (see
@@ -441,11 +435,7 @@ def _shooting_fails(name: str, w: WeakData, eq: Equations, shoot: _Shooting,
                         Fc=eq.ctx.Fc)
     f = fit_one(name, w, e, select_until=shoot.select_until, q=shoot.q, Fs=shoot.Fs)
     bound = shoot.segment_bound and (f.ci_low is None or f.ci_low < MIN_CV_GAIN)
-    return [g for g, bad in (
-        ("G1 effect size", f.size < f.floor),
-        ("G2 held out", f.gain < threshold or f.folds_won < MIN_FOLDS_WON),
-        ("G3 BIC", f.dbic < MIN_DBIC), ("G6 range", not f.physical),
-        ("G4 segment bound", bound)) if bad], f
+    return _fit_fails(f, threshold) + (["G4 segment bound"] if bound else []), f
 
 
 def _lost_findings(w: WeakData, eq: Equations, shoot: _Shooting, threshold: float
@@ -459,8 +449,7 @@ def _lost_findings(w: WeakData, eq: Equations, shoot: _Shooting, threshold: floa
                             Fc=eq.ctx.Fc)
         f = fit_one(fit.effect, w, e, select_until=shoot.select_until, q=shoot.q,
                     Fs=shoot.Fs)
-        if (f.size < f.floor or f.gain < threshold or f.folds_won < MIN_FOLDS_WON
-                or f.dbic < MIN_DBIC or not f.physical):
+        if _fit_fails(f, threshold):
             lost.append(fit.effect)
     return lost
 
