@@ -128,6 +128,7 @@ from fricq.diagnose.select import (
     shooting_horizon,
     slide_segments,
 )
+from fricq.diagnose.text import limit_not_reached
 from fricq.errors import FricqError
 from fricq.identify import identify
 from fricq.io import read_log
@@ -597,15 +598,14 @@ def stated_limit(effect: str, untouched: dict[str, Any], base: DiagnosisResult |
     info = {k: stated[k] for k in ("basis", "note") if k in stated}
     lim = stated.get(LIMIT_KEY[effect])
     if effect in ("cogging", "position_dependent_friction"):
-        if base is None:
+        at = _detection_at_planted(base, effect, truth)
+        if at is None:
             return None, {**info, "reason": "no untouched diagnosis to state the limit at "
                           "the planted pitch or band"}
-        at = detection_limit(base, effect, truth["pitch"] if effect == "cogging"
-                             else (truth["x_lo"], truth["x_hi"]))
         lim, info = at[LIMIT_KEY[effect]], {k: at[k] for k in ("basis", "note") if k in at}
     if lim is None or not np.isfinite(lim) or lim <= 0:
         return None, {**info, "reason": "no stated limit"}
-    if info.get("basis", "").startswith("not reached"):
+    if limit_not_reached(info):
         return None, {**info, "limit": float(lim), "reason": "no stated limit: "
                       + info["basis"]}
     return float(lim), info
@@ -797,14 +797,22 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
     return results
 
 
-def _limit_at_planted(base: DiagnosisResult | None, effect: str, truth: dict[str, float]
-                      ) -> float | None:
+def _detection_at_planted(base: DiagnosisResult | None, effect: str,
+                          truth: dict[str, float]) -> dict[str, Any] | None:
     """The untouched record's detection limit of a cogging or patch at the planted pitch
-    or band (:func:`fricq.diagnose.limits.detection_limit`)."""
+    or band (:func:`fricq.diagnose.limits.detection_limit`); None for another effect or
+    without the untouched diagnosis."""
     if base is None or effect not in ("cogging", "position_dependent_friction"):
         return None
     at = truth["pitch"] if effect == "cogging" else (truth["x_lo"], truth["x_hi"])
-    return float(detection_limit(base, effect, at)[LIMIT_KEY[effect]])
+    return detection_limit(base, effect, at)
+
+
+def _limit_at_planted(base: DiagnosisResult | None, effect: str, truth: dict[str, float]
+                      ) -> float | None:
+    """The coefficient of :func:`_detection_at_planted`."""
+    at = _detection_at_planted(base, effect, truth)
+    return None if at is None else float(at[LIMIT_KEY[effect]])
 
 
 def table(results: dict[str, Any]) -> str:

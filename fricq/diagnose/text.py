@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["format_diagnosis", "limits_text", "markdown_diagnosis"]
+__all__ = ["format_diagnosis", "limit_not_reached", "limits_text", "markdown_diagnosis"]
 
 
 #: The cart's units (a result without ``baseline.units``: older JSON, a cart rig).
@@ -70,6 +70,13 @@ def _num(v: float | None) -> str:
     return "-" if v is None else f"{v:.2f}"
 
 
+def limit_not_reached(entry: dict[str, Any]) -> bool:
+    """A ``minimum_detectable`` entry whose scan never passed (its ``basis`` says "not
+    reached", at its start for a linear effect, after the method for a delay or lag): its
+    value is a lower bound, not a limit."""
+    return "not reached" in str(entry.get("basis", ""))
+
+
 def limits_text(minimum: dict[str, dict[str, Any]], u: dict[str, str]) -> str:
     """``minimum_detectable`` in one line, units of the rig (`u`); a limit not reached is
     a lower bound (the gates still fail at that size) and reads ``> value (not reached)``;
@@ -82,7 +89,7 @@ def limits_text(minimum: dict[str, dict[str, Any]], u: dict[str, str]) -> str:
                                           "opposite_sign", "by_at")]
         if keys and "unit" in v:
             unit = _plant_unit(v["unit"], u)
-            over = "not reached" in str(v.get("basis", ""))
+            over = limit_not_reached(v)
             band = f" up to {v['up_to']:.3g} {unit}" if "up_to" in v else ""
             sizes.append(f"{name} {keys[0]} {'> ' if over else ''}{v[keys[0]]:.3g} "
                          f"{unit}{band}{' (not reached)' if over else ''}".rstrip())
