@@ -53,8 +53,9 @@ MIN_CV_GAIN = 0.05
 MIN_FOLDS_WON = 6
 MIN_DBIC = 10.0
 #: Samples before a shooting segment that must lie in its record (pooled records): the
-#: settling lead of :func:`fricq.diagnose.shooting.segment_starts`, which also covers
-#: the delay grid's shift of the current.
+#: settling lead of :func:`fricq.diagnose.shooting.segment_starts`. A longer shift of the
+#: current (the delay grid's reach: 57 samples at 1 kHz) holds the piece's first value
+#: there, as at a record's start, never the run before (``catalogue._per_piece``).
 SEGMENT_LEAD = 25
 #: Stick before, and slide after, the break-away of a presliding segment [s].
 PRESLIDE_PRE_S = 0.2

@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from fricq.cli import main
 from fricq.diagnose import diagnose
+from fricq.diagnose.catalogue import EFFECTS, Context
 from fricq.diagnose.pipeline import SELECT_SHARE, pool_records
 from fricq.diagnose.residuals import weak_data, within_pieces
 from fricq.diagnose.rigs import drive_gain
@@ -69,6 +70,26 @@ def _bam():
         pytest.skip("BAM fixture runs absent")
     rig = load_rig(BAM / "rig.toml")
     return [read_log(p, BAM / "map.toml") for p in BAM_LOGS], rig
+
+
+@pytest.mark.parametrize("effect", ["actuator_delay", "actuator_lag"])
+def test_a_delayed_current_never_reads_the_run_before(effect):
+    # two runs whose currents differ by a constant: within each pooled piece the delayed
+    # (lagged) current is the run's own, its first value held, not the other run's end
+    a, b = _swing(1.5, 1.0), _swing(1.5, 1.0)
+    b = replace(b, i=np.asarray(b.i) + 10.0)
+    pooled, _ = pool_records([weak_data(a, dt=0.002), weak_data(b, dt=0.002)])
+    ctx = Context(mech=None, Fc=1.0, current=np.asarray(pooled.i))  # type: ignore[arg-type]
+    n = int(EFFECTS["actuator_delay"].grid(pooled, ctx)[-1])  # the grid's reach: 29 samples
+    _, shifted = EFFECTS[effect].design(pooled, ctx, n)
+    assert pooled.pieces is not None
+    for p0, p1 in zip(pooled.pieces[:-1], pooled.pieces[1:], strict=True):
+        own = pooled.i[p0:p1]
+        assert np.min(shifted[p0:p1]) >= np.min(own) - 1e-12
+        assert np.max(shifted[p0:p1]) <= np.max(own) + 1e-12
+        if effect == "actuator_delay":
+            assert np.allclose(shifted[p0:p0 + n], own[0])
+            assert np.allclose(shifted[p0 + n:p1], own[:-n])
 
 
 def test_one_record_in_a_list_is_the_one_record_diagnosis():
