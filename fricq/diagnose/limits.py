@@ -332,6 +332,9 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
         return _gates_failed(f.size, f.floor, f.gain, f.folds_won, f.dbic, threshold)
 
     perp, res = r0[:, 1], r0[:, 0]
+    if not np.any(perp):  # the effect's column lies in the model's (or is zero here)
+        return 0.0, {"basis": "not reached: the column adds nothing to the model here",
+                     "note": "not detectable at any size"}
     theta0 = float(np.sqrt(threshold * np.dot(res, res) / max(np.dot(perp, perp), 1e-300)))
     # the scan's reference: the 5 %-gain coefficient or G1's floor (every size function
     # is linear in the coefficient), whichever is larger
@@ -353,6 +356,11 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
         lo, hi, why = (mid, hi, f) if f else (lo, mid, why)
     while (f := failed_here(hi)) and hi < thetas[-1]:  # the gates' own code decides
         hi, why = hi * _MDE_SCAN[1] / _MDE_SCAN[0], f
+    if f:  # still failing at the scan's top: not "from here on"
+        return round(hi, 6), {
+            "basis": "not reached: " + ", ".join(f) + " still fail(s) here (the gates' "
+            "own fit; the scan's closed form passed below it)",
+            "note": "not detectable at or below this value"}
     out: dict[str, Any] = {"basis": ("G1-G3 pass from here on (below: " + ", ".join(why)
                                      + ")") if why else "G1-G3 pass at the smallest size "
                            "tried", **({} if why else {"note": "detectable below this"})}
