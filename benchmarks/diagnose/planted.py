@@ -338,27 +338,39 @@ def plant(recs: list[Recording], rig: Rig, effect: str, level: float, fc: float,
     `load_mu` the force effects (spring, patch, cogging, payload) are concealed exactly
     for the record's own found model instead (:func:`_conceal`); delay and force
     constant stay as they are (a real delay or gain error shifts the load the same way).
+
+    The force effects are concealed through the rig's command timing: where the
+    diagnosis applies the logged command ``d = [sensors] command_delay`` late (the
+    record's own timing, :func:`calibrated`), the force of the motion at ``t`` goes into
+    the command logged at ``t - d``: ``u'(t) = u(t) - F_e(t + d) / g``. Concealed at ``t``
+    itself the record held ``F_e`` of the motion ``d`` earlier (on bam-100-sin_time_square,
+    14.6 ms: a cogging there was missed at 2x and 4x its stated limit; concealed this way
+    it was named at both, within 4 %). Sizes and bands are of the logged motion.
     """
-    x = np.concatenate([r.x for r in recs])
-    v, a = (np.concatenate(c) for c in zip(*(smoothed(r) for r in recs), strict=True))
+    d = rig.sensors.command_delay
+    motion = [(np.asarray(r.x, dtype=float), *smoothed(r)) for r in recs]
+    x, v, a = (np.concatenate(c) for c in zip(*motion, strict=True))
+    # the motion d ahead, the record's last sample held beyond it (np.interp)
+    xd, vd, ad = (np.concatenate([np.interp(r.t + d, r.t, m[j]) for r, m in
+                                  zip(recs, motion, strict=True)]) for j in range(3))
     truth: dict[str, float]
     if effect == "cable_spring":
         x0 = float(np.median(x))
         k = level * fc / float(np.sqrt(np.mean((x - x0) ** 2)))
-        fe, truth = -k * (x - x0), {"k": k, "x0": x0}
+        fe, truth = -k * (xd - x0), {"k": k, "x0": x0}
     elif effect == "position_dependent_friction":
         lo, hi = (float(q) for q in np.percentile(x, [40, 70]))
         dF = level * fc
-        fe = -dF * np.sign(v) * ((x >= lo) & (x <= hi))
+        fe = -dF * np.sign(vd) * ((xd >= lo) & (xd <= hi))
         truth = {"delta_F": dF, "x_lo": lo, "x_hi": hi}
     elif effect == "cogging":
         pitch = PITCH[family(name)]
         amp = level * fc * np.sqrt(2.0)
-        fe, truth = -amp * np.sin(2 * np.pi * x / pitch + 0.3), {"amplitude": amp,
-                                                                 "pitch": pitch}
+        fe, truth = -amp * np.sin(2 * np.pi * xd / pitch + 0.3), {"amplitude": amp,
+                                                                  "pitch": pitch}
     elif effect == "payload_mass":
         dM = level * fc / float(np.sqrt(np.mean(a**2)))
-        fe, truth = -dM * a, {"delta_M": dM}
+        fe, truth = -dM * ad, {"delta_M": dM}
     elif effect == "actuator_delay":
         dt = float(np.median(np.concatenate([np.diff(r.t) for r in recs])))
         d = level if family(name) == "emps" else level * dt
@@ -371,7 +383,7 @@ def plant(recs: list[Recording], rig: Rig, effect: str, level: float, fc: float,
         raise ValueError(effect)
     ends = np.cumsum([0] + [r.t.size for r in recs])
     u = np.concatenate([np.asarray(r.i, dtype=float) for r in recs])
-    du = _conceal(rig, x, v, u, fe, load_mu) - u
+    du = _conceal(rig, xd, vd, u, fe, load_mu) - u  # the motion the command acts on
     return [replace(r, i=np.asarray(r.i) + du[ends[k]:ends[k + 1]],
                     source=f"{r.source}+{effect}{level:g}")
             for k, r in enumerate(recs)], truth
@@ -733,7 +745,8 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                        "seconds": sec})
             try:
                 rig, meta = calibrated(rec, rig, given)  # J, mgl: not the controller's
-                rigs = [replace(g, mechanics=rig.mechanics) for g in rigs]
+                rigs = [replace(g, mechanics=rig.mechanics, sensors=rig.sensors)
+                        for g in rigs]  # the timing too (one per servo gain)
             except FricqError as e:
                 store(f"{name}/untouched", {"effect": "", "level": 0.0, "truth": {},
                                             "summary": None, "seconds": 0.0,
