@@ -58,6 +58,7 @@ from fricq.diagnose.select import (
     MIN_CV_GAIN,
     CandidateFit,
     Equations,
+    _design,
     _n_eff,
     build_equations,
     cart_model,
@@ -1033,6 +1034,79 @@ def _reread(base: _Baseline, w: WeakData, step: int, ph: int, dt: float | None,
                              base.rig)
 
 
+#: Gain-type candidates that are a force besides the drive (the payload's ``-delta_M a``):
+#: :func:`_sampling_refusals` reads the gain with that force in the model at the value the
+#: candidate fits. Unmodelled, such a force is read into the gain through its correlation
+#: with the drive, by a share that differs between bands: BAM's kp 400 sin_time_square run
+#: with a payload of 0.0063 kg m^2 concealed read 0.236 on its own windows, 0.380 and 0.376
+#: at half rate (the untouched run 0.848, 0.859, 0.859), and the check refused the payload
+#: that explained the motion; held at its fitted value 0.935, 0.909, 0.954. Held, not a
+#: free column: on a cart the mass and the gain are exact alternatives, and with both free
+#: the gain read 0.22-0.30 on plant2's heavy-2k-dec2 nulls (0.99 without). The load
+#: friction is not held: its force is the drive's own magnitude, part of the gain (held,
+#: BAM's untouched kp 800 sin_sin read 1.044 on its own windows and 1.009 on longer ones,
+#: and its own load friction was refused as a band's misreading).
+FORCE_GAIN_EFFECTS = ("payload_mass",)
+
+
+def _sampling_forms(base: _Baseline) -> tuple[float, list[tuple[WeakData, float]],
+                                             tuple[WeakData, float] | None]:
+    """The weak forms :func:`current_sampling` reads the gain on: ``(half-rate window
+    [s], [own, half-rate even, half-rate odd], windows twice the own or None)``, each with
+    the time that ends its selection part [s]. Raises InputError or LinAlgError where a
+    half-rate version cannot be read."""
+    wd = base.wd
+    own = wd.width * wd.dt
+    window = max(own, HALF_RATE_MIN_WIDTH * 2.0 * wd.dt)
+
+    def read(step: int, ph: int, win: float) -> tuple[WeakData, float]:
+        if len(base.record_wds) > 1:
+            # pooled records: each record read again, pooled again
+            return pool_records([_reread(base, w, step, ph, step * w.dt, win)
+                                 for w in base.record_wds])
+        return _reread(base, wd, step, ph, None, win), base.t_sel
+
+    forms = [(wd, base.t_sel), read(2, 0, window), read(2, 1, window)]
+    try:
+        # the same log on windows twice the diagnosis' own: an octave lower band
+        longer: tuple[WeakData, float] | None = read(1, 0, 2.0 * own)
+    except (InputError, np.linalg.LinAlgError):
+        longer = None  # a log too short for the longer windows keeps the half-rate test
+    return window, forms, longer
+
+
+def _gain_on(base: _Baseline, form: tuple[WeakData, float],
+             accepted: Sequence[CandidateFit] = (), held: CandidateFit | None = None
+             ) -> float:
+    """:func:`_current_gain` on one weak form `form` with the `accepted` findings in the
+    model (free columns, as the candidates of the step see them) and the force of `held`
+    (:data:`FORCE_GAIN_EFFECTS`) at its fitted coefficients."""
+    w, until = form
+    eq = build_equations(w, base.mech, list(accepted), select_until=until)
+    if held is not None:
+        cols, _cur = _design(held.effect, w, eq.ctx, held.nl)
+        eq = replace(eq, cart_y=eq.cart_y - np.column_stack(cols) @ held.coef)
+    return _current_gain(w, base.mech, until, eq)
+
+
+def _gain_moves(est: Sequence[float], longer: float | None, floor: float
+                ) -> tuple[float, float | None, bool]:
+    """``(moved, moved_window, unseen)`` of the readings `est` (own windows, the two
+    half-rate logs) and `longer` (windows twice the own, or None): the largest half-rate
+    move, the longer windows' move, and whether the longer windows see no gain error
+    where the own do (within `floor` of 1 or off 1 the other way)."""
+    moved = max(abs(e - est[0]) for e in est[1:])
+    moved_window = None if longer is None else abs(longer - est[0])
+    # a drive's gain error is there in every band, with one sign: one the longer windows
+    # do not see (their gain within G1's floor of 1, or off 1 the other way) is the band's
+    # misreading, not the drive's (plant2's 500 Hz log of a 2 kHz loop, nothing wrong, 20 s:
+    # 0.928 on 100 ms windows, 1.031 on 200 ms). A gain off 1 the same way in both bands
+    # stays open (BAM's duty: 1.13 on 100 ms windows, 1.09 on 200 ms)
+    unseen = bool(moved_window is not None and longer is not None and moved_window > floor
+                  and (abs(1.0 - longer) <= floor or (1.0 - longer) * (1.0 - est[0]) < 0.0))
+    return moved, moved_window, unseen
+
+
 def current_sampling(base: _Baseline) -> dict[str, Any]:
     """Does the logged current measure the applied force's gain? (issue 13, 1)
 
@@ -1059,46 +1133,33 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     The largest of the moves is reported as ``gain_uncertainty``. A log that holds every
     command (decimation 1 with the control period known) is not tested: halving it would
     add an aliasing it does not have.
+
+    This is the reading on the baseline, before any finding; the selection reads it again
+    at each step (:func:`_sampling_refusals`), with the step's accepted findings in the
+    model and a payload candidate's own force (:data:`FORCE_GAIN_EFFECTS`) at its fitted
+    value, and refuses each gain-type candidate on its own reading
+    (``not_identified_by_step``, added by :func:`_select`).
     """
     ch, wd = base.chain, base.wd
     floor = EFFECTS["force_constant_error"].size({"scale": 1.0}, wd, base.eq.ctx)[1]
     bracket, short = _gain_bracket(base, floor)
     if ch.decimation <= 1.01 and ch.sources.get("control_period") != "assumed":
         return {"checked": False, "reason": "the log holds every command", **bracket,
-                "not_identified": list(short)}
+                "not_identified": list(short), "not_identified_bracket": list(short)}
     own = wd.width * wd.dt
-    window = max(own, HALF_RATE_MIN_WIDTH * 2.0 * wd.dt)
-
-    def read(step: int, ph: int, win: float) -> float:
-        if len(base.record_wds) > 1:
-            # pooled records: each record read again, pooled again
-            hwd, until = pool_records([_reread(base, w, step, ph, step * w.dt, win)
-                                       for w in base.record_wds])
-        else:
-            hwd, until = _reread(base, wd, step, ph, None, win), base.t_sel
-        return _current_gain(hwd, base.mech, until)
-
     try:
-        est = [_current_gain(wd, base.mech, base.t_sel), read(2, 0, window),
-               read(2, 1, window)]
+        window, forms, long_form = _sampling_forms(base)
+        est = [_gain_on(base, f) for f in forms]
     except (InputError, np.linalg.LinAlgError) as err:
         return {"checked": False, "reason": f"the half-rate log cannot be read ({err})",
-                **bracket, "not_identified": list(short)}
+                **bracket, "not_identified": list(short),
+                "not_identified_bracket": list(short)}
     try:
-        # the same log on windows twice the diagnosis' own: an octave lower band
-        longer: float | None = read(1, 0, 2.0 * own)
+        longer: float | None = None if long_form is None else _gain_on(base, long_form)
     except (InputError, np.linalg.LinAlgError):
-        longer = None  # a log too short for the longer windows keeps the half-rate test
-    moved = max(abs(e - est[0]) for e in est[1:])
-    moved_window = None if longer is None else abs(longer - est[0])
+        longer = None
+    moved, moved_window, unseen = _gain_moves(est, longer, floor)
     worst = max(moved, moved_window or 0.0)
-    # a drive's gain error is there in every band, with one sign: one the longer windows
-    # do not see (their gain within G1's floor of 1, or off 1 the other way) is the band's
-    # misreading, not the drive's (plant2's 500 Hz log of a 2 kHz loop, nothing wrong, 20 s:
-    # 0.928 on 100 ms windows, 1.031 on 200 ms). A gain off 1 the same way in both bands
-    # stays open (BAM's duty: 1.13 on 100 ms windows, 1.09 on 200 ms)
-    unseen = (moved_window is not None and moved_window > floor
-              and (abs(1.0 - longer) <= floor or (1.0 - longer) * (1.0 - est[0]) < 0.0))
     refused = CURRENT_GAIN_EFFECTS if moved > floor or unseen else short
     # where the own windows are refused, the longer windows are read again on windows
     # three times the own: a gain that is one constant of the log reads alike in both
@@ -1108,10 +1169,11 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     longest = None
     if refused == CURRENT_GAIN_EFFECTS and longer is not None and len(base.record_wds) <= 1:
         try:
-            longest = read(1, 0, 3.0 * own)
+            longest = _current_gain(_reread(base, wd, 1, 0, None, 3.0 * own), base.mech,
+                                    base.t_sel)
         except (InputError, np.linalg.LinAlgError):
             longest = None
-    agree = longest is not None and abs(longest - longer) <= floor
+    agree = longest is not None and longer is not None and abs(longest - longer) <= floor
     return {"checked": True, "high_band_share": round(_high_band_share(wd.i, wd.dt), 5),
             "half_rate_window_s": round(window, 4),
             "scale_log": round(est[0], 4),
@@ -1130,8 +1192,52 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
                 "power near a quarter of the log rate, a gain that depends on the band, or "
                 "one the record hardly determines), so neither a force-constant error, a "
                 "payload mass, a current saturation nor a load-dependent friction is "
-                "identified from it"),
-            **bracket, "not_identified": list(refused)}
+                "identified from it (read on the baseline; the selection reads it again "
+                "with each step's findings and a payload candidate's own force in the "
+                "model: not_identified_by_step)"),
+            **bracket, "not_identified": list(refused),
+            "not_identified_bracket": list(short)}
+
+
+def _sampling_refusals(base: _Baseline, sampling: dict[str, Any],
+                       forms: tuple[list[tuple[WeakData, float]], tuple[WeakData, float] | None]
+                       | None, accepted: Sequence[CandidateFit],
+                       fits: dict[str, CandidateFit]) -> tuple[str, ...]:
+    """The gain-type candidates of one selection step that gate G6's sampling check
+    refuses: :func:`current_sampling`'s rule on the gain read with the step's `accepted`
+    findings in the model; a payload candidate only where the gain also moves with its own
+    fitted force in the model (:func:`_gain_on`), so a force that explains the motion is
+    not refused for being missing from the reading that judges it. The bracket's refusals
+    (``not_identified_bracket``) stand. `forms`: :func:`_sampling_forms`' weak forms
+    (None where the check did not run: its baseline refusals stand)."""
+    if forms is None or not sampling.get("checked"):
+        return tuple(sampling.get("not_identified", ()))
+    floor = float(sampling["allowed"])
+    out = set(sampling.get("not_identified_bracket", ()))
+
+    def moves(held: CandidateFit | None) -> bool:
+        # the gain read with the step's model (and `held`'s force) is not one constant
+        try:
+            est = [_gain_on(base, f, accepted, held) for f in forms[0]]
+            longer = None if forms[1] is None else _gain_on(base, forms[1], accepted, held)
+        except (InputError, np.linalg.LinAlgError):
+            return True  # the reading cannot be made: not identified
+        moved, _mw, unseen = _gain_moves(est, longer, floor)
+        return moved > floor or unseen
+
+    plain: bool | None = None
+    for name in CURRENT_GAIN_EFFECTS:
+        if name not in fits or name in out:
+            continue
+        if plain is None:
+            plain = moves(None)
+        # a payload is refused only where the gain moves both without its force and with
+        # it: a model of either kind that reads one gain across the log's sampling is one
+        # the log measures (without it: BAM pools whose planted payload dominates the
+        # duty, read 0.06-0.02 in every band; with it: the single runs above)
+        if plain and (name not in FORCE_GAIN_EFFECTS or moves(fits[name])):
+            out.add(name)
+    return tuple(n for n in CURRENT_GAIN_EFFECTS if n in out)
 
 
 def _long_window_finding(base: _Baseline, null: _Null, rec: Recording, eq: Equations,
@@ -1522,14 +1628,22 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
     cache: dict = {}
     path = [eq]  # the accepted model after 0, 1, ... findings
     sampling = current_sampling(base)
+    try:
+        forms = _sampling_forms(base)[1:] if sampling.get("checked") else None
+    except (InputError, np.linalg.LinAlgError):
+        forms = None
+    by_step: list[list[str]] = []
     pending: list[tuple[str, dict[str, float]]] | None = None
     # each step's candidates and the step of each finding (_unabsorbed)
     step_fits: list[dict[str, CandidateFit]] = []
     at: list[int] = []
     for step in range(MAX_TERMS):
         fits = run_step(wd, eq, select_until=base.t_sel, q=base.q, Fs=base.Fs, cache=cache)
-        if sampling.get("not_identified"):
-            fits = {n: replace(f, identified=False) if n in sampling["not_identified"] else f
+        # gate G6's sampling check, read again with this step's model (_sampling_refusals)
+        refused = _sampling_refusals(base, sampling, forms, eq.accepted, fits)
+        by_step.append(list(refused))
+        if refused:
+            fits = {n: replace(f, identified=False) if n in refused else f
                     for n, f in fits.items()}
         step_fits.append(fits)
         if step == 0:
@@ -1582,6 +1696,7 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
         null_eqs = null.eq_reps if pending is None else []
     if closed_loop and findings:
         _closed_loops(base, rec, findings, path, seed)
+    sampling = {**sampling, "not_identified_by_step": by_step}
     return _Selection(findings, eq, first, fits, history, null_eqs, sampling)
 
 
@@ -1812,16 +1927,27 @@ def _sampling_notes(minimum: dict[str, dict[str, Any]], sampling: dict[str, Any]
                     ) -> dict[str, dict[str, Any]]:
     """`minimum` with a note beside each effect gate G6's sampling check refuses at any
     size: the limit judges G1-G3 (on BAM and DFKI 10 of 20 payloads and force-constant
-    errors planted at 2x-4x their limit were refused by the untouched record's own check)."""
+    errors planted at 2x-4x their limit were refused by the untouched record's own check).
+    The bracket's refusals (``not_identified_bracket``) are named as such; a payload is
+    judged again with its own force in the model (:func:`_sampling_refusals`), so its
+    refusal on the untouched record does not hold at every size."""
     out = dict(minimum)
+    bracket = set(sampling.get("not_identified_bracket", ()))
+    longer = ", unless read on the longer windows" if sampling.get("long_windows_fit") else ""
     for name in sampling.get("not_identified", []):
         if name in out:
             m = out[name]
-            out[name] = {**m, "note": "G6: not identified from this log's sampling "
-                         "(evidence.current_sampling)" + (
-                             ", unless read on the longer windows" if
-                             sampling.get("long_windows_fit") else ": not named at "
-                             "any size") + (f"; {m['note']}" if m.get("note") else "")}
+            if name in bracket:
+                why = ("G6: not identified from this record: read with the current as the "
+                       "regressor its gain shrinks by the share of the current the baseline "
+                       "explains (evidence.current_sampling.bracket_note)")
+            else:
+                why = "G6: not identified from this log's sampling (evidence.current_sampling)"
+            why += longer or (": named only where the gain reads one constant with the "
+                              "payload's own force in the model"
+                              if name in FORCE_GAIN_EFFECTS and name not in bracket
+                              else ": not named at any size")
+            out[name] = {**m, "note": why + (f"; {m['note']}" if m.get("note") else "")}
     return out
 
 
