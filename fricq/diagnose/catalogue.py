@@ -96,9 +96,10 @@ class Effect:
         False for entries in the catalogue that this version cannot fit (reported, never
         selected).
     refine : callable, optional
-        ``refine(wd, ctx, nl) -> list`` of values near the best interior grid value `nl`
-        to profile after the grid, where the profile is narrower than the grid's spacing
-        (a cogging pitch over many periods of travel); None: the grid only.
+        ``refine(wd, ctx, nl) -> list`` of values near an interior grid value `nl` (each
+        of the best few, :data:`fricq.diagnose.select.REFINE_TOP`) to profile after the
+        grid, where the profile is narrower than the grid's spacing (a cogging pitch over
+        many periods of travel); None: the grid only.
     """
 
     name: str

@@ -71,6 +71,13 @@ GAP_MASS_STEPS = 2
 #: baseline's held-out SSE, the true width's gap current costs 0.7 points (0.974 against
 #: 0.981, plant2 heavy-500 S11 seed 103), and "no worse at all" refused it.
 GAP_WEAK_TIE = 0.02
+#: Grid values (best first) that an effect with ``Effect.refine`` is refined about. Where
+#: the profile is narrower than the grid's step the grid's own SSEs are side lobes and the
+#: best one need not bracket the optimum: DFKI with a 0.04 rad cogging concealed in
+#: cosine phase, 125 periods of travel, ranks the grid's 0.0368 above 0.0397 (the
+#: best alone refined between 0.0341 and 0.0397 and missed it); in the opposite phase
+#: the record's own 0.0158 first and 0.0429 second.
+REFINE_TOP = 2
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -328,13 +335,15 @@ def fit_candidate_multi(name: str, wd: WeakData, eq: Equations, Y: FloatArray,
     best_sse = np.full(n_rep, np.inf)
     best_nl: list[Any] = [None] * n_rep
     designs: dict[Any, tuple[FloatArray, FloatArray]] = {}
-    for nl in grid:
+    grid_sse = np.empty((len(grid), n_rep))
+    for i, nl in enumerate(grid):
         cols, cur = _design(name, ewd, eq.ctx, nl, cache)
         Yc = Y + (_target(wd, eq, cur, cache) - eq.cart_y)[:, None] if cur is not None else Y
         X = np.column_stack([X0, *cols]) if cols else X0
         Xr, Yr = X[rows], Yc[rows]
         coef = lsq(Xr, Yr)
         sse = np.sum((Yr - Xr @ coef) ** 2, axis=0)
+        grid_sse[i] = sse
         better = sse < best_sse
         if np.any(better):
             key = repr(nl)
@@ -342,12 +351,15 @@ def fit_candidate_multi(name: str, wd: WeakData, eq: Equations, Y: FloatArray,
             best_sse = np.where(better, sse, best_sse)
             for j in np.flatnonzero(better):
                 best_nl[j] = nl
-    # each replicate refined about its own grid pick, as the record is (_fit_candidate)
-    picked: dict[str, list[int]] = {}
-    for j, nl in enumerate(best_nl):
-        picked.setdefault(repr(nl), []).append(j)
-    for js in picked.values():
-        for nl in _refinement(name, wd, eq.ctx, best_nl[js[0]], grid):
+    # each replicate refined about its own best grid values, as the record is
+    # (_fit_candidate): the replicates sharing one such value refine about it together
+    picked: dict[str, tuple[Any, list[int]]] = {}
+    for j in range(n_rep):
+        ranked = [grid[i] for i in np.argsort(grid_sse[:, j], kind="stable")]
+        for about in _refined_about(name, ranked, grid):
+            picked.setdefault(repr(about), (about, []))[1].append(j)
+    for about, js in picked.values():
+        for nl in _refinement(name, wd, eq.ctx, about, grid):
             cols, cur = _design(name, ewd, eq.ctx, nl, cache)
             Yc = (Y + (_target(wd, eq, cur, cache) - eq.cart_y)[:, None] if cur is not None
                   else Y)
@@ -494,6 +506,7 @@ def _fit_candidate(name: str, wd: WeakData, eq: Equations, cache: dict | None = 
     best: tuple[float, Any, FloatArray, FloatArray, list[FloatArray]] | None = None
     ewd = eq.wd_for(eff.equation, wd)
     grid = eff.grid(wd, eq.ctx)
+    grid_sse: list[float] = []
 
     def profile(values: list[Any]) -> None:
         nonlocal best
@@ -503,22 +516,35 @@ def _fit_candidate(name: str, wd: WeakData, eq: Equations, cache: dict | None = 
             X = np.column_stack([X0, *cols]) if cols else X0
             coef = lsq(X[rows], y[rows])
             sse = float(np.sum((y[rows] - X[rows] @ coef) ** 2))
+            grid_sse.append(sse)
             if best is None or sse < best[0]:
                 best = (sse, nl, X, y, cols)
 
     profile(grid)
     assert best is not None
-    profile(_refinement(name, wd, eq.ctx, best[1], grid))
+    ranked = [grid[i] for i in np.argsort(grid_sse[:len(grid)], kind="stable")]
+    for about in _refined_about(name, ranked, grid):
+        profile(_refinement(name, wd, eq.ctx, about, grid))
     _sse, nl, X, y, cols = best
     # a refined value is the same one profiled parameter: k as for the grid
     k = len(cols) + (1 if len(grid) > 1 else 0)
     return _score(name, nl, X0, y0, X, y, rows, eq, wd, k, cache)
 
 
+def _refined_about(name: str, ranked: list[Any], grid: list[Any]) -> list[Any]:
+    """The grid values to refine about: the best :data:`REFINE_TOP` interior ones of
+    `ranked` (the grid, best first); none when the best is at the grid's ends, where G6
+    judges the pick as it stands, or the effect has no ``Effect.refine``."""
+    if (EFFECTS[name].refine is None or len(grid) <= 2 or ranked[0] == grid[0]
+            or ranked[0] == grid[-1]):
+        return []
+    return [nl for nl in ranked if not (nl == grid[0] or nl == grid[-1])][:REFINE_TOP]
+
+
 def _refinement(name: str, wd: WeakData, ctx: Context, nl: Any, grid: list[Any]
                 ) -> list[Any]:
-    """The effect's local values about its best grid value `nl` (``Effect.refine``);
-    none at the grid's ends, where G6 judges the pick as it stands."""
+    """The effect's local values about the interior grid value `nl` (``Effect.refine``);
+    none at the grid's ends."""
     refine = EFFECTS[name].refine
     if refine is None or len(grid) <= 2 or nl == grid[0] or nl == grid[-1]:
         return []

@@ -106,3 +106,27 @@ def test_emps_spring_at_three_times_the_stated_limit_is_named_and_not_at_a_third
                   xdot=None if rec.xdot is None else rec.xdot[k],
                   x_ref=None if rec.x_ref is None else rec.x_ref[k])
     _check(rec, load_rig(rig_path), stated_keys(rig_path))
+
+
+DFKI = FIX / "dfki"
+
+
+@pytest.mark.skipif(not (DFKI / "sysid_data_measured.csv").exists(),
+                    reason="DFKI fixture absent")
+def test_dfki_cogging_in_cosine_phase_is_named_at_its_planted_pitch():
+    # ~125 periods of travel at 0.04 rad: the grid's 8 % steps rank 0.0368 above the
+    # bracketing 0.0397 and 0.0429 in this phase, so refining about the best grid value
+    # alone stayed below 0.0397 (cv ~0.3, G3 failed) at 1x-4x the limit
+    rig_path = DFKI / "rig.toml"
+    rec, rig = read_log(DFKI / "sysid_data_measured.csv", DFKI / "map.toml"), load_rig(rig_path)
+    given = stated_keys(rig_path)
+    base = diagnose(rec, rig, n_boot=N_BOOT, given=given)
+    amp = 2.0 * float(detection_limit(base, "cogging", PITCH)["amplitude"])
+    fe = -amp * np.cos(2 * np.pi * rec.x / PITCH)
+    res = diagnose(replace(rec, i=np.asarray(rec.i) - fe / drive_gain(rig)), rig,
+                   n_boot=N_BOOT, given=given)
+    assert res.findings and res.findings[0].effect == "cogging"
+    p = res.findings[0].parameters_for("cogging")
+    # the profile's width over N periods is ~1/N: 0.8 %
+    assert p["pitch"] == pytest.approx(PITCH, rel=0.005)
+    assert p["amplitude"] == pytest.approx(amp, rel=0.3)
