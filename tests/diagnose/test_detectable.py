@@ -24,6 +24,7 @@ import pytest
 from fricq.diagnose import diagnose
 from fricq.diagnose.limits import detection_limit
 from fricq.diagnose.rigs import drive_gain
+from fricq.diagnose.select import _design, _fit_candidate, fit_candidate_multi
 from fricq.io import read_log
 from fricq.io.recording import Recording
 from fricq.rig import Rig, load_rig, stated_keys
@@ -130,3 +131,23 @@ def test_dfki_cogging_in_cosine_phase_is_named_at_its_planted_pitch():
     # the profile's width over N periods is ~1/N: 0.8 %
     assert p["pitch"] == pytest.approx(PITCH, rel=0.005)
     assert p["amplitude"] == pytest.approx(amp, rel=0.3)
+
+
+@pytest.mark.skipif(not (DFKI / "sysid_data_measured.csv").exists(),
+                    reason="DFKI fixture absent")
+def test_dfki_cogging_column_replicates_refine_as_the_record_does():
+    # the bootstrap's replicate fit (fit_candidate_multi) searches the pitch as the
+    # record's own fit does: the column at 0.04 rad in cosine phase, at 2x its stated
+    # limit, added to the untouched target, is placed at 0.04 by both
+    rig_path = DFKI / "rig.toml"
+    rec, rig = read_log(DFKI / "sysid_data_measured.csv", DFKI / "map.toml"), load_rig(rig_path)
+    base = diagnose(rec, rig, n_boot=0, given=stated_keys(rig_path))
+    wd, eq = base.maps["wd"], base.maps["eq_after"]
+    amp = 2.0 * float(detection_limit(base, "cogging", PITCH)["amplitude"])
+    cols, _cur = _design("cogging", wd, eq.ctx, PITCH)
+    y = eq.cart_y + amp * cols[1]
+    record = _fit_candidate("cogging", wd, replace(eq, cart_y=y))
+    reps = fit_candidate_multi("cogging", wd, eq, np.column_stack([eq.cart_y, y]))
+    assert record.nl == pytest.approx(PITCH, rel=0.005)
+    assert reps[1].nl == record.nl
+    assert reps[1].gain == pytest.approx(record.gain, abs=1e-9)
