@@ -56,6 +56,7 @@ from fricq.diagnose.rigs import (
 )
 from fricq.diagnose.select import (
     MIN_CV_GAIN,
+    N_BASE,
     CandidateFit,
     Equations,
     _design,
@@ -1079,14 +1080,26 @@ def _gain_on(base: _Baseline, form: tuple[WeakData, float],
              accepted: Sequence[CandidateFit] = (), held: CandidateFit | None = None
              ) -> float:
     """:func:`_current_gain` on one weak form `form` with the `accepted` findings in the
-    model (free columns, as the candidates of the step see them) and the force of `held`
-    (:data:`FORCE_GAIN_EFFECTS`) at its fitted coefficients."""
+    model and the force of `held` (:data:`FORCE_GAIN_EFFECTS`), each at its fitted
+    coefficients (an accepted input-path effect, a delay, as its changed current).
+
+    Held, not free: a free column is refitted on each band its own way, and the gain read
+    moves with it. With a planted spring accepted as a free column, BAM's kp 800 pool read
+    a gain that moved past G1's floor between the bands and refused the load-dependent
+    friction its untouched record holds (the baseline reading, spring unmodelled, moved by
+    0.009); held, the bands read the gain as the untouched record's do."""
     w, until = form
     eq = build_equations(w, base.mech, list(accepted), select_until=until)
+    # the accepted cart columns follow the baseline's, in order (build_equations)
+    c = np.concatenate([np.zeros(0), *(np.ravel(f.coef) for f in accepted
+                                       if EFFECTS[f.effect].equation != "rod")])
+    assert c.size == eq.cart_X.shape[1] - N_BASE
+    y = eq.cart_y - eq.cart_X[:, N_BASE:] @ c
     if held is not None:
         cols, _cur = _design(held.effect, w, eq.ctx, held.nl)
-        eq = replace(eq, cart_y=eq.cart_y - np.column_stack(cols) @ held.coef)
-    return _current_gain(w, base.mech, until, eq)
+        y = y - np.column_stack(cols) @ held.coef
+    return _current_gain(w, base.mech, until,
+                         replace(eq, cart_X=eq.cart_X[:, :N_BASE], cart_y=y))
 
 
 def _gain_moves(est: Sequence[float], longer: float | None, floor: float

@@ -56,3 +56,52 @@ def test_decimated_log_with_nothing_wrong_still_refuses_the_payload(tmp_path_fac
     for refused in cs["not_identified_by_step"]:
         assert {"payload_mass", "force_constant_error"} <= set(refused), cs
     assert res.verdict == "nothing_missing", [f.effect for f in res.findings]
+
+
+def test_an_accepted_force_is_held_in_the_re_read_as_fitted():
+    # BAM's kp 800 pool (../shared/realdata) with a spring concealed at 2 Fc and accepted:
+    # re-read with the spring held at its fitted stiffness the gain is one constant across
+    # the bands (moves 0.011 at half rate, 0.029 on the longer windows; the untouched pool
+    # 0.018 and 0.047, same sign) and the load friction its untouched record holds stays
+    # open; as a free column, each band refitting it its own way, the reading moved by
+    # 0.041 at half rate, past G1's 0.03, and refused it (the first version of the re-read)
+    from dataclasses import replace
+
+    from fricq.diagnose.pipeline import (
+        _current_gain,
+        _gain_moves,
+        _gain_on,
+        _pooled,
+        _record_rigs,
+        _sampling_forms,
+    )
+    from fricq.diagnose.select import build_equations, fit_one
+    from fricq.io import read_log
+    from fricq.rig import load_rig, stated_keys
+
+    planted = pytest.importorskip("benchmarks.diagnose.planted")
+    logs, mapping, rig_path, _calib, kp = planted.RECORDS["bampool-800"]
+    if not all(p.exists() for p in logs):
+        pytest.skip("../shared/realdata (BAM) absent")
+    recs = [read_log(p, mapping) for p in logs]
+    rig = load_rig(rig_path)
+    rig = replace(rig, controller=replace(rig.controller, kp=kp[0]))
+    given = stated_keys(rig_path)
+    rig, _meta = planted.calibrated(recs, rig, given)
+    given = given | {"rig.J", "rig.mgl"}
+    fc = 0.084  # the pooled baseline's Fc [N m] (docs/realdata.md, "Magnitudes")
+    prec, truth = planted.plant(recs, rig, "cable_spring", 2.0, fc, "bampool-800")
+    base = _pooled(prec, _record_rigs(prec, rig), None, given)
+    spring = fit_one("cable_spring", base.wd, base.eq, select_until=base.t_sel, q=base.q,
+                     Fs=base.Fs)
+    assert spring.params["k"] == pytest.approx(truth["k"], rel=0.1)  # measured +4 %
+    _window, forms, longer = _sampling_forms(base)
+    assert longer is not None
+    held = [_gain_on(base, f, [spring]) for f in [*forms, longer]]
+    free = [_current_gain(w, base.mech, until,
+                          build_equations(w, base.mech, [spring], select_until=until))
+            for w, until in [*forms, longer]]
+    floor = 0.03  # G1's floor of the force-constant scale
+    moved, _moved_window, unseen = _gain_moves(held[:3], held[3], floor)
+    assert moved <= floor and not unseen, held  # the check's rule: not refused
+    assert _gain_moves(free[:3], free[3], floor)[0] > floor, free
