@@ -1086,8 +1086,9 @@ def _gain_on(base: _Baseline, form: tuple[WeakData, float],
     Held, not free: a free column is refitted on each band its own way, and the gain read
     moves with it. With a planted spring accepted as a free column, BAM's kp 800 pool read
     a gain that moved past G1's floor between the bands and refused the load-dependent
-    friction its untouched record holds (the baseline reading, spring unmodelled, moved by
-    0.009); held, the bands read the gain as the untouched record's do."""
+    friction its untouched record holds (0.041 at half rate; the baseline reading, spring
+    unmodelled, moved by 0.009); held, by 0.011, as stable as the untouched pool's own
+    reading (0.018)."""
     w, until = form
     eq = build_equations(w, base.mech, list(accepted), select_until=until)
     # the accepted cart columns follow the baseline's, in order (build_equations)
