@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from benchmarks.diagnose.planted import RECORDS, calibrated  # noqa: E402
+from benchmarks.diagnose.planted import RECORDS, calibrated_rigs, load_record  # noqa: E402
 from benchmarks.plant2 import write  # noqa: E402
 from fricq.diagnose import diagnose  # noqa: E402
 from fricq.diagnose.limits import detection_limit  # noqa: E402
@@ -72,18 +72,10 @@ def load(name: str, tmp: Path) -> tuple[list[Recording], Rig | list[Rig], frozen
         _p, combo, case, seed = name.split(":")
         csv, _truth, rig_path = write(tmp, combo, case, seed=int(seed))
         return [read_log(csv)], load_rig(rig_path), stated_keys(rig_path), int(seed)
-    logs, mapping, rig_path, calib, kp = RECORDS[name]
-    recs = [read_log(log, mapping) for log in logs]
-    rig = load_rig(rig_path)
-    rigs = [rig] if kp is None else [replace(rig, controller=replace(rig.controller, kp=k))
-                                     for k in kp]
-    given = stated_keys(rig_path)
-    if calib:  # as planted.run: J, mgl and the command timing on the untouched record
-        cal, _meta = calibrated(recs, rigs[0], given)
-        rigs = [replace(g, mechanics=cal.mechanics, sensors=cal.sensors) for g in rigs]
-        given = given | {"rig.J", "rig.mgl"}
-    one = all(g == rigs[0] for g in rigs)
-    return recs, rigs[0] if one else rigs, given, 0
+    recs, rigs, given = load_record(name)
+    if RECORDS[name][3]:  # as planted.run: J, mgl and the command timing calibrated
+        rigs, _meta, given = calibrated_rigs(recs, rigs, given)
+    return recs, rigs[0] if len(rigs) == 1 else rigs, given, 0
 
 
 def limits(res: DiagnosisResult) -> dict[str, Any]:

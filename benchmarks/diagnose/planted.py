@@ -275,6 +275,30 @@ def calibrated(recs: list[Recording], rig: Rig, given: frozenset[str]
                  "identify_mgl": float(p.get("mgl", np.nan))}
 
 
+def load_record(name: str) -> tuple[list[Recording], list[Rig], frozenset[str]]:
+    """The logs of record `name` (:data:`RECORDS`), one rig per log under its own servo
+    gain (one rig where they agree; the rig file states kp 400's), and the keys the rig
+    file states."""
+    logs, mapping, rig_path, _calib, kp = RECORDS[name]
+    recs = [read_log(log, mapping) for log in logs]
+    rig = load_rig(rig_path)
+    rigs = [rig] if kp is None else [replace(rig, controller=replace(rig.controller, kp=k))
+                                     for k in kp]
+    if all(g == rigs[0] for g in rigs):
+        rigs = rigs[:1]
+    return recs, rigs, stated_keys(rig_path)
+
+
+def calibrated_rigs(recs: list[Recording], rigs: list[Rig], given: frozenset[str]
+                    ) -> tuple[list[Rig], dict[str, float], frozenset[str]]:
+    """`rigs` with the joint's J, mgl and command timing calibrated on `recs`
+    (:func:`calibrated`; the controllers stay each rig's own), what was calibrated, and
+    the keys then stated."""
+    cal, meta = calibrated(recs, rigs[0], given)
+    return ([replace(g, mechanics=cal.mechanics, sensors=cal.sensors) for g in rigs], meta,
+            given | {"rig.J", "rig.mgl"})
+
+
 #: Calibrate the command's timing on the untouched record (:func:`command_timing`).
 CALIBRATE_TIMING = True
 #: Conceal the force effects exactly for the untouched record's own load-dependent
@@ -726,15 +750,8 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
         if not all(log.exists() for log in logs):
             print(f"skip {name}: {logs[0]} absent", file=sys.stderr)
             continue
-        rec = [read_log(log, mapping) for log in logs]
-        rig = load_rig(rig_path)
-        # each run's own servo gain (the rig file states kp 400's); one rig when they agree
-        rigs = [rig] if kp is None else [replace(rig, controller=replace(rig.controller, kp=k))
-                                         for k in kp]
-        if all(g == rigs[0] for g in rigs):
-            rigs = rigs[:1]
+        rec, rigs, given = load_record(name)
         rig = rigs[0]
-        given = stated_keys(rig_path)
         meta: dict[str, Any] = {}
         if calib:
             if sizing == "fc" and (force or f"{name}_published/untouched" not in results):
@@ -744,15 +761,13 @@ def run(names: list[str], n_boot: int, force: bool, out: Path = OUT,
                       {"effect": "", "level": 0.0, "truth": {}, "summary": s, "error": err,
                        "seconds": sec})
             try:
-                rig, meta = calibrated(rec, rig, given)  # J, mgl: not the controller's
-                rigs = [replace(g, mechanics=rig.mechanics, sensors=rig.sensors)
-                        for g in rigs]  # the timing too (one per servo gain)
+                rigs, meta, given = calibrated_rigs(rec, rigs, given)
             except FricqError as e:
                 store(f"{name}/untouched", {"effect": "", "level": 0.0, "truth": {},
                                             "summary": None, "seconds": 0.0,
                                             "error": f"calibration: {e}"})
                 continue
-            given = given | {"rig.J", "rig.mgl"}
+            rig = rigs[0]
         untouched = results.get(f"{name}/untouched", {}).get("summary")
         base: DiagnosisResult | None = None  # the untouched diagnosis, when run here
         for cid, effect, level in cases(name, sizing):

@@ -65,8 +65,6 @@ def test_an_accepted_force_is_held_in_the_re_read_as_fitted():
     # 0.018 and 0.047, same sign) and the load friction its untouched record holds stays
     # open; as a free column, each band refitting it its own way, the reading moved by
     # 0.041 at half rate, past G1's 0.03, and refused it (the first version of the re-read)
-    from dataclasses import replace
-
     from fricq.diagnose.pipeline import (
         _current_gain,
         _gain_moves,
@@ -76,19 +74,12 @@ def test_an_accepted_force_is_held_in_the_re_read_as_fitted():
         _sampling_forms,
     )
     from fricq.diagnose.select import build_equations, fit_one
-    from fricq.io import read_log
-    from fricq.rig import load_rig, stated_keys
 
     planted = pytest.importorskip("benchmarks.diagnose.planted")
-    logs, mapping, rig_path, _calib, kp = planted.RECORDS["bampool-800"]
-    if not all(p.exists() for p in logs):
+    if not all(p.exists() for p in planted.RECORDS["bampool-800"][0]):
         pytest.skip("../shared/realdata (BAM) absent")
-    recs = [read_log(p, mapping) for p in logs]
-    rig = load_rig(rig_path)
-    rig = replace(rig, controller=replace(rig.controller, kp=kp[0]))
-    given = stated_keys(rig_path)
-    rig, _meta = planted.calibrated(recs, rig, given)
-    given = given | {"rig.J", "rig.mgl"}
+    recs, rigs, given = planted.load_record("bampool-800")  # both runs at servo gain 800
+    (rig,), _meta, given = planted.calibrated_rigs(recs, rigs, given)
     fc = 0.084  # the pooled baseline's Fc [N m] (docs/realdata.md, "Magnitudes")
     prec, truth = planted.plant(recs, rig, "cable_spring", 2.0, fc, "bampool-800")
     base = _pooled(prec, _record_rigs(prec, rig), None, given)
