@@ -18,7 +18,7 @@ from numba import njit
 from scipy.signal import lfilter
 
 from fricq._typing import FloatArray
-from fricq.diagnose.residuals import WeakData
+from fricq.diagnose.residuals import WeakData, per_piece
 from fricq.diagnose.shooting import LAWS, LUGRE_SUBSTEPS
 from fricq.physics.cartpole import rod_terms
 from fricq.rig import Mechanics
@@ -327,25 +327,12 @@ def _delay_tail(wd: WeakData) -> list[int]:
     return tail
 
 
-def _per_piece(wd: WeakData, i: FloatArray, f: Callable[[FloatArray], FloatArray]
-               ) -> FloatArray:
-    """`f` of each pooled piece of `i` on its own (of `i` for one record): a delayed or
-    lagged current starts each run from its own first value, as a record does, instead
-    of reading the end of the run before it."""
-    if wd.pieces is None:
-        return f(i)
-    out = np.empty_like(i)
-    for a, b in zip(wd.pieces[:-1], wd.pieces[1:], strict=True):
-        out[a:b] = f(i[a:b])
-    return out
-
-
 def _delay_grid(wd: WeakData, _ctx: Context) -> list[Any]:
     return list(range(1, _delay_samples(wd) + 1)) + _delay_tail(wd)
 
 
 def _delay_design(wd: WeakData, ctx: Context, n: int) -> Design:
-    return [], _per_piece(wd, ctx.current, lambda i: _shift(i, n))
+    return [], per_piece(wd, ctx.current, lambda i: _shift(i, n))
 
 
 def _lag_grid(wd: WeakData, _ctx: Context) -> list[Any]:
@@ -355,7 +342,7 @@ def _lag_grid(wd: WeakData, _ctx: Context) -> list[Any]:
 
 
 def _lag_design(wd: WeakData, ctx: Context, n: float) -> Design:
-    return [], _per_piece(wd, ctx.current, lambda i: _first_order(i, n * wd.dt, wd.dt))
+    return [], per_piece(wd, ctx.current, lambda i: _first_order(i, n * wd.dt, wd.dt))
 
 
 def _sat_grid(_wd: WeakData, ctx: Context) -> list[Any]:

@@ -19,7 +19,7 @@ import numpy as np
 
 from fricq._typing import FloatArray
 from fricq.diagnose.catalogue import EFFECTS, SHOOTING, count_of
-from fricq.diagnose.residuals import WeakData
+from fricq.diagnose.residuals import WeakData, per_piece
 from fricq.diagnose.select import (
     MIN_CV_GAIN,
     MIN_DBIC,
@@ -422,17 +422,13 @@ def _planted_command(wd: WeakData, name: str, size: float) -> FloatArray:
     conceals a delay ``d``, as ``benchmarks/diagnose/planted.py`` does; ``u + tau du/dt``
     (central differences) a first-order lag ``tau`` (the catalogue's lag of it returns
     ``u`` to first order; its exact discrete inverse has a pole near -1: it rings)."""
-    i = np.asarray(wd.i, dtype=np.float64)
-    out = np.empty_like(i)
-    bounds = [0, i.size] if wd.pieces is None else [int(b) for b in wd.pieces]
-    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
-        seg = i[a:b]
+    def planted(seg: FloatArray) -> FloatArray:
         if name == "actuator_delay":
             k = np.arange(seg.size, dtype=np.float64)
-            out[a:b] = np.interp(k + size / wd.dt, k, seg)
-        else:
-            out[a:b] = seg + size * np.gradient(seg, wd.dt) if seg.size > 1 else seg
-    return out
+            return np.interp(k + size / wd.dt, k, seg)
+        return seg + size * np.gradient(seg, wd.dt) if seg.size > 1 else seg
+
+    return per_piece(wd, np.asarray(wd.i, dtype=np.float64), planted)
 
 
 def _shooting_fails(name: str, w: WeakData, eq: Equations, shoot: _Shooting,

@@ -17,7 +17,7 @@ only. Friction-type regressors use the same smoothed velocity.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
@@ -31,7 +31,7 @@ from fricq.io.recording import Recording, check_recording
 from fricq.rig import Mechanics
 
 __all__ = ["SG_FAST_S", "SG_S", "WeakData", "edge_angle", "pool_pieces", "rod_windows",
-           "slice_samples", "weak_data", "within_pieces"]
+           "per_piece", "slice_samples", "weak_data", "within_pieces"]
 
 #: Smoother length [s] of the Stribeck regressor's velocity. The 21 ms smoother of the
 #: other regressors is longer than the time the cart spends below a few vs: the heavy
@@ -295,6 +295,19 @@ def within_pieces(wd: WeakData, starts: np.ndarray, length: int, lead: int = 0
     k = np.searchsorted(wd.pieces, starts, side="right") - 1
     k = np.clip(k, 0, wd.pieces.size - 2)
     return (starts - lead >= wd.pieces[k]) & (starts + length <= wd.pieces[k + 1])
+
+
+def per_piece(wd: WeakData, i: FloatArray, f: Callable[[FloatArray], FloatArray]
+              ) -> FloatArray:
+    """`f` of each pooled piece of the per-sample signal `i` on its own (of `i` for one
+    record): a delayed or lagged current starts each run from its own first value, as a
+    record does, instead of reading the end of the run before it."""
+    if wd.pieces is None:
+        return f(i)
+    out = np.empty_like(i)
+    for a, b in zip(wd.pieces[:-1], wd.pieces[1:], strict=True):
+        out[a:b] = f(i[a:b])
+    return out
 
 
 def slice_samples(wd: WeakData, a: int, b: int) -> WeakData:
