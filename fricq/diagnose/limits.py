@@ -34,6 +34,7 @@ from fricq.diagnose.select import (
     fit_one,
     lsq,
 )
+from fricq.diagnose.text import limit_not_reached
 from fricq.errors import UsageError
 
 if TYPE_CHECKING:
@@ -247,7 +248,7 @@ def _detect_limit_fitted(name: str, nl: Any, fit_nl: Any, cols: list[FloatArray]
         # an amount that depends on the effect's own phase: some phases may never pass
         # (BAM kp 400 sin_sin, 0.04 rad fitted at 0.0397: the sine from 0.5 N m, the
         # cosine not at 5 N m, 5 of 8 folds won): the largest over those that do, said
-        reached = {sign: [lim for lim in v if not lim[1]["basis"].startswith("not reached")]
+        reached = {sign: [lim for lim in v if not limit_not_reached(lim[1])]
                    for sign, v in per.items()}
         unreached = sum(len(v) - len(reached[sign]) for sign, v in per.items())
         per = {sign: reached[sign] or v for sign, v in per.items()}
@@ -255,7 +256,7 @@ def _detect_limit_fitted(name: str, nl: Any, fit_nl: Any, cols: list[FloatArray]
     value, basis = lims.get(1.0, lims.get(-1.0))
     if len(dirs) == 1 and len(next(iter(dirs.values()))) > 1:
         basis = {**basis, "basis": basis["basis"] + "; the largest over its phase"}
-        if unreached and not basis["basis"].startswith("not reached"):
+        if unreached and not limit_not_reached(basis):
             basis = {**basis, "note": f"{unreached} of {len(dirs[1.0])} phase directions "
                      "are not named at any size here"
                      + (f"; {basis['note']}" if basis.get("note") else "")}
