@@ -1121,6 +1121,11 @@ def _gain_moves(est: Sequence[float], longer: float | None, floor: float
     return moved, moved_window, unseen
 
 
+#: The weak forms the sampling check read the gain on (:func:`_sampling_forms` without
+#: its window): the own and the two half-rate ones, and the longer windows' or None.
+_Forms = tuple[list[tuple[WeakData, float]], tuple[WeakData, float] | None]
+
+
 def current_sampling(base: _Baseline) -> dict[str, Any]:
     """Does the logged current measure the applied force's gain? (issue 13, 1)
 
@@ -1154,12 +1159,18 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     value, and refuses each gain-type candidate on its own reading
     (``not_identified_by_step``, added by :func:`_select`).
     """
+    return _sampling_check(base)[0]
+
+
+def _sampling_check(base: _Baseline) -> tuple[dict[str, Any], _Forms | None]:
+    """:func:`current_sampling`, and the weak forms it read the gain on (None where it
+    did not read them), which the selection reads again at each step."""
     ch, wd = base.chain, base.wd
     floor = EFFECTS["force_constant_error"].size({"scale": 1.0}, wd, base.eq.ctx)[1]
     bracket, short = _gain_bracket(base, floor)
     if ch.decimation <= 1.01 and ch.sources.get("control_period") != "assumed":
         return {"checked": False, "reason": "the log holds every command", **bracket,
-                "not_identified": list(short), "not_identified_bracket": list(short)}
+                "not_identified": list(short), "not_identified_bracket": list(short)}, None
     own = wd.width * wd.dt
     try:
         window, forms, long_form = _sampling_forms(base)
@@ -1167,7 +1178,7 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
     except (InputError, np.linalg.LinAlgError) as err:
         return {"checked": False, "reason": f"the half-rate log cannot be read ({err})",
                 **bracket, "not_identified": list(short),
-                "not_identified_bracket": list(short)}
+                "not_identified_bracket": list(short)}, None
     try:
         longer: float | None = None if long_form is None else _gain_on(base, long_form)
     except (InputError, np.linalg.LinAlgError):
@@ -1210,12 +1221,11 @@ def current_sampling(base: _Baseline) -> dict[str, Any]:
                 "with each step's findings and a payload candidate's own force in the "
                 "model: not_identified_by_step)"),
             **bracket, "not_identified": list(refused),
-            "not_identified_bracket": list(short)}
+            "not_identified_bracket": list(short)}, (forms, long_form)
 
 
-def _sampling_refusals(base: _Baseline, sampling: dict[str, Any],
-                       forms: tuple[list[tuple[WeakData, float]], tuple[WeakData, float] | None]
-                       | None, accepted: Sequence[CandidateFit],
+def _sampling_refusals(base: _Baseline, sampling: dict[str, Any], forms: _Forms | None,
+                       accepted: Sequence[CandidateFit],
                        fits: dict[str, CandidateFit]) -> tuple[str, ...]:
     """The gain-type candidates of one selection step that gate G6's sampling check
     refuses: :func:`current_sampling`'s rule on the gain read with the step's `accepted`
@@ -1641,11 +1651,7 @@ def _select(base: _Baseline, null: _Null, rec: Recording, *, closed_loop: bool, 
     null_eqs: list[Equations] = []
     cache: dict = {}
     path = [eq]  # the accepted model after 0, 1, ... findings
-    sampling = current_sampling(base)
-    try:
-        forms = _sampling_forms(base)[1:] if sampling.get("checked") else None
-    except (InputError, np.linalg.LinAlgError):
-        forms = None
+    sampling, forms = _sampling_check(base)
     by_step: list[list[str]] = []
     pending: list[tuple[str, dict[str, float]]] | None = None
     # each step's candidates and the step of each finding (_unabsorbed)
