@@ -364,18 +364,18 @@ def plant(recs: list[Recording], rig: Rig, effect: str, level: float, fc: float,
     constant stay as they are (a real delay or gain error shifts the load the same way).
 
     The force effects are concealed through the rig's command timing: where the
-    diagnosis applies the logged command ``d = [sensors] command_delay`` late (the
+    diagnosis applies the logged command ``tau = [sensors] command_delay`` late (the
     record's own timing, :func:`calibrated`), the force of the motion at ``t`` goes into
-    the command logged at ``t - d``: ``u'(t) = u(t) - F_e(t + d) / g``. Concealed at ``t``
-    itself the record held ``F_e`` of the motion ``d`` earlier (on bam-100-sin_time_square,
+    the command logged at ``t - tau``: ``u'(t) = u(t) - F_e(t + tau) / g``. Concealed at
+    ``t`` itself the record held ``F_e`` of the motion ``tau`` earlier (on bam-100-sin_time_square,
     14.6 ms: a cogging there was missed at 2x and 4x its stated limit; concealed this way
     it was named at both, within 4 %). Sizes and bands are of the logged motion.
     """
-    d = rig.sensors.command_delay
+    tau = rig.sensors.command_delay
     motion = [(np.asarray(r.x, dtype=float), *smoothed(r)) for r in recs]
     x, v, a = (np.concatenate(c) for c in zip(*motion, strict=True))
-    # the motion d ahead, the record's last sample held beyond it (np.interp)
-    xd, vd, ad = (np.concatenate([np.interp(r.t + d, r.t, m[j]) for r, m in
+    # the motion tau ahead, the record's last sample held beyond it (np.interp)
+    xd, vd, ad = (np.concatenate([np.interp(r.t + tau, r.t, m[j]) for r, m in
                                   zip(recs, motion, strict=True)]) for j in range(3))
     truth: dict[str, float]
     if effect == "cable_spring":
