@@ -74,6 +74,17 @@ def closed_loop_poles(mech: Mechanics, K: Sequence[float] | FloatArray
                       dtype=np.complex128)
 
 
+def _check_cart(mech: Mechanics, what: str) -> None:
+    """Raise :class:`RigError` unless `mech` is a cart with a rod: the gains ``u = -K X``
+    stabilise its upright rod; a plain axis's rod states are uncontrollable and a rotary
+    joint runs its own controller (``[controller] kind = "pid"`` or ``"none"``)."""
+    if mech.kind != "cart":
+        name = {"axis": "a plain axis (m = 0)", "rotary": "a rotary joint"}[mech.kind]
+        msg = (f"{what} designs state feedback for a cart with a rod (m > 0); this rig is "
+               f"{name}")
+        raise RigError(msg, key="rig.kind")
+
+
 def place_gains(mech: Mechanics, poles: Sequence[complex]) -> FloatArray:
     """State-feedback gains ``K`` (shape (4,)) placing the closed-loop poles.
 
@@ -83,8 +94,8 @@ def place_gains(mech: Mechanics, poles: Sequence[complex]) -> FloatArray:
     Raises
     ------
     RigError
-        If not 4 poles, complex poles lack their conjugates, or the rig is a plain axis
-        (its rod states are uncontrollable).
+        If not 4 poles, complex poles lack their conjugates, or the rig is not a cart
+        with a rod (:func:`_check_cart`).
     """
     p = np.asarray(poles, dtype=complex)
     if p.size != 4:
@@ -94,10 +105,7 @@ def place_gains(mech: Mechanics, poles: Sequence[complex]) -> FloatArray:
     if np.max(np.abs(coeffs.imag)) > 1e-9 * np.max(np.abs(coeffs)):
         msg = "complex poles must come in conjugate pairs"
         raise RigError(msg, key="poles")
-    if mech.m <= 0:
-        msg = "pole placement needs a rod (m > 0); a plain axis has 2 states"
-        raise RigError(msg,
-                       key="rig.m")
+    _check_cart(mech, "pole placement")
     A, B = linearise(mech)
     ctrb = np.hstack([B, A @ B, A @ A @ B, A @ A @ A @ B])
     phi = sum(c * np.linalg.matrix_power(A, 4 - n) for n, c in enumerate(coeffs.real))
@@ -116,10 +124,17 @@ def lqr_gains(
         State weights on ``[x, theta, xdot, thetadot]`` [1/m^2, 1/rad^2, ...].
     R : float
         Input weight [1/N^2].
+
+    Raises
+    ------
+    RigError
+        If the weights are not 4 non-negative values and ``R > 0``, or the rig is not a
+        cart with a rod (:func:`_check_cart`).
     """
     if len(Q) != 4 or min(Q) < 0 or R <= 0:
         msg = "Q needs 4 non-negative weights and R > 0"
         raise RigError(msg, key="lqr")
+    _check_cart(mech, "LQR")
     A, B = linearise(mech)
     import scipy.linalg  # here: rig show and the simulator never need it
 

@@ -31,7 +31,14 @@ def test_rig_show_prints_a_rig_that_loads_back(capsys, tmp_path):
 
 def test_rig_design_reproduces_the_pole_placement_gains(capsys):
     code, out, _ = run(capsys, "rig", "design", "--poles", "-3.8+0.87j,-3.8-0.87j,-10,-10")
-    assert code == 0 and "-220.3" in out and "509.4" in out or "509.5" in out
+    assert code == 0 and "-220.3" in out and ("509.4" in out or "509.5" in out)
+
+
+def test_rig_design_refuses_a_rotary_servo_in_one_line(capsys):
+    rig = FIX.parent / "realdata" / "bam" / "rig.toml"
+    code, _, err = run(capsys, "rig", "design", "--lqr", "--rig", rig)
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert "cart with a rod" in err and "rotary joint" in err
 
 
 def test_bad_rig_key_is_one_line_error_with_the_input_exit_code(capsys, tmp_path):

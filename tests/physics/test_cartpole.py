@@ -42,5 +42,15 @@ def test_lqr_gains_stabilise_the_rig():
 def test_pole_placement_rejects_unpaired_complex_poles_and_plain_axes():
     with pytest.raises(RigError, match="conjugate"):
         place_gains(Mechanics(), [-1 + 1j, -2, -3, -4])
-    with pytest.raises(RigError, match="rig.m"):
+    with pytest.raises(RigError, match="rig.kind.*plain axis"):
         place_gains(Mechanics(m=0.0), [-1, -2, -3, -4])
+
+
+@pytest.mark.parametrize("mech", [Mechanics(m=0.0), Mechanics(kind="rotary", J=0.0065,
+                                                              mgl=0.48)])
+def test_gain_design_refuses_rigs_without_a_rod(mech):
+    # LQR on a rotary joint failed inside scipy (LinAlgError: no finite solution)
+    name = {"axis": "plain axis", "rotary": "rotary joint"}[mech.kind]
+    for design in (lambda: lqr_gains(mech), lambda: place_gains(mech, [-1, -2, -3, -4])):
+        with pytest.raises(RigError, match=f"cart with a rod.*{name}"):
+            design()
