@@ -19,7 +19,9 @@ makes the record look like a plant with the extra force ``F_e``: the real motion
 * ``force_constant_error``: ``u' = u / s`` (the drive applies ``s g u'``).
 
 ``x`` is the logged position; ``v`` and ``a`` are smoothed from it (a Savitzky-Golay
-filter of order 3 over about 30 ms, at least 7 samples), the "smoothed motion" of the issue.
+filter of order 3, the velocity over about 30 ms and at least 7 samples, the acceleration
+over the shortest window from there whose noise is at most 5 % of it: :func:`smoothed`),
+the "smoothed motion" of the issue.
 
 **Drive gains.** EMPS (current amplifier behind a voltage command): ``g = gtau`` [N/V].
 BAM (voltage-driven XL330, the command a PWM duty of ``vin``): the torque is
@@ -96,7 +98,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.signal import savgol_filter
+from scipy.signal import savgol_coeffs, savgol_filter
 
 from fricq.diagnose import diagnose
 from fricq.diagnose.calibrate import infer_sensor_chain
@@ -340,13 +342,36 @@ def command_timing(recs: list[Recording], rig: Rig, hold: float, q: float) -> fl
     return float(TIMING_SHIFTS[best] * dt)
 
 
+#: Largest share of the planted payload's acceleration that its noise may be (rms).
+ACCEL_NOISE_SHARE = 0.05
+
+
 def smoothed(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
-    """Velocity and acceleration of the logged position (Savitzky-Golay, order 3, ~30 ms)."""
+    """Velocity and acceleration of the logged position (Savitzky-Golay, order 3).
+
+    The velocity on ~30 ms (at least 7 samples). The acceleration, differentiated once
+    more, on the shortest window from there whose noise is at most
+    :data:`ACCEL_NOISE_SHARE` of its rms: the position's noise ``s`` is read from the
+    residual of the 30 ms cubic (``s^2 = mean(r^2) / (1 - h0)``, ``h0`` the smoother's
+    centre weight; quantisation and the log clock's jitter together), the acceleration's
+    is ``s |h2|`` with ``h2`` the second-derivative weights. On 30 ms a payload planted on
+    BAM's 189 Hz logs was up to 58 % (rms) the encoder's twice-differentiated noise (and
+    its jitter's), and on DFKI's position more than the motion: the record then held a
+    force no payload exerts, with 74-2500x the untouched command's power above a quarter
+    of the log rate.
+    """
     dt = float(np.median(np.diff(rec.t)))
+    x = np.asarray(rec.x, dtype=float)
     n = max(7, int(round(0.03 / dt)) | 1)
-    v = savgol_filter(rec.x, n, 3, deriv=1, delta=dt)
-    a = savgol_filter(rec.x, n, 3, deriv=2, delta=dt)
-    return v, a
+    v = savgol_filter(x, n, 3, deriv=1, delta=dt)
+    s = float(np.sqrt(np.mean((x - savgol_filter(x, n, 3)) ** 2)
+                      / (1.0 - savgol_coeffs(n, 3)[n // 2])))
+    while True:
+        a = savgol_filter(x, n, 3, deriv=2, delta=dt)
+        noise = s * float(np.linalg.norm(savgol_coeffs(n, 3, deriv=2, delta=dt)))
+        if noise <= ACCEL_NOISE_SHARE * float(np.sqrt(np.mean(a**2))) or n + 2 > x.size // 4:
+            return v, a
+        n += 2
 
 
 def plant(recs: list[Recording], rig: Rig, effect: str, level: float, fc: float, name: str,

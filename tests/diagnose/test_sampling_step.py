@@ -8,7 +8,9 @@ the benchmark pools them: ``bampool-400``), and the independent plant's 200 Hz l
 log the check was built for. Each test takes seconds.
 """
 
+import numpy as np
 import pytest
+from scipy.signal import savgol_filter
 
 from fricq.diagnose import diagnose
 from tests.diagnose.plant2_records import diagnosis as _diagnosis
@@ -19,18 +21,46 @@ from tests.diagnose.test_gain_bracket import _bam_pool
 PLANTED_DM = 0.004312
 
 
-def test_planted_payload_on_bam_pool_is_read_with_its_own_force():
-    # unmodelled, the planted -dM a is read into the duty's gain by a share that differs
-    # between bands: 0.683 on the own windows, 0.706 and 0.721 at half rate (a move of
-    # 0.037 > G1's 0.03), so the baseline reading refuses every gain-type candidate. With
-    # the payload's own fitted force in the model the gain reads as the untouched pool's
-    # does (0.89, moves below 0.03) and the payload is named, within 30 % of the truth
-    planted, recs, rig, given, untouched = _bam_pool()
+def _noisy_acceleration(rec):
+    """The benchmark's former payload motion: velocity and acceleration on ~30 ms (7
+    samples at BAM's 189 Hz), the acceleration up to 58 % (rms) the encoder's
+    twice-differentiated noise and its clock's jitter."""
+    dt = float(np.median(np.diff(rec.t)))
+    n = max(7, int(round(0.03 / dt)) | 1)
+    return (savgol_filter(rec.x, n, 3, deriv=1, delta=dt),
+            savgol_filter(rec.x, n, 3, deriv=2, delta=dt))
+
+
+def _planted_payload(planted, recs, rig):
     unit = planted.plant(recs, rig, "payload_mass", 1.0, 1.0, "bampool")[1]["delta_M"]
     prec, truth = planted.plant(recs, rig, "payload_mass", PLANTED_DM / unit, 1.0,
                                 "bampool")
     assert truth["delta_M"] == pytest.approx(PLANTED_DM, rel=1e-9)
-    res = diagnose(prec, rig, n_boot=0, given=given)
+    return prec
+
+
+def test_planted_payload_on_bam_pool_is_named_and_the_pool_keeps_its_load_friction():
+    # the payload's force of the motion (planted.smoothed: its acceleration's noise at
+    # most 5 % of it): the half-rate gain moves 0.022 < 0.03, the payload is not refused
+    planted, recs, rig, given, untouched = _bam_pool()
+    res = diagnose(_planted_payload(planted, recs, rig), rig, n_boot=0, given=given)
+    cs = res.evidence["current_sampling"]
+    assert cs["moved"] <= cs["allowed"] and "payload_mass" not in cs["not_identified"], cs
+    assert [f.effect for f in res.findings] == ["payload_mass", "load_dependent_friction"]
+    assert res.findings[0].parameters["delta_M"] == pytest.approx(PLANTED_DM, rel=0.30)
+    assert [f.effect for f in untouched.findings] in ([], ["load_dependent_friction"])
+
+
+def test_payload_with_a_noisy_force_is_read_with_its_own_force(monkeypatch):
+    # a force -dM a with the encoder's noise in a is read into the duty's gain by a share
+    # that differs between bands: 0.683 on the own windows, 0.706 and 0.721 at half rate
+    # (a move of 0.037 > G1's 0.03), so the baseline reading refuses every gain-type
+    # candidate. With the payload's own fitted force in the model the gain reads as the
+    # untouched pool's does (0.89, moves below 0.03) and the payload is named, within
+    # 30 % of the truth
+    planted, recs, rig, given, untouched = _bam_pool()
+    monkeypatch.setattr(planted, "smoothed", _noisy_acceleration)
+    res = diagnose(_planted_payload(planted, recs, rig), rig, n_boot=0, given=given)
     cs = res.evidence["current_sampling"]
     assert "payload_mass" in cs["not_identified"], cs  # the reading without the payload
     assert cs["moved"] > cs["allowed"]
