@@ -563,3 +563,91 @@ def cart_velocity_kernel(code: int, fp: np.ndarray, push: np.ndarray, m_eff: np.
             if v * v_new < 0.0:
                 v_new = 0.0
             v = v_new
+
+
+# ---- one-coordinate plant (fricq.physics.plant) -----------------------------------------
+# In this file, not in plant.py, for the reason the compensator kernels are: numba's on-disk
+# cache of a kernel is keyed by its own file, and this one calls the friction laws and
+# compensator_step above (a cached copy in plant.py would keep an old compensator).
+
+# Plant vector layout.
+(PL_INERTIA, PL_MGL, PL_VOLT, PL_BETA, PL_KT, PL_R, PL_VGAIN, PL_PID, PL_KP, PL_KI, PL_KD,
+ PL_ULIM, PL_XRES, PL_ALPHA) = range(14)
+N_PLANT = 14
+# Output rows of the plant kernel, per controller tick.
+PO_U, PO_X, PO_XD, PO_XT, PO_VT, PO_F, PO_DRIVE, PO_UF = range(8)
+N_PLANT_OUT = 8
+
+
+@njit(cache=True, error_model="numpy")
+def plant_kernel(pl: np.ndarray, code: int, fp: np.ndarray, T: float, n_sub: int,
+                 n: int, state: np.ndarray, u_log: np.ndarray, x_ref: np.ndarray,
+                 comp_code: int, cp: np.ndarray, cs: np.ndarray, out: np.ndarray) -> None:
+    """Simulate ``n`` controller periods of the one-coordinate plant, filling ``out``.
+
+    ``state`` = ``[x, v, z, vhat, x_prev, integral, started]``, updated in place. Under a
+    ``pid`` controller, compensator ``comp_code`` (``cp, cs``, :func:`compensator_step`)
+    adds its force, converted to command units, to the pid command before the clip.
+    """
+    inertia, mgl = pl[PL_INERTIA], pl[PL_MGL]
+    volt, beta, kt, R, vgain = pl[PL_VOLT] > 0.0, pl[PL_BETA], pl[PL_KT], pl[PL_R], pl[PL_VGAIN]
+    pid, kp, ki, kd = pl[PL_PID] > 0.0, pl[PL_KP], pl[PL_KI], pl[PL_KD]
+    ulim, xres, alpha = pl[PL_ULIM], pl[PL_XRES], pl[PL_ALPHA]
+    # force per unit of command [N or N m per A, V or duty]. A voltage drive's is its
+    # stall torque kt vgain / R: the controller's request u_c and the compensator's extra
+    # command leave the back-EMF -kt^2 v / R out, which stays the plant's velocity damping
+    # (the winding's current is what the command changes; the loop and the back-EMF are the
+    # same with or without the compensator)
+    per_cmd = kt * vgain / R if volt else beta
+    x, v, z, vhat, x_prev, integ = state[0], state[1], state[2], state[3], state[4], state[5]
+    started = state[6] > 0.0
+    h = T / n_sub
+    for k in range(n):
+        xm = _quantize(x, xres)
+        if alpha < 0.0:
+            vhat = v
+        elif started:
+            vhat = alpha * vhat + (1.0 - alpha) * (xm - x_prev) / T
+        x_prev = xm
+        started = True
+        du = 0.0
+        if pid:
+            e = x_ref[k] - xm
+            integ += e * T
+            u = kp * e + ki * integ - kd * vhat
+            if comp_code != COMP_NONE:
+                # one coordinate, no rod: the compensator sees angle and rate 0
+                du = compensator_step(comp_code, cp, cs, xm, 0.0, vhat, 0.0, per_cmd * u,
+                                      T) / per_cmd
+                u += du
+        else:
+            u = u_log[k]
+        if ulim > 0.0:
+            u = min(max(u, -ulim), ulim)
+        out[PO_U, k] = u
+        out[PO_X, k] = xm
+        out[PO_XD, k] = vhat
+        out[PO_XT, k] = x
+        out[PO_VT, k] = v
+        out[PO_UF, k] = du
+        f_sum = 0.0
+        d_sum = 0.0
+        for _ in range(n_sub):
+            drive = kt * (u * vgain - kt * v) / R if volt else beta * u
+            F_req = drive - mgl * math.sin(x)
+            if code == LUGRE:
+                F = lugre_force(fp, z, v)
+                z = lugre_step(fp, z, v, h)
+            else:
+                F = static_friction(code, fp, v, F_req + inertia * v / h)
+            v_new = v + h * (F_req - F) / inertia
+            if code != LUGRE and v * v_new < 0.0:
+                v_new = 0.0  # reversal inside the sub-step: the next stick test decides
+            v = v_new
+            x += h * v
+            f_sum += F
+            d_sum += drive
+        out[PO_F, k] = f_sum / n_sub
+        out[PO_DRIVE, k] = d_sum / n_sub
+    state[0], state[1], state[2], state[3], state[4], state[5] = x, v, z, vhat, x_prev, integ
+    state[6] = 1.0

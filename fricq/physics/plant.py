@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
 
 from fricq._typing import FloatArray
 from fricq.errors import InputError, MethodError, RigError
@@ -32,6 +32,9 @@ from fricq.io.recording import Recording
 from fricq.physics import _kernels as _k
 from fricq.physics.friction import friction_model
 from fricq.rig import MAX_TICKS, FrictionParams, Rig
+
+if TYPE_CHECKING:
+    from fricq.compensate.base import Compensator
 
 __all__ = [
     "PlantSimulation",
@@ -42,72 +45,8 @@ __all__ = [
     "simulate_recording",
 ]
 
-# plant vector layout
-_P_INERTIA, _P_MGL, _P_VOLT, _P_BETA, _P_KT, _P_R, _P_VGAIN = range(7)
-_P_PID, _P_KP, _P_KI, _P_KD, _P_ULIM, _P_XRES, _P_ALPHA = range(7, 14)
-_N_P = 14
-# output rows
-OUT_U, OUT_X, OUT_XD, OUT_XT, OUT_VT, OUT_F, OUT_DRIVE = range(7)
-_N_OUT = 7
-
-
-@njit(cache=True, error_model="numpy")
-def _plant_kernel(pl: np.ndarray, code: int, fp: np.ndarray, T: float, n_sub: int,
-                  n: int, state: np.ndarray, u_log: np.ndarray, x_ref: np.ndarray,
-                  out: np.ndarray) -> None:
-    """Simulate ``n`` controller periods of the one-coordinate plant, filling ``out``.
-
-    ``state`` = ``[x, v, z, vhat, x_prev, integral, started]``, updated in place.
-    """
-    inertia, mgl = pl[_P_INERTIA], pl[_P_MGL]
-    volt, beta, kt, R, vgain = pl[_P_VOLT] > 0.0, pl[_P_BETA], pl[_P_KT], pl[_P_R], pl[_P_VGAIN]
-    pid, kp, ki, kd = pl[_P_PID] > 0.0, pl[_P_KP], pl[_P_KI], pl[_P_KD]
-    ulim, xres, alpha = pl[_P_ULIM], pl[_P_XRES], pl[_P_ALPHA]
-    x, v, z, vhat, x_prev, integ = state[0], state[1], state[2], state[3], state[4], state[5]
-    started = state[6] > 0.0
-    h = T / n_sub
-    for k in range(n):
-        xm = _k._quantize(x, xres)
-        if alpha < 0.0:
-            vhat = v
-        elif started:
-            vhat = alpha * vhat + (1.0 - alpha) * (xm - x_prev) / T
-        x_prev = xm
-        started = True
-        if pid:
-            e = x_ref[k] - xm
-            integ += e * T
-            u = kp * e + ki * integ - kd * vhat
-        else:
-            u = u_log[k]
-        if ulim > 0.0:
-            u = min(max(u, -ulim), ulim)
-        out[OUT_U, k] = u
-        out[OUT_X, k] = xm
-        out[OUT_XD, k] = vhat
-        out[OUT_XT, k] = x
-        out[OUT_VT, k] = v
-        f_sum = 0.0
-        d_sum = 0.0
-        for _ in range(n_sub):
-            drive = kt * (u * vgain - kt * v) / R if volt else beta * u
-            F_req = drive - mgl * math.sin(x)
-            if code == _k.LUGRE:
-                F = _k.lugre_force(fp, z, v)
-                z = _k.lugre_step(fp, z, v, h)
-            else:
-                F = _k.static_friction(code, fp, v, F_req + inertia * v / h)
-            v_new = v + h * (F_req - F) / inertia
-            if code != _k.LUGRE and v * v_new < 0.0:
-                v_new = 0.0  # reversal inside the sub-step: the next stick test decides
-            v = v_new
-            x += h * v
-            f_sum += F
-            d_sum += drive
-        out[OUT_F, k] = f_sum / n_sub
-        out[OUT_DRIVE, k] = d_sum / n_sub
-    state[0], state[1], state[2], state[3], state[4], state[5] = x, v, z, vhat, x_prev, integ
-    state[6] = 1.0
+# the kernel and its layouts live in fricq.physics._kernels (numba's cache, see there)
+_NO_COMPENSATOR = (0, np.zeros(1), np.zeros(1))
 
 
 def _plant_vector(rig: Rig) -> FloatArray:
@@ -121,18 +60,18 @@ def _plant_vector(rig: Rig) -> FloatArray:
         raise RigError(msg, key=key, source=rig.source)
     hz = rig.sensors.velocity_filter_hz
     alpha = math.exp(-2.0 * math.pi * hz * ctrl.sample_time) if hz > 0 else -1.0
-    pl = np.zeros(_N_P)
-    pl[_P_INERTIA] = mech.inertia
-    pl[_P_MGL] = mech.mgl if mech.kind == "rotary" else 0.0
-    pl[_P_VOLT] = 1.0 if act.kind == "voltage" else 0.0
-    pl[_P_BETA] = mech.beta
-    pl[_P_KT], pl[_P_R] = act.kt, act.R
-    pl[_P_VGAIN] = act.supply if act.input == "duty" else 1.0
-    pl[_P_PID] = 1.0 if ctrl.kind == "pid" else 0.0
-    pl[_P_KP], pl[_P_KI], pl[_P_KD] = ctrl.kp, ctrl.ki, ctrl.kd
-    pl[_P_ULIM] = ctrl.current_limit
-    pl[_P_XRES] = rig.sensors.x_resolution
-    pl[_P_ALPHA] = alpha
+    pl = np.zeros(_k.N_PLANT)
+    pl[_k.PL_INERTIA] = mech.inertia
+    pl[_k.PL_MGL] = mech.mgl if mech.kind == "rotary" else 0.0
+    pl[_k.PL_VOLT] = 1.0 if act.kind == "voltage" else 0.0
+    pl[_k.PL_BETA] = mech.beta
+    pl[_k.PL_KT], pl[_k.PL_R] = act.kt, act.R
+    pl[_k.PL_VGAIN] = act.supply if act.input == "duty" else 1.0
+    pl[_k.PL_PID] = 1.0 if ctrl.kind == "pid" else 0.0
+    pl[_k.PL_KP], pl[_k.PL_KI], pl[_k.PL_KD] = ctrl.kp, ctrl.ki, ctrl.kd
+    pl[_k.PL_ULIM] = ctrl.current_limit
+    pl[_k.PL_XRES] = rig.sensors.x_resolution
+    pl[_k.PL_ALPHA] = alpha
     return pl
 
 
@@ -152,6 +91,10 @@ class PlantSimulation:
         True position and velocity at the ticks.
     friction, drive : ndarray, shape (n,)
         Mean friction and drive force over each tick [N or N m].
+    x_ref : ndarray, shape (n,), optional
+        The reference on the ticks [m or rad] (a ``pid`` run).
+    u_f : ndarray, shape (n,), optional
+        The compensator's share of `u` before the clip [A, V or duty] (0 without one).
     """
 
     t: FloatArray
@@ -163,6 +106,7 @@ class PlantSimulation:
     friction: FloatArray
     drive: FloatArray
     x_ref: FloatArray | None = None
+    u_f: FloatArray | None = None
 
     def to_recording(self, *, source: str = "<simulation>") -> Recording:
         """The logged signals (``t, i = u, x, xdot[, x_ref]``) as a :class:`Recording`."""
@@ -195,6 +139,7 @@ def simulate_plant(
     v0: float = 0.0,
     friction: FrictionParams | None = None,
     n_sub: int = 8,
+    compensator: Compensator | None = None,
 ) -> PlantSimulation:
     """Simulate a plain-axis or rotary rig over the time span of `t`.
 
@@ -215,6 +160,14 @@ def simulate_plant(
         Plant friction (default ``rig.friction``).
     n_sub : int
         Integration sub-steps per controller period.
+    compensator : Compensator, optional
+        A friction compensator inside the ``pid`` loop (:mod:`fricq.compensate`), started
+        from rest. Each tick it gets the measured position and velocity estimate (angle
+        and rate 0) and the controller's force ``u_c`` (the pid command times the drive's
+        force per unit of command: ``beta``, or ``kt vgain / R`` for a voltage drive,
+        without the back-EMF); its force ``u_f`` returns as command (``u_f`` over the same
+        factor) and is added before the rig's clip ``controller.current_limit``. None: no
+        compensation (the pid command as is).
 
     Returns
     -------
@@ -223,7 +176,10 @@ def simulate_plant(
     Raises
     ------
     RigError
-        For a cart rig, a missing command or reference, a bad `n_sub`, too many ticks.
+        For a cart rig, a missing command or reference, a bad `n_sub`, too many ticks, a
+        compensator on a rig without a ``pid`` controller.
+    MethodError
+        If the simulation diverges.
     """
     t = np.asarray(t, dtype=np.float64)
     if t.size < 2 or not np.all(np.diff(t) > 0):
@@ -240,28 +196,36 @@ def simulate_plant(
     if kind != "pid" and u is None:
         msg = f"controller kind {kind!r} replays the logged command: give u"
         raise RigError(msg, key="controller.kind", source=rig.source)
+    if compensator is not None and kind != "pid":
+        msg = (f"a compensator acts inside a feedback loop; the {rig.kind} rig's {kind!r} "
+               "controller has none")
+        raise RigError(msg, key="controller.kind", source=rig.source)
     T = rig.controller.sample_time
     n = _ticks(float(t[0]), float(t[-1]), T)
     ticks = t[0] + np.arange(n) * T
     model = friction_model(friction or rig.friction)
     state = np.array([x0, v0, 0.0, v0, x0, 0.0, 0.0])
-    out = np.empty((_N_OUT, n))
-    _plant_kernel(pl, model.code, model.vector(), T, int(n_sub), n, state,
-                  _on_ticks(t, u, ticks), _on_ticks(t, x_ref, ticks), out)
+    out = np.empty((_k.N_PLANT_OUT, n))
+    comp = _NO_COMPENSATOR if compensator is None else compensator.kernel_args()
+    _k.plant_kernel(pl, model.code, model.vector(), T, int(n_sub), n, state,
+                    _on_ticks(t, u, ticks), _on_ticks(t, x_ref, ticks), *comp, out)
     if not np.isfinite(out).all():
         msg = (f"the simulation of the {rig.kind} rig diverged (a stiff drive or friction "
                f"for sample_time {T:g} s and {n_sub} sub-steps: raise n_sub)")
         raise MethodError(msg, source=rig.source)
-    return PlantSimulation(t=ticks, u=out[OUT_U], x=out[OUT_X], xdot=out[OUT_XD],
-                           x_true=out[OUT_XT], v_true=out[OUT_VT], friction=out[OUT_F],
-                           drive=out[OUT_DRIVE],
-                           x_ref=None if x_ref is None else _on_ticks(t, x_ref, ticks))
+    return PlantSimulation(t=ticks, u=out[_k.PO_U], x=out[_k.PO_X], xdot=out[_k.PO_XD],
+                           x_true=out[_k.PO_XT], v_true=out[_k.PO_VT], friction=out[_k.PO_F],
+                           drive=out[_k.PO_DRIVE],
+                           x_ref=None if x_ref is None else _on_ticks(t, x_ref, ticks),
+                           u_f=out[_k.PO_UF])
 
 
 def simulate_recording(rig: Rig, rec: Recording, *, friction: FrictionParams | None = None,
-                       n_sub: int = 8) -> PlantSimulation:
+                       n_sub: int = 8, compensator: Compensator | None = None,
+                       ) -> PlantSimulation:
     """Re-create `rec` on a plain-axis or rotary rig: from its measured initial state, the
-    rig's ``pid`` on the logged ``x_ref``, or its logged command replayed (``none``).
+    rig's ``pid`` on the logged ``x_ref`` (with `compensator` in the loop, see
+    :func:`simulate_plant`), or its logged command replayed (``none``).
 
     Raises
     ------
@@ -276,7 +240,8 @@ def simulate_recording(rig: Rig, rec: Recording, *, friction: FrictionParams | N
         raise InputError(msg, source=rec.source)
     v = measured_velocity(rec)
     return simulate_plant(rig, rec.t, u=rec.i, x_ref=rec.x_ref, x0=float(rec.x[0]),
-                          v0=float(v[0]), friction=friction, n_sub=n_sub)
+                          v0=float(v[0]), friction=friction, n_sub=n_sub,
+                          compensator=compensator)
 
 
 def measured_velocity(rec: Recording) -> FloatArray:
@@ -320,12 +285,13 @@ def k_step_prediction(
         n = max(1, int(round((t1 - t0) / T)))
         h = (t1 - t0) / n  # the ticks end exactly at sample j + k
         pl_seg = pl.copy()
-        pl_seg[_P_ALPHA] = -1.0
+        pl_seg[_k.PL_ALPHA] = -1.0
         ticks = t0 + np.arange(n) * h
         u = np.ascontiguousarray(np.interp(ticks, rec.t, rec.i))
         state = np.array([rec.x[j], v[j], 0.0, v[j], rec.x[j], 0.0, 0.0])
-        out = np.empty((_N_OUT, n))
-        _plant_kernel(pl_seg, code, fp, h, int(n_sub), n, state, u, u, out)
+        out = np.empty((_k.N_PLANT_OUT, n))
+        _k.plant_kernel(pl_seg, code, fp, h, int(n_sub), n, state, u, u, *_NO_COMPENSATOR,
+                        out)
         meas[m], pred[m] = rec.x[j + k], state[0]
     return meas, pred
 
