@@ -44,6 +44,7 @@ __all__ = [
     "Command",
     "check_output_option",
     "deprecated_option",
+    "drive_option",
     "html_option",
     "jobs_option",
     "json_option",
@@ -223,6 +224,12 @@ rig_option = click.option(
 map_option = click.option(
     "--map", "map_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
     help="Mapping TOML file (signals, units, options; see docs/ingest.md).",
+)
+
+drive_option = click.option(
+    "--drive", type=click.Path(path_type=Path), default=None,
+    help="Plain axis / rotary joint: the log whose reference x_ref (pid) or command (none) "
+    "drives the run, from its initial state.",
 )
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from fricq import __version__, _aot
-from fricq.cli._common import map_option, progress_bar, rig_option, write_json
+from fricq.cli._common import drive_option, map_option, progress_bar, rig_option, write_json
 from fricq.errors import ExitCode
 from fricq.io import read_log
 from fricq.io._bulk_write import write_output
@@ -60,9 +60,7 @@ def _simulate_open(rig: Rig, drive: Path | None, map_path: Path | None, substeps
 @click.option("--duration", type=float, default=None,
               help="Simulated time [s] (a cart rig; a plain axis or rotary joint runs as "
               "long as its --drive log).")
-@click.option("--drive", type=click.Path(path_type=Path), default=None,
-              help="Plain axis / rotary joint: the log whose reference x_ref (pid) or "
-              "command (none) drives the run, from its initial state.")
+@drive_option
 @map_option
 @click.option("--mode", type=click.Choice(["closed", "ramp"]), default="closed",
               show_default=True, help="State-feedback loop, or ramp tests with the rod hanging.")

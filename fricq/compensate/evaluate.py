@@ -17,6 +17,17 @@ transient and several limit-cycle periods):
 A run is ``stable`` when every state stays finite, ``|theta| < theta_limit`` (30 deg) and
 ``|x| < x_limit`` (0.4 m, inside a Quanser IP02 rail) over the whole run; an unstable run
 reports its indices as None instead of numbers from a diverging loop.
+
+A plain axis or rotary joint under a ``pid`` controller has no rod and no lean to recover
+from: it is driven by a reference log (``drive``, the log's ``x_ref`` from its measured
+initial state, as ``fricq simulate --drive``) through
+:func:`fricq.physics.plant.simulate_recording` with the compensator in its loop, and scored
+over the last ``window`` s of the log (None: all of it). Its indices are the IAE and variance
+of the measured tracking error ``x_ref - x`` (an axis in mm s and mm^2, a rotary joint in
+deg s and deg^2) and the norm of the command in its own unit (A, V or duty: the
+``Indices.units`` of the row); the angle indices do not exist there (None). Such a run is
+unstable when its states do not stay finite. A ``none`` controller (a replayed command) has
+no loop to compensate in and is refused.
 """
 
 from __future__ import annotations
@@ -32,8 +43,10 @@ import numpy as np
 import scipy.optimize
 
 from fricq.compensate import COMPENSATORS, make_compensator
-from fricq.errors import UsageError
+from fricq.errors import InputError, MethodError, RigError, UsageError
+from fricq.io.recording import Recording
 from fricq.parallel import check_jobs, in_worker, map_jobs, worker_pool
+from fricq.physics.plant import PlantSimulation, simulate_recording
 from fricq.physics.simulate import SimulationResult, simulate
 from fricq.rig import FrictionParams, Rig
 
@@ -48,6 +61,7 @@ __all__ = [
     "SweepResult",
     "TuneResult",
     "compare",
+    "index_units",
     "performance",
     "robustness",
     "run",
@@ -77,9 +91,9 @@ class EvalConfig:
     Attributes
     ----------
     duration : float
-        Simulated time per run [s].
-    window : float
-        Length of the scored window at the end of the run [s].
+        Simulated time per run [s] (a cart; a run driven by a log lasts the log).
+    window : float or None
+        Length of the scored window at the end of the run [s]; None: the whole run.
     theta_limit : float
         Largest rod angle of a stable run [rad].
     x_limit : float
@@ -91,7 +105,7 @@ class EvalConfig:
     """
 
     duration: float = 30.0
-    window: float = 10.0
+    window: float | None = 10.0
     theta_limit: float = math.radians(30.0)
     x_limit: float = 0.4
     seed: int = 0
@@ -101,10 +115,12 @@ class EvalConfig:
         """Return self, or raise :class:`UsageError` naming the first impossible field."""
         for key in ("duration", "window", "theta_limit", "x_limit"):
             value = getattr(self, key)
+            if key == "window" and value is None:
+                continue
             if not (math.isfinite(value) and value > 0):
                 msg = f"must be a positive number, got {value!r}"
                 raise UsageError(msg, key=key)
-        if self.window > self.duration:
+        if self.window is not None and self.window > self.duration:
             msg = f"window ({self.window:g} s) longer than the run ({self.duration:g} s)"
             raise UsageError(msg, key="window")
         return self
@@ -119,17 +135,22 @@ class Indices:
     name : str
         Compensator name.
     angle_iae, angle_var : float or None
-        IAE [deg s] and variance [deg^2] of the rod angle; None when unstable.
+        IAE [deg s] and variance [deg^2] of the rod angle; None when unstable or on a rig
+        without a rod (a driven axis or rotary joint).
     position_iae, position_var : float or None
-        IAE [mm s] and variance [mm^2] of the cart position; None when unstable.
+        IAE [mm s] and variance [mm^2] of the cart position (a driven rig: of its tracking
+        error, in `units`); None when unstable.
     control_norm : float or None
-        Euclidean norm of the command current over the window [A]; None when unstable.
+        Euclidean norm of the command over the window [A; a driven rig: `units`]; None
+        when unstable.
     stable : bool
         False when the run diverged (see the module notes).
     settings : dict
         The compensator's resolved settings (SI), JSON-ready.
     label : str
         What distinguishes this run in a sweep or robustness table ('' in a comparison).
+    units : dict of str to str
+        The unit of each index that exists on the rig (:func:`index_units`).
     """
 
     name: str
@@ -141,6 +162,7 @@ class Indices:
     stable: bool
     settings: dict[str, Any] = field(default_factory=dict)
     label: str = ""
+    units: dict[str, str] = field(default_factory=lambda: dict(INDICES))
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON contract of one result row."""
@@ -154,10 +176,70 @@ class Indices:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Run:
-    """One closed-loop run: its indices and the simulation behind them."""
+    """One closed-loop run: its indices and the simulation behind them (a driven rig's
+    :class:`~fricq.physics.plant.PlantSimulation`; None when it diverged)."""
 
     indices: Indices
-    result: SimulationResult
+    result: SimulationResult | PlantSimulation | None
+
+
+def index_units(rig: Rig) -> dict[str, str]:
+    """The units of the indices that exist on `rig`: all of :data:`INDICES` on a rig under
+    state feedback; on a driven axis or rotary joint the tracking error's (mm or deg) and
+    the command's (A for a current drive, V or duty for a voltage drive)."""
+    if rig.controller.kind == "state_feedback":
+        return dict(INDICES)
+    length = "deg" if rig.mechanics.kind == "rotary" else "mm"
+    act = rig.actuator
+    command = "A" if act.kind == "current" else ("duty" if act.input == "duty" else "V")
+    return {"position_iae": f"{length} s", "position_var": f"{length}^2",
+            "control_norm": command}
+
+
+def _check_drive(rig: Rig, drive: Recording | None) -> None:
+    """Refuse a rig and drive log that :func:`run` cannot evaluate (before any run)."""
+    kind = rig.controller.kind
+    if kind == "state_feedback":
+        if drive is not None:
+            msg = (f"a rig under state feedback is simulated from the seed's lean, not "
+                   f"driven by a log (rig kind {rig.kind})")
+            raise UsageError(msg, key="--drive")
+        return
+    if kind != "pid":
+        msg = (f"the compensators act inside a feedback loop, and a replayed command has "
+               f"none (rig kind {rig.kind})")
+        raise RigError(msg, key="controller.kind", source=rig.source)
+    if drive is None:
+        msg = ("a pid axis/rotary rig is compared on a reference: give --drive LOG "
+               f"[--map MAP] (rig kind {rig.kind})")
+        raise UsageError(msg, key="--drive")
+    if drive.x_ref is None:
+        msg = ("the pid loop follows the drive log's reference: map x_ref in the mapping "
+               f"file (rig kind {rig.kind})")
+        raise InputError(msg, source=drive.source)
+
+
+def _plant_performance(sim: PlantSimulation | None, rig: Rig, *, name: str,
+                       config: EvalConfig, settings: dict[str, Any],
+                       label: str) -> Indices:
+    """The indices of a driven run (module notes) over its last ``config.window``."""
+    units = index_units(rig)
+    stable = sim is not None and bool(
+        all(np.all(np.isfinite(a)) for a in (sim.x_true, sim.v_true, sim.u)))
+    if not stable or sim is None or sim.x_ref is None:
+        return Indices(name=name, angle_iae=None, angle_var=None, position_iae=None,
+                       position_var=None, control_norm=None, stable=False,
+                       settings=settings, label=label, units=units)
+    T = rig.controller.sample_time
+    sel = (np.ones(sim.t.size, dtype=bool) if config.window is None
+           else sim.t >= sim.t[-1] + T - config.window - 0.5 * T)
+    e = sim.x_ref[sel] - sim.x[sel]
+    e = np.rad2deg(e) if rig.mechanics.kind == "rotary" else e * 1e3
+    u = sim.u[sel]
+    return Indices(name=name, angle_iae=None, angle_var=None,
+                   position_iae=float(np.sum(np.abs(e)) * T), position_var=float(np.var(e)),
+                   control_norm=float(np.sqrt(np.sum(u * u))), stable=True,
+                   settings=settings, label=label, units=units)
 
 
 def performance(res: SimulationResult, *, name: str = "", config: EvalConfig = EvalConfig(),
@@ -191,7 +273,8 @@ def performance(res: SimulationResult, *, name: str = "", config: EvalConfig = E
         return Indices(name=name, angle_iae=None, angle_var=None, position_iae=None,
                        position_var=None, control_norm=None, stable=False, settings=extra,
                        label=label)
-    sel = res.t >= res.t[-1] + T - config.window - 0.5 * T
+    window = config.duration if config.window is None else config.window
+    sel = res.t >= res.t[-1] + T - window - 0.5 * T
     th_deg = np.rad2deg(res.theta[sel])
     x_mm = res.x[sel] * 1e3
     i = (res.u_c[sel] + res.u_f[sel]) / res.rig.mechanics.beta
@@ -207,8 +290,12 @@ def performance(res: SimulationResult, *, name: str = "", config: EvalConfig = E
 
 def run(rig: Rig, name: str, model: FrictionParams | None = None, *,
         options: Mapping[str, Any] | None = None, config: EvalConfig = EvalConfig(),
-        label: str = "") -> Run:
+        label: str = "", drive: Recording | None = None) -> Run:
     """Simulate `rig` with compensator `name` built from `model` and score it.
+
+    A rig under state feedback (a cart) runs from the seed's lean for ``config.duration``;
+    a plain axis or rotary joint under ``pid`` follows the reference of `drive` (module
+    notes).
 
     Parameters
     ----------
@@ -224,14 +311,40 @@ def run(rig: Rig, name: str, model: FrictionParams | None = None, *,
         Run length, window, limits.
     label : str
         Row label.
+    drive : Recording, optional
+        The reference log of a ``pid`` axis or rotary rig (its ``x_ref``; the run starts
+        from its measured initial state and lasts the log).
 
     Returns
     -------
     Run
+
+    Raises
+    ------
+    UsageError
+        A ``pid`` rig without `drive`, a rig under state feedback with one, a bad config
+        (a window longer than the drive log).
+    RigError
+        A rig with a ``none`` controller.
+    InputError
+        A drive log without ``x_ref``.
     """
     config.check()
+    _check_drive(rig, drive)
     comp = make_compensator(name, rig.friction if model is None else model, rig.mechanics,
                             options)
+    if drive is not None:
+        if config.window is not None and config.window > drive.duration:
+            msg = (f"window ({config.window:g} s) longer than the drive log "
+                   f"({drive.duration:g} s)")
+            raise UsageError(msg, key="window")
+        try:
+            sim: PlantSimulation | None = simulate_recording(rig, drive, n_sub=config.n_sub,
+                                                             compensator=comp)
+        except MethodError:  # the loop diverged: an unstable run, as for the cart
+            sim = None
+        return Run(_plant_performance(sim, rig, name=name, config=config,
+                                      settings=comp.settings, label=label), sim)
     res = simulate(rig, duration=config.duration, seed=config.seed, n_sub=config.n_sub,
                    compensator=comp)
     return Run(performance(res, name=name, config=config, settings=comp.settings,
@@ -246,14 +359,14 @@ class Comparison:
     ----------
     results : tuple of Indices
         One row per compensator, ``none`` first.
-    runs : dict of str to SimulationResult
-        The simulations, for the figures.
+    runs : dict of str to SimulationResult, PlantSimulation or None
+        The simulations, for the figures (None: a driven run that diverged).
     config : EvalConfig
         How they were run.
     """
 
     results: tuple[Indices, ...]
-    runs: dict[str, SimulationResult]
+    runs: dict[str, SimulationResult | PlantSimulation | None]
     config: EvalConfig
 
     def to_dict(self) -> dict[str, Any]:
@@ -264,7 +377,7 @@ class Comparison:
 
 def compare(rig: Rig, model: FrictionParams | None = None, *,
             names: Sequence[str] | None = None, options: Options | None = None,
-            config: EvalConfig = EvalConfig()) -> Comparison:
+            config: EvalConfig = EvalConfig(), drive: Recording | None = None) -> Comparison:
     """Run every compensator (and none) on `rig` and score each.
 
     Parameters
@@ -279,13 +392,16 @@ def compare(rig: Rig, model: FrictionParams | None = None, *,
         Per-compensator keyword options, e.g. ``{"lugre": {"k": 0.1}}``.
     config : EvalConfig
         Run length, window, limits.
+    drive : Recording, optional
+        The reference log of a ``pid`` axis or rotary rig (:func:`run`).
 
     Returns
     -------
     Comparison
     """
     options = options or {}
-    runs = [run(rig, n, model, options=options.get(n), config=config)
+    _check_drive(rig, drive)
+    runs = [run(rig, n, model, options=options.get(n), config=config, drive=drive)
             for n in (names or list(COMPENSATORS))]
     return Comparison(results=tuple(r.indices for r in runs),
                       runs={r.indices.name: r.result for r in runs}, config=config)
@@ -301,11 +417,12 @@ class _Task:
     options: dict[str, Any]
     config: EvalConfig
     label: str = ""
+    drive: Recording | None = None
 
 
 def _evaluate(task: _Task) -> Indices:
     return run(task.rig, task.name, task.model, options=task.options, config=task.config,
-               label=task.label).indices
+               label=task.label, drive=task.drive).indices
 
 
 def _map(fn: Callable[[Any], Any], tasks: Sequence[Any], jobs: int) -> list[Any]:
@@ -344,7 +461,8 @@ class SweepResult:
 
 def sweep(rig: Rig, name: str, grid: Mapping[str, Sequence[Any]],
           model: FrictionParams | None = None, *, options: Mapping[str, Any] | None = None,
-          config: EvalConfig = EvalConfig(), jobs: int = 2) -> SweepResult:
+          config: EvalConfig = EvalConfig(), jobs: int = 2,
+          drive: Recording | None = None) -> SweepResult:
     """Score compensator `name` at every point of the Cartesian `grid` of its options.
 
     Parameters
@@ -363,6 +481,8 @@ def sweep(rig: Rig, name: str, grid: Mapping[str, Sequence[Any]],
         Run length, window, limits.
     jobs : int
         Worker processes for the runs (:func:`fricq.parallel.map_jobs`).
+    drive : Recording, optional
+        The reference log of a ``pid`` axis or rotary rig (:func:`run`).
 
     Returns
     -------
@@ -376,6 +496,7 @@ def sweep(rig: Rig, name: str, grid: Mapping[str, Sequence[Any]],
     if not grid or any(len(v) == 0 for v in grid.values()):
         msg = "needs at least one option with at least one value"
         raise UsageError(msg, key="sweep")
+    _check_drive(rig, drive)
     keys = tuple(grid)
     points = list(itertools.product(*(grid[k] for k in keys)))
     tasks = []
@@ -383,7 +504,7 @@ def sweep(rig: Rig, name: str, grid: Mapping[str, Sequence[Any]],
         opts = {**dict(options or {}), **dict(zip(keys, point, strict=True))}
         make_compensator(name, rig.friction if model is None else model, rig.mechanics, opts)
         label = ", ".join(f"{k}={v}" for k, v in zip(keys, point, strict=True))
-        tasks.append(_Task(rig, name, model, opts, config.check(), label))
+        tasks.append(_Task(rig, name, model, opts, config.check(), label, drive))
     rows = _map(_evaluate, tasks, jobs)
     return SweepResult(name=name, parameters=keys, values=tuple(points), rows=tuple(rows))
 
@@ -410,7 +531,8 @@ class RobustnessResult:
 def robustness(rig: Rig, model: FrictionParams | None = None, *,
                names: Sequence[str] | None = None, options: Options | None = None,
                cases: Mapping[str, tuple[float, float]] = ROBUSTNESS_CASES,
-               config: EvalConfig = EvalConfig(), jobs: int = 2) -> RobustnessResult:
+               config: EvalConfig = EvalConfig(), jobs: int = 2,
+               drive: Recording | None = None) -> RobustnessResult:
     """Score each compensator with its model's ``Fc±`` and ``Fs±`` scaled per case.
 
     Parameters
@@ -429,19 +551,23 @@ def robustness(rig: Rig, model: FrictionParams | None = None, *,
         Run length, window, limits.
     jobs : int
         Worker processes for the runs (:func:`fricq.parallel.map_jobs`).
+    drive : Recording, optional
+        The reference log of a ``pid`` axis or rotary rig (:func:`run`).
 
     Returns
     -------
     RobustnessResult
     """
+    _check_drive(rig, drive)
     nominal = rig.friction if model is None else model
     names = [n for n in (names or list(COMPENSATORS)) if n != "none"]
     options = options or {}
-    tasks = [_Task(rig, "none", nominal, {}, config.check(), "reference")]
+    tasks = [_Task(rig, "none", nominal, {}, config.check(), "reference", drive)]
     for name in names:
         for label, (fc, fs) in cases.items():
             off = nominal.scaled(Fc_pos=fc, Fc_neg=fc, Fs_pos=fs, Fs_neg=fs)
-            tasks.append(_Task(rig, name, off, dict(options.get(name, {})), config, label))
+            tasks.append(_Task(rig, name, off, dict(options.get(name, {})), config, label,
+                               drive))
     return RobustnessResult(rows=tuple(_map(_evaluate, tasks, jobs)))
 
 
@@ -494,10 +620,12 @@ class _Objective:
     keys: tuple[str, ...]
     index: str
     config: EvalConfig
+    drive: Recording | None = None
 
     def __call__(self, x: Iterable[float]) -> float:
         opts = {**self.options, **dict(zip(self.keys, map(float, x), strict=True))}
-        ind = _evaluate(_Task(self.rig, self.name, self.model, opts, self.config))
+        ind = _evaluate(_Task(self.rig, self.name, self.model, opts, self.config,
+                              drive=self.drive))
         # an unstable setting scores worse than any stable one, but stays finite for the
         # optimiser's population statistics
         return ind.value(self.index) if ind.stable else 1e12
@@ -506,7 +634,8 @@ class _Objective:
 def tune(rig: Rig, name: str, model: FrictionParams | None = None, *,
          index: str = "position_iae", bounds: Mapping[str, tuple[float, float]] | None = None,
          options: Mapping[str, Any] | None = None, maxiter: int = 10, popsize: int = 6,
-         seed: int = 0, config: EvalConfig = EvalConfig(), jobs: int = 2) -> TuneResult:
+         seed: int = 0, config: EvalConfig = EvalConfig(), jobs: int = 2,
+         drive: Recording | None = None) -> TuneResult:
     """Minimise one index over a compensator's options by differential evolution.
 
     The indices of a stick-slip loop jump with the limit cycle's pattern, so a gradient or
@@ -537,6 +666,8 @@ def tune(rig: Rig, name: str, model: FrictionParams | None = None, *,
         Run length, window, limits.
     jobs : int
         Worker processes evaluating each generation (:mod:`fricq.parallel`).
+    drive : Recording, optional
+        The reference log of a ``pid`` axis or rotary rig (:func:`run`).
 
     Returns
     -------
@@ -545,14 +676,20 @@ def tune(rig: Rig, name: str, model: FrictionParams | None = None, *,
     Raises
     ------
     UsageError
-        On an unknown index, compensator or option, or an empty box.
+        On an unknown index, compensator or option, an empty box, or an index the rig
+        does not have (the angle on a driven axis or rotary joint).
     """
     if index not in INDICES:
         msg = f"unknown index {index!r} (known: {', '.join(INDICES)})"
         raise UsageError(msg, key="index")
+    _check_drive(rig, drive)
+    if index not in index_units(rig):
+        msg = (f"no {index} on a rig without a rod (known: {', '.join(index_units(rig))}; "
+               f"rig kind {rig.kind})")
+        raise UsageError(msg, key="index")
     model = rig.friction if model is None else model
     options = dict(options or {})
-    start = run(rig, name, model, options=options, config=config).indices
+    start = run(rig, name, model, options=options, config=config, drive=drive).indices
     if bounds is None:
         tunable = COMPENSATORS[name].TUNABLE
         bounds = {k: (lo * start.settings[k], hi * start.settings[k])
@@ -562,7 +699,7 @@ def tune(rig: Rig, name: str, model: FrictionParams | None = None, *,
         raise UsageError(msg, key="bounds")
     keys = tuple(bounds)
     make_compensator(name, model, rig.mechanics, {**options, **{k: bounds[k][0] for k in keys}})
-    objective = _Objective(rig, name, model, options, keys, index, config)
+    objective = _Objective(rig, name, model, options, keys, index, config, drive)
     x0 = [start.settings[k] for k in keys]
     inside = all(bounds[k][0] <= v <= bounds[k][1] for k, v in zip(keys, x0, strict=True))
     search = functools.partial(
@@ -575,7 +712,7 @@ def tune(rig: Rig, name: str, model: FrictionParams | None = None, *,
     else:
         opt = search(workers=1)
     best_opts = {**options, **dict(zip(keys, map(float, opt.x), strict=True))}
-    best = run(rig, name, model, options=best_opts, config=config).indices
+    best = run(rig, name, model, options=best_opts, config=config, drive=drive).indices
     return TuneResult(name=name, index=index,
                       parameters={k: float(v) for k, v in zip(keys, opt.x, strict=True)},
                       bounds={k: (float(lo), float(hi)) for k, (lo, hi) in bounds.items()},

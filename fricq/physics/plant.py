@@ -197,8 +197,8 @@ def simulate_plant(
         msg = f"controller kind {kind!r} replays the logged command: give u"
         raise RigError(msg, key="controller.kind", source=rig.source)
     if compensator is not None and kind != "pid":
-        msg = (f"a compensator acts inside a feedback loop; the {rig.kind} rig's {kind!r} "
-               "controller has none")
+        msg = (f"a compensator acts inside a feedback loop; a {kind!r} controller has none "
+               f"(rig kind {rig.kind})")
         raise RigError(msg, key="controller.kind", source=rig.source)
     T = rig.controller.sample_time
     n = _ticks(float(t[0]), float(t[-1]), T)

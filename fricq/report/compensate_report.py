@@ -24,7 +24,9 @@ def _row(label: str, r: Indices, width: int) -> str:
     if not r.stable:
         return f"{label:{width}s}  {'unstable':>10s}"
     vals = [r.angle_iae, r.angle_var, r.position_iae, r.position_var, r.control_norm]
-    return f"{label:{width}s}" + "".join(f"  {v:10.4g}" for v in vals)
+    # an index the rig does not have (the angle of a rod-less rig) is None: "-", not 0
+    return f"{label:{width}s}" + "".join(f"  {'-':>10s}" if v is None else f"  {v:10.4g}"
+                                         for v in vals)
 
 
 def format_indices_table(title: str, rows: Sequence[tuple[str, Indices]]) -> str:
@@ -42,11 +44,14 @@ def format_indices_table(title: str, rows: Sequence[tuple[str, Indices]]) -> str
     str
         The title, a header and a units line, then per row the angle IAE [deg s] and
         variance [deg^2], the position IAE [mm s] and variance [mm^2] and the control
-        norm [A] (``unstable`` for a diverged run). Labels are padded to the longest, at
-        least 12 characters; no trailing newline.
+        norm [A] (``unstable`` for a diverged run). A driven axis or rotary joint shows
+        its rows' ``units`` (tracking error in mm or deg, the command in A, V or duty) and
+        "-" for the angle it does not have. Labels are padded to the longest, at least 12
+        characters; no trailing newline.
     """
     width = max(12, *(len(label) for label, _ in rows))
-    units = "".join(f"  {'[' + u + ']':>10s}" for u in INDICES.values())
+    have = rows[0][1].units if rows else INDICES
+    units = "".join(f"  {'[' + have[k] + ']' if k in have else '-':>10s}" for k in INDICES)
     lines = [title, f"{'':{width}s}" + "".join(f"  {h:>10s}" for h in _HEAD),
              f"{'':{width}s}" + units]
     lines += [_row(label, r, width) for label, r in rows]

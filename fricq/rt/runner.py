@@ -30,7 +30,7 @@ from typing import Any
 
 from fricq import __version__
 from fricq.compensate import Compensator, make_compensator
-from fricq.errors import DriverError, UsageError
+from fricq.errors import DriverError, RigError, UsageError
 from fricq.io import frqlog as _f
 from fricq.rig import FrictionParams, Rig
 from fricq.rt.clock import Clock, MonotonicClock, VirtualClock
@@ -130,7 +130,12 @@ class RunConfig:
         return self.clock == "virtual"
 
     def check(self) -> RunConfig:
-        """Return self, or raise a :class:`UsageError` naming the bad setting."""
+        """Return self, or raise a :class:`UsageError` naming the bad setting (a
+        :class:`RigError` for a rig without state feedback)."""
+        if self.rig.controller.kind != "state_feedback":
+            msg = ("the real-time runner drives a cart's state feedback u = -K X; this rig "
+                   f"has none (rig kind {self.rig.kind})")
+            raise RigError(msg, key="controller.kind", source=self.rig.source)
         if self.rate_hz is not None and not (math.isfinite(self.rate_hz)
                                              and 0 < self.rate_hz <= 100_000):
             msg = f"must be in (0, 100000] Hz, got {self.rate_hz!r}"
