@@ -228,3 +228,11 @@ def test_fricq_run_refuses_a_rig_without_state_feedback(capsys):
                       "--duration", "0.1")
     assert got == ExitCode.INPUT_FAILED
     assert "(rig kind rotary/voltage/pid)" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_cart_under_state_feedback_is_not_driven_by_a_log(capsys):
+    got, out, err = cli(capsys, "compensate", "--drive", BAM_LOG, "--map",
+                        FIX / "bam" / "map.toml")
+    assert got == ExitCode.USAGE and not out
+    assert "--drive: a rig under state feedback is simulated from the seed's lean" in err
+    assert "(rig kind cart/current/state_feedback)" in err
