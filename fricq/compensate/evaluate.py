@@ -26,7 +26,8 @@ over the last ``window`` s of the log (None: all of it). Its indices are the IAE
 of the measured tracking error ``x_ref - x`` (an axis in mm s and mm^2, a rotary joint in
 deg s and deg^2) and the norm of the command in its own unit (A, V or duty: the
 ``Indices.units`` of the row); the angle indices do not exist there (None). Such a run is
-unstable when its states do not stay finite. A ``none`` controller (a replayed command) has
+unstable when its states do not stay finite or it strays from the reference by more than
+the reference's own span (peak to peak) at any tick. A ``none`` controller (a replayed command) has
 no loop to compensate in and is refused.
 """
 
@@ -226,6 +227,11 @@ def _plant_performance(sim: PlantSimulation | None, rig: Rig, *, name: str,
     units = index_units(rig)
     stable = sim is not None and bool(
         all(np.all(np.isfinite(a)) for a in (sim.x_true, sim.v_true, sim.u)))
+    if stable and sim is not None and sim.x_ref is not None:
+        # the loop lost its reference: off it by more than the reference's own span (the
+        # seed-gain LuGre observer on EMPS ended 21 m off a 0.2 m reference, finite)
+        span = float(np.ptp(sim.x_ref))
+        stable = span <= 0 or float(np.max(np.abs(sim.x_ref - sim.x_true))) <= span
     if not stable or sim is None or sim.x_ref is None:
         return Indices(name=name, angle_iae=None, angle_var=None, position_iae=None,
                        position_var=None, control_norm=None, stable=False,

@@ -63,6 +63,17 @@ def test_without_compensation_the_tracking_error_is_finite_and_not_zero(name, un
     assert ind.control_norm == pytest.approx(np.sqrt(np.sum(r.result.u ** 2)), rel=1e-12)
 
 
+def test_a_run_that_loses_its_reference_is_unstable(emps):
+    # the seed-gain LuGre observer (k = 0.05 m/(N s), set for a cart's pushes of a few N)
+    # on EMPS's pushes of hundreds of N: finite, but 21 m off a 0.2 m reference
+    rec, rig = emps
+    r = run(rig, "lugre", config=WHOLE, drive=rec)
+    span = float(np.ptp(r.result.x_ref))
+    assert np.max(np.abs(r.result.x_ref - r.result.x_true)) > 10 * span
+    assert not r.indices.stable and r.indices.position_iae is None
+    assert run(rig, "lugre", options={"k": 0.0}, config=WHOLE, drive=rec).indices.stable
+
+
 def test_a_perfect_coulomb_compensator_tracks_like_the_frictionless_axis(emps):
     """Independent truth: with Coulomb-only plant friction, the true velocity as the
     estimate and no quantisation, ``u_f = Fc sgn(v)`` cancels the plant's friction
