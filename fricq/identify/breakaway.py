@@ -197,10 +197,14 @@ class BreakawayMethod:
         scattered = []
         for side, pushes in found.items():
             diag[f"n_breakaways_{side}"] = len(pushes)
-            if len(pushes) < self.min_phases:
-                msg = (f"only {len(pushes)} datable break-aways in the {side} direction "
-                       f"(at least {self.min_phases} needed)")
-                raise MethodError(msg, source=rec.source)
+        # both directions in the reason: the model reports it beside Fs_pos and Fs_neg
+        short = [f"{len(pushes)} in the {side} direction" for side, pushes in found.items()
+                 if len(pushes) < self.min_phases]
+        if short:
+            msg = (f"datable break-aways: only {' and '.join(short)} (at least "
+                   f"{self.min_phases} needed in each)")
+            raise MethodError(msg, source=rec.source)
+        for side, pushes in found.items():
             arr = np.asarray(pushes)
             med = float(np.median(arr))
             lo16, hi84 = np.percentile(arr, [16, 84])

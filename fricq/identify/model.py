@@ -290,7 +290,8 @@ def _static(side: str, results: dict[str, IdentificationResult], fc: Parameter |
         why.insert(0, f"breakaway {bad.status}: {bad.reason}")
     elif not why:
         why.append("no static-friction method was run (breakaway, ellipse)")
-    lo = fc.value if fc is not None else None
+    # Fs >= Fc bounds Fs only where Fc is a magnitude (a negative Fc is flagged apart)
+    lo = fc.value if fc is not None and fc.value is not None and fc.value > 0 else None
     refined = ls.diagnostics.get("refine", {}) if ls is not None else {}
     if ls is not None and refined.get("model") == "stribeck" and name in ls.params:
         # the refinement's curve is the friction at rest while it slides, not a

@@ -155,3 +155,20 @@ def test_the_text_leads_with_the_model_in_units_and_fits_in_100_columns(bundled)
     rows = [ln.split()[0] for ln in lines[3:text.count("\n", 0, text.index("checks"))]]
     names = [r for r in rows if r != "reads"]  # "reads ...": a bias the source states
     assert names == ["Fs_pos", "Fs_neg", "Fc_pos", "Fc_neg", "Fv_pos", "Fv_neg", "DV"]
+
+
+def test_a_joint_with_few_break_aways_and_a_negative_fc_gets_honest_fs_bounds():
+    # BAM kp 400 sin_sin (real, fixtures/realdata/bam): 2 datable break-aways upward, the
+    # regression's Fc_neg negative (poorly identified). Fs >= Fc bounds Fs_pos only; the
+    # break-away reason beside each Fs names the direction that fell short
+    bam = FIX.parent / "realdata" / "bam"
+    rec = read_log(bam / "2026-01-15_10h29m14.json", bam / "map.toml")
+    params = identify(rec, load_rig(bam / "rig.toml"), fs_search=False).to_dict()[
+        "model"]["parameters"]
+    fc_pos, fc_neg = params["Fc_pos"]["value"], params["Fc_neg"]["value"]
+    assert fc_pos > 0 > fc_neg
+    assert params["Fs_pos"]["value"] is None and params["Fs_pos"]["lo"] == fc_pos
+    assert params["Fs_neg"]["value"] is None and params["Fs_neg"]["lo"] is None
+    for side in ("Fs_pos", "Fs_neg"):
+        assert "only 2 in the pos direction (at least 3 needed in each)" in params[side][
+            "reason"]
