@@ -9,7 +9,15 @@ from fricq.batch.output import (
     read_results,
     write_outputs,
 )
-from fricq.batch.runner import BatchReport, Job, flatten, job_key, process, run_batch
+from fricq.batch.runner import (
+    BatchReport,
+    Job,
+    flatten,
+    flatten_units,
+    job_key,
+    process,
+    run_batch,
+)
 from fricq.batch.trend import Trend, drift_test, trends
 
 __all__ = [
@@ -23,6 +31,7 @@ __all__ = [
     "drift_test",
     "figures_dir",
     "flatten",
+    "flatten_units",
     "job_key",
     "parse_gate",
     "process",

@@ -3,7 +3,8 @@
 The folder is a contract CI jobs and ``fricq trend`` rely on::
 
     DIR/results.csv     one row per log: every parameter, its interval and status
-    DIR/results.json    the same rows, the gate verdicts and the counts (BatchReport.to_dict)
+    DIR/results.json    the same rows, each column's unit, the gate verdicts and the counts
+                        (BatchReport.to_dict)
     DIR/junit.xml       one test case per log ("processed") and per log and gate
     DIR/summary.md      a Markdown summary for a CI job page
     DIR/figures/        with an HTML report: per-log figures and trends.png
@@ -99,7 +100,7 @@ def write_outputs(report: BatchReport, folder: str | Path, *, junit: Path | None
     if html is not None:
         from fricq.report.html import batch_html
 
-        found = [t for t in trends(report.rows) if t.field in fields]
+        found = [t for t in trends(report.rows, units=report.units) if t.field in fields]
         if found:
             from fricq.report.plots import save
             from fricq.report.trend_plots import plot_trends
@@ -112,12 +113,15 @@ def write_outputs(report: BatchReport, folder: str | Path, *, junit: Path | None
 
 
 def read_results(path: str | Path) -> dict[str, Any]:
-    """Read a batch's ``results.json`` back (``rows``, ``gates``, counts).
+    """Read a batch's ``results.json`` back (``rows``, ``units``, ``gates``, counts).
+
+    A results.json from before ``units`` reads with ``units = {}``.
 
     Raises
     ------
     InputError
-        If the file is missing, not JSON, or holds no list of result rows.
+        If the file is missing, not JSON, holds no list of result rows, or its ``units``
+        is not a map of column names to unit names.
     """
     p = Path(path)
     try:
@@ -129,4 +133,8 @@ def read_results(path: str | Path) -> dict[str, Any]:
     if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
         msg = "not a fricq batch results.json ('rows' is not a list of rows)"
         raise InputError(msg, source=str(p))
-    return dict(data)
+    units = data.get("units", {})
+    if not isinstance(units, dict) or not all(isinstance(u, str) for u in units.values()):
+        msg = "not a fricq batch results.json ('units' is not a map of column to unit)"
+        raise InputError(msg, source=str(p))
+    return {**data, "units": units}

@@ -17,7 +17,7 @@ from fricq.batch.gates import Gate, GateError
 from fricq.errors import ExitCode, FricqError, UsageError
 from fricq.parallel import imap_jobs, limit_threads
 
-__all__ = ["BatchReport", "Job", "flatten", "job_key", "run_batch"]
+__all__ = ["BatchReport", "Job", "flatten", "flatten_units", "job_key", "run_batch"]
 
 _NAME_TIME = re.compile(
     r"(\d{4})[-_]?(\d{2})[-_]?(\d{2})(?:[T_-]?(\d{2})[:\-]?(\d{2})[:\-]?(\d{2}))?")
@@ -78,6 +78,25 @@ def flatten(report: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
+def flatten_units(report: dict[str, Any]) -> dict[str, str]:
+    """Unit of each column :func:`flatten` makes from `report`, as the report names it:
+    a method's ``units``, a model parameter's ``unit``; ``.lo``/``.hi`` share their
+    parameter's. Every ``model.PARAM`` is named, determined on this log or not (another
+    log's may be); columns without a unit (statuses, reasons, counts) are left out."""
+    model = {f"model.{key}": par["unit"]
+             for key, par in report.get("model", {}).get("parameters", {}).items()
+             if par.get("unit")}
+    named = dict(model)
+    for name, res in report["methods"].items():
+        named |= {f"{name}.{key}": u for key, u in res.get("units", {}).items() if u}
+    out = {}
+    for col in flatten(report):
+        base = col[:-3] if col.endswith((".lo", ".hi")) else col
+        if base in named:
+            out[col] = named[base]
+    return model | out
+
+
 def _log_time(path: Path, t0: float | None) -> tuple[str, str]:
     """When the log was recorded: from its content (absolute stamps), its name, or mtime."""
     if t0 is not None and t0 > 1e8:  # an epoch stamp, not a run-relative time
@@ -93,7 +112,10 @@ def _log_time(path: Path, t0: float | None) -> tuple[str, str]:
 
 
 def process(job: Job) -> dict[str, Any]:
-    """Identify one log into a flat row; a bad log gives ``status = failed`` and its reason."""
+    """Identify one log into a flat row; a bad log gives ``status = failed`` and its reason.
+
+    A processed row also holds ``units`` (:func:`flatten_units`), which :func:`run_batch`
+    takes out into :attr:`BatchReport.units`."""
     import tomllib
 
     from fricq.identify import identify
@@ -108,7 +130,9 @@ def process(job: Job) -> dict[str, Any]:
         report = identify(rec, rig, methods=job.methods, options=job.options)
         when, source = _log_time(Path(job.log), float(rec.t[0]))
         row |= {"status": "ok", "error": "", "time": when, "time_source": source}
-        row |= flatten(report.to_dict())
+        data = report.to_dict()
+        row |= flatten(data)
+        row["units"] = flatten_units(data)
         if job.diagnose:
             row |= _diagnose_row(rec, rig, report.model)
         if job.figures_dir is not None:
@@ -151,12 +175,17 @@ class GateResult:
 
 @dataclass(frozen=True, slots=True)
 class BatchReport:
-    """All rows, the gate verdicts and the counts behind the exit code."""
+    """All rows, the gate verdicts and the counts behind the exit code.
+
+    `units` names the unit of every numeric column that has one (``karnopp_ls.Fc_pos``:
+    ``N`` on a cart, ``N m`` on a rotary joint; ``seconds``: ``s``), one map per batch
+    (:func:`run_batch`)."""
 
     rows: list[dict[str, Any]]
     gates: list[GateResult]
     cached: int
     seconds: float
+    units: dict[str, str] = field(default_factory=dict)
 
     @property
     def n_failed_logs(self) -> int:
@@ -178,8 +207,8 @@ class BatchReport:
         return ExitCode.OK
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form: rows, gates, counts."""
-        return {"fricq_version": __version__, "rows": self.rows,
+        """JSON form: rows, the column units, gates, counts."""
+        return {"fricq_version": __version__, "rows": self.rows, "units": dict(sorted(self.units.items())),
                 "gates": [{"log": g.log, "gate": g.gate, "failed": g.failed, "error": g.error}
                           for g in self.gates],
                 "n_logs": len(self.rows), "n_failed_logs": self.n_failed_logs,
@@ -238,8 +267,9 @@ def run_batch(
                        "error": f"{job.log}: cannot read ({err.strerror})", "seconds": 0.0}
             continue
         hit = cache_dir / f"{key}.json" if cache_dir is not None else None
-        if hit is not None and hit.exists():
-            rows[k] = json.loads(hit.read_text())
+        entry = json.loads(hit.read_text()) if hit is not None and hit.exists() else None
+        if entry is not None and "units" in entry:  # an entry from before units: recompute
+            rows[k] = entry
             cached += 1
         else:
             todo.append((k, job, key))
@@ -256,9 +286,34 @@ def run_batch(
         done += 1
         if progress:
             progress(done, len(jobs))
-    ordered = [rows[k] for k in range(len(jobs))]
+    ordered, units = _one_unit_per_column([rows[k] for k in range(len(jobs))])
     return BatchReport(rows=ordered, gates=_evaluate(ordered, gates), cached=cached,
-                       seconds=time.perf_counter() - t0)
+                       seconds=time.perf_counter() - t0, units=units)
+
+
+def _one_unit_per_column(rows: list[dict[str, Any]]
+                         ) -> tuple[list[dict[str, Any]], dict[str, str]]:
+    """The rows without their ``units``, and the batch's column -> unit map.
+
+    A column has one unit per batch: gates and trends compare its numbers across logs,
+    and N against N m means nothing. The first log (in job order) fixes a column's unit;
+    a later log that states it in another (rigs of different kinds in one batch) is not
+    processed, with the reason, so the rest of the batch still stands."""
+    units = {"seconds": "s"}
+    out = []
+    for row in rows:
+        own = row.pop("units", {})
+        clash = sorted(c for c, u in own.items() if units.get(c, u) != u)
+        if clash:
+            c = clash[0]
+            out.append({"log": row["log"], "status": "failed", "seconds": row["seconds"],
+                        "error": f"{row['log']}: {c} is in {own[c]}, the batch's earlier "
+                        f"logs' in {units[c]} ({len(clash)} columns differ): logs of rigs "
+                        "of different kinds need separate batches"})
+            continue
+        units |= own
+        out.append(row)
+    return out, units
 
 
 def _process_one_thread(job: Job) -> dict[str, Any]:

@@ -9,7 +9,7 @@ honest about having searched every split.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -43,6 +43,8 @@ class Trend:
         Mean after minus mean before the best split, in the parameter's unit.
     at : str
         The first log after the split.
+    unit : str
+        Unit of `values`, `lo`, `hi` and `size` (the batch's ``units``; ``""`` if unknown).
     """
 
     field: str
@@ -54,6 +56,7 @@ class Trend:
     p_value: float
     size: float
     at: str
+    unit: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
@@ -96,8 +99,12 @@ def drift_test(values: Sequence[float], *, n_perm: int = 999, seed: int = 0,
 
 
 def trends(rows: Sequence[dict[str, Any]], *, by: Literal["time", "file"] = "time",
-           level: float = 0.01, n_perm: int = 999) -> list[Trend]:
-    """One :class:`Trend` per numeric parameter field of the processed rows."""
+           level: float = 0.01, n_perm: int = 999,
+           units: Mapping[str, str] | None = None) -> list[Trend]:
+    """One :class:`Trend` per numeric parameter field of the processed rows.
+
+    `units` is the batch's column -> unit map (``results.json``'s ``units``); without it
+    (an older results.json) the trends carry no unit."""
     ok = [r for r in rows if r.get("status") == "ok"]
     key = (lambda r: r.get("time", "")) if by == "time" else (lambda r: r["log"])
     ok.sort(key=key)
@@ -117,5 +124,6 @@ def trends(rows: Sequence[dict[str, Any]], *, by: Literal["time", "file"] = "tim
         out.append(Trend(field=f, x=xs, values=vals,
                          lo=[float(r.get(f"{f}.lo", np.nan)) for r in ok],
                          hi=[float(r.get(f"{f}.hi", np.nan)) for r in ok],
-                         change=p < level, p_value=p, size=size, at=at_label))
+                         change=p < level, p_value=p, size=size, at=at_label,
+                         unit=(units or {}).get(f, "")))
     return out

@@ -135,14 +135,16 @@ def trend_cmd(results: Path, by: str, plots_dir: Path | None, plot_path: Path | 
     """Each parameter of a batch's results.json against time, with a drift test."""
     from fricq.batch import read_results, trends
 
-    found = trends(read_results(results)["rows"], by=by, level=level)  # type: ignore[arg-type]
+    data = read_results(results)
+    found = trends(data["rows"], by=by, level=level, units=data["units"])  # type: ignore[arg-type]
     if json_path != "-":
         for t in found:
-            flag = (f"CHANGE {t.size:+.4g} at {t.at} (p = {t.p_value:.3g})" if t.change
+            unit = f" {t.unit}" if t.unit else ""  # an older results.json has none
+            flag = (f"CHANGE {t.size:+.4g}{unit} at {t.at} (p = {t.p_value:.3g})" if t.change
                     else f"no significant change (p = {t.p_value:.3g})")
             finite = [v for v in t.values if v == v]
             last = f"{finite[-1]:.4g}" if finite else "-"
-            click.echo(f"{t.field:28s} last {last:>10s}  {flag}")
+            click.echo(f"{t.field:28s} last {last:>10s}{unit:10s}  {flag}")
     targets = [p for p in (plots_dir / "trends.png" if plots_dir else None, plot_path) if p]
     if targets and found:
         from fricq.report.plots import save

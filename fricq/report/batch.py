@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import escape, quoteattr
 
-__all__ = ["batch_markdown", "junit_xml", "write_table"]
+__all__ = ["batch_markdown", "junit_xml", "with_unit", "write_table"]
 
 _FIRST = ("log", "status", "error", "time", "time_source", "seconds")
 
@@ -18,8 +18,16 @@ def _columns(rows: list[dict[str, Any]]) -> list[str]:
     return [*[c for c in _FIRST if any(c in r for r in rows)], *rest]
 
 
+def with_unit(name: str, unit: str) -> str:
+    """A column or axis label: ``karnopp_ls.Fc_pos [N m]``; `name` alone without a unit."""
+    return f"{name} [{unit}]" if unit else name
+
+
 def write_table(rows: list[dict[str, Any]], path: str | Path) -> None:
-    """One row per log, every parameter with its interval and status, as CSV."""
+    """One row per log, every parameter with its interval and status, as CSV.
+
+    The header is the bare column names (tools parse them); the units are in
+    ``results.json``'s ``units`` and the summary's headers."""
     cols = _columns(rows)
     with Path(path).open("w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
@@ -62,8 +70,10 @@ def junit_xml(report: dict[str, Any]) -> str:
 def batch_markdown(report: dict[str, Any], *, fields: tuple[str, ...] = (
         "karnopp_ls.Fc_pos", "karnopp_ls.Fc_neg", "karnopp_ls.Fv_pos", "karnopp_ls.Fv_neg",
         "model.Fs_pos", "model.Fs_neg")) -> str:
-    """A Markdown summary for a CI job page: counts, a parameter table, failures."""
+    """A Markdown summary for a CI job page: counts, a parameter table (each header with
+    its unit from the report's ``units``), failures."""
     rows = report["rows"]
+    units = report.get("units", {})
     out = io.StringIO()
     code = report["exit_code"]
     verdict = {0: "all good", 1: "a gate failed", 2: "some logs could not be processed"}
@@ -71,7 +81,8 @@ def batch_markdown(report: dict[str, Any], *, fields: tuple[str, ...] = (
     out.write(f"{report['n_logs']} logs, {report['n_failed_logs']} not processed, "
               f"{report['n_failed_gates']} gate failures, {report['cached']} from cache, "
               f"{report['seconds']:.1f} s.\n\n")
-    out.write("| log | status | " + " | ".join(fields) + " |\n")
+    out.write("| log | status | " + " | ".join(with_unit(f, units.get(f, "")) for f in fields)
+              + " |\n")
     out.write("|---|---|" + "---|" * len(fields) + "\n")
     for r in rows:
         cells = []

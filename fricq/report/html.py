@@ -8,6 +8,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from fricq.report.batch import with_unit
+
 __all__ = ["batch_html"]
 
 _STYLE = """
@@ -38,13 +40,15 @@ def batch_html(report: dict[str, Any], *, fields: Sequence[str],
                trend_figures: Sequence[Path] = ()) -> str:
     """The page: counts, the summary table, each log's figures, the trend figures."""
     rows = report["rows"]
+    units = report.get("units", {})
     parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>fricq batch</title>"
              f"<style>{_STYLE}</style><script>{_SCRIPT}</script></head><body>",
              "<h1>fricq batch report</h1>",
              f"<p>{report['n_logs']} logs, {report['n_failed_logs']} not processed, "
              f"{report['n_failed_gates']} gate failures, exit code {report['exit_code']}.</p>",
              "<table><tr><th>log</th><th>status</th>"
-             + "".join(f"<th>{html.escape(f)}</th>" for f in fields) + "</tr>"]
+             + "".join(f"<th>{html.escape(with_unit(f, units.get(f, '')))}</th>"
+                       for f in fields) + "</tr>"]
     for r in rows:
         cells = []
         for f in fields:

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from fricq.report.batch import with_unit
 from fricq.report.plots import plt
 
 __all__ = ["plot_trends"]
@@ -25,9 +26,9 @@ def plot_trends(trends: Sequence[Any]) -> Any:
             ax.fill_between(x, np.where(ok, lo, y), np.where(ok, hi, y), alpha=0.25)
         if tr.change and tr.at in tr.x:
             ax.axvline(tr.x.index(tr.at) - 0.5, color="C3", ls="--",
-                       label=f"change {tr.size:+.3g} (p = {tr.p_value:.3g})")
+                       label=f"change {tr.size:+.3g} {tr.unit} (p = {tr.p_value:.3g})")
             ax.legend(fontsize=8)
-        ax.set_ylabel(tr.field, fontsize=8)
+        ax.set_ylabel(with_unit(tr.field, tr.unit), fontsize=8)
         ax.grid(alpha=0.3)
     labels = list(trends[0].x) if trends else []
     axes[-1, 0].set_xticks(np.arange(len(labels)))
