@@ -208,7 +208,8 @@ class BatchReport:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form: rows, the column units, gates, counts."""
-        return {"fricq_version": __version__, "rows": self.rows, "units": dict(sorted(self.units.items())),
+        return {"fricq_version": __version__, "rows": self.rows,
+                "units": dict(sorted(self.units.items())),
                 "gates": [{"log": g.log, "gate": g.gate, "failed": g.failed, "error": g.error}
                           for g in self.gates],
                 "n_logs": len(self.rows), "n_failed_logs": self.n_failed_logs,
