@@ -107,3 +107,19 @@ def test_a_cart_s_columns_are_in_n_and_m_per_s_and_a_batch_keeps_one_unit(tmp_pa
     assert "in rad/s, the batch's earlier logs' in m/s" in second["error"]
     assert "separate batches" in second["error"] and report.exit_code == 2
     assert report.to_dict()["units"] == dict(sorted(units.items()))
+
+
+def test_trend_axes_and_the_html_table_name_the_units(bam_batch):
+    from fricq.batch import SUMMARY_FIELDS, read_results, trends
+    from fricq.report.html import batch_html
+    from fricq.report.trend_plots import plot_trends
+
+    data = read_results(bam_batch / "results.json")
+    found = [t for t in trends(data["rows"], units=data["units"]) if t.field in SUMMARY_FIELDS]
+    fig = plot_trends(found)
+    assert {ax.get_ylabel() for ax in fig.axes} == {
+        "karnopp_ls.Fc_pos [N m]", "karnopp_ls.Fc_neg [N m]", "karnopp_ls.Fv_pos [N m s/rad]",
+        "karnopp_ls.Fv_neg [N m s/rad]"}  # the model's Fs is undetermined on both logs
+    page = batch_html(data, fields=SUMMARY_FIELDS)
+    assert "<th>karnopp_ls.Fv_pos [N m s/rad]</th>" in page
+    assert "<th>model.Fs_pos [N m]</th>" in page
