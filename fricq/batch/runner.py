@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import re
@@ -47,8 +48,20 @@ def _digest_path(h: Any, path: Path) -> None:
             h.update(block)
 
 
+@functools.cache
+def _code_digest() -> str:
+    """Hash of fricq's own source: a cached row is only as good as the code that made it
+    (the version string alone stays the same across changes of a development install)."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parents[1]
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
 def job_key(job: Job) -> str:
-    """Content hash of log + rig + map + methods/options + fricq version."""
+    """Content hash of log + rig + map + methods/options + fricq version and source."""
     h = hashlib.sha256()
     _digest_path(h, Path(job.log))
     h.update(job.rig_text.encode())
@@ -57,12 +70,14 @@ def job_key(job: Job) -> str:
     h.update(json.dumps([job.methods, job.options, job.diagnose], sort_keys=True,
                         default=str).encode())
     h.update(__version__.encode())
+    h.update(_code_digest().encode())
     return h.hexdigest()
 
 
 def flatten(report: dict[str, Any]) -> dict[str, Any]:
     """One flat row from an identify report: ``method.param``, ``method.param.lo/.hi``,
-    ``method.status``, ``model.param``."""
+    ``method.status``, ``model.param``, and ``model.warnings`` (the model's warnings joined
+    by ``; ``) where it has any."""
     row: dict[str, Any] = {}
     for name, res in report["methods"].items():
         row[f"{name}.status"] = res["status"]
@@ -75,6 +90,11 @@ def flatten(report: dict[str, Any]) -> dict[str, Any]:
     for key, value in report.get("model", {}).items():
         if isinstance(value, float):
             row[f"model.{key}"] = value
+    # what identify says about its answer as a whole (a negative magnitude, ...): a CI job
+    # reading only the numbers would take the answer as good
+    warnings = report.get("model", {}).get("warnings", [])
+    if warnings:
+        row["model.warnings"] = "; ".join(warnings)
     return row
 
 

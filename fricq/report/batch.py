@@ -71,12 +71,14 @@ def batch_markdown(report: dict[str, Any], *, fields: tuple[str, ...] = (
         "karnopp_ls.Fc_pos", "karnopp_ls.Fc_neg", "karnopp_ls.Fv_pos", "karnopp_ls.Fv_neg",
         "model.Fs_pos", "model.Fs_neg")) -> str:
     """A Markdown summary for a CI job page: counts, a parameter table (each header with
-    its unit from the report's ``units``), failures."""
+    its unit from the report's ``units``), the models' warnings, failures."""
     rows = report["rows"]
     units = report.get("units", {})
     out = io.StringIO()
     code = report["exit_code"]
-    verdict = {0: "all good", 1: "a gate failed", 2: "some logs could not be processed"}
+    warned = [r for r in rows if r.get("model.warnings")]
+    verdict = {0: f"processed; {len(warned)} of {len(rows)} models with warnings" if warned
+               else "all good", 1: "a gate failed", 2: "some logs could not be processed"}
     out.write(f"## fricq batch: {verdict.get(code, str(code))}\n\n")
     out.write(f"{report['n_logs']} logs, {report['n_failed_logs']} not processed, "
               f"{report['n_failed_gates']} gate failures, {report['cached']} from cache, "
@@ -94,6 +96,10 @@ def batch_markdown(report: dict[str, Any], *, fields: tuple[str, ...] = (
                 cell += f" [{lo:.4g}, {hi:.4g}]"
             cells.append(cell)
         out.write(f"| `{Path(r['log']).name}` | {r['status']} | " + " | ".join(cells) + " |\n")
+    if warned:
+        out.write("\n### Warnings on the model\n\n")
+        for r in warned:
+            out.write(f"* `{r['log']}`: {r['model.warnings']}\n")
     failed = [r for r in rows if r["status"] != "ok"]
     if failed:
         out.write("\n### Not processed\n\n")

@@ -44,7 +44,8 @@ def test_a_rotary_joint_s_columns_are_in_n_m_and_rad_per_s(bam_batch):
     # statuses, reasons and counts have none; every row column with a unit is named
     assert not any(c.endswith((".status", ".reason")) or "n_samples" in c for c in units)
     assert all(c in units for r in data["rows"] for c in r
-               if c.startswith("karnopp_ls.F") or c.startswith("model."))
+               if c.startswith("karnopp_ls.F") or c.startswith("model.") and
+               c != "model.warnings")
     assert {"rows", "gates", "n_logs", "n_failed_logs", "cached", "exit_code"} <= set(data)
     assert all("units" not in r for r in data["rows"])
     # the CSV keeps its bare header (tools parse it); the summary names the units
@@ -123,3 +124,18 @@ def test_trend_axes_and_the_html_table_name_the_units(bam_batch):
     page = batch_html(data, fields=SUMMARY_FIELDS)
     assert "<th>karnopp_ls.Fv_pos [N m s/rad]</th>" in page
     assert "<th>model.Fs_pos [N m]</th>" in page
+
+
+def test_a_model_with_a_negative_magnitude_is_flagged_in_the_batch(bam_batch):
+    # kp 400 sin_sin: the regression's Fc_neg is negative; identify warns, and a batch that
+    # dropped the warning said "all good" over it
+    data = json.loads((bam_batch / "results.json").read_text())
+    rows = {Path(r["log"]).name: r for r in data["rows"]}
+    warned = rows["2026-01-15_10h29m14.json"]
+    assert warned["model.Fc_neg"] < 0 and "Fc_neg" in warned["model.warnings"]
+    assert "negative" in warned["model.warnings"]
+    assert "model.warnings" not in rows["2026-01-15_10h29m37.json"]
+    summary = (bam_batch / "summary.md").read_text()
+    assert summary.startswith("## fricq batch: processed; 1 of 2 models with warnings")
+    assert "### Warnings on the model" in summary and "10h29m14.json`: Fc_neg" in summary
+    assert data["exit_code"] == 0  # a warning is not a gate: the --fail-if gates decide
