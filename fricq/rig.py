@@ -336,7 +336,7 @@ class Rig:
         """Return a copy of the rig with another plant friction."""
         return replace(self, friction=friction)
 
-    def drive_force(self, u: Any, velocity: Any) -> Any:
+    def drive_force(self, u: Any, velocity: Any, enabled: Any = None) -> Any:
         """Force [N] (torque [N m] on a rotary joint) the actuator applies for command `u`.
 
         Parameters
@@ -345,22 +345,34 @@ class Rig:
             Logged command in its unit (A, V or a PWM duty).
         velocity : float or ndarray
             Axis velocity [m/s or rad/s] (the back-EMF of a voltage-driven motor).
+        enabled : bool or ndarray of bool, optional
+            Where the drive is switched on (a recording's ``enable``); where off the
+            actuator applies no force at all: no current, and no back-EMF braking either
+            (the H-bridge is open). None: always on.
 
         Returns
         -------
         float or ndarray
-            ``beta u`` (current), or ``kt (V - kt v) / R`` with ``V = u`` or ``u supply``.
+            ``beta u`` (current), or ``kt (V - kt v) / R`` with ``V = u`` or ``u supply``;
+            0 where not `enabled`.
         """
         act = self.actuator
         if act.kind == "current":
-            return self.mechanics.beta * u
-        volts = u * act.supply if act.input == "duty" else u
-        return act.kt * (volts - act.kt * velocity) / act.R
+            f = self.mechanics.beta * u
+        else:
+            volts = u * act.supply if act.input == "duty" else u
+            f = act.kt * (volts - act.kt * velocity) / act.R
+        if enabled is None:
+            return f
+        import numpy as np  # here: reading a rig file (`fricq rig show`) needs no numpy
 
-    def applied_force(self, u: Any, x: Any, velocity: Any) -> Any:
-        """Every modelled force but friction and the rod's: the drive plus a rotary
-        joint's gravity ``-mgl sin(x)`` [N or N m] (x [m or rad], velocity [m/s, rad/s])."""
-        f = self.drive_force(u, velocity)
+        return np.where(enabled, f, 0.0)
+
+    def applied_force(self, u: Any, x: Any, velocity: Any, enabled: Any = None) -> Any:
+        """Every modelled force but friction and the rod's: the drive (none where not
+        `enabled`, see :meth:`drive_force`) plus a rotary joint's gravity ``-mgl sin(x)``
+        [N or N m] (x [m or rad], velocity [m/s, rad/s])."""
+        f = self.drive_force(u, velocity, enabled)
         if self.mechanics.kind == "rotary" and self.mechanics.mgl != 0.0:
             import numpy as np  # here: reading a rig file (`fricq rig show`) needs no numpy
 

@@ -67,6 +67,8 @@ UNITS: dict[str, dict[str, float | None]] = {
     "thetadot": {"rad/s": 1.0, "deg/s": math.pi / 180.0},
     "x_ref": {"m": 1.0, "mm": 1e-3, "um": 1e-6, "counts": None, "rad": 1.0,
               "deg": math.pi / 180.0},
+    # drive switched on: a bool, or a number 0 / 1 (fricq.io._assemble refuses others)
+    "enable": {"bool": 1.0},
 }
 
 

@@ -29,8 +29,8 @@ from fricq.units import UNITS, to_si
 
 __all__ = ["assemble_series", "assemble_table", "to_canonical", "wrap_angle"]
 
-#: Signals resampled by zero-order hold when rates differ (commands).
-_HOLD = ("i",)
+#: Signals resampled by zero-order hold when rates differ (commands, the drive's switch).
+_HOLD = ("i", "enable")
 
 
 def wrap_angle(theta: FloatArray) -> FloatArray:
@@ -341,10 +341,23 @@ def _finish(
     meta["gaps"] = [g.to_dict() for g in gaps]
     meta["t0"] = float(t[0]) if t.size else float("nan")
     meta["mapping"] = mapping.to_dict()
+    enable = _enable(values.pop("enable"), source) if "enable" in values else None
     arrays = {
         k: np.ascontiguousarray(values[k], dtype=np.float64) for k in SIGNALS[1:] if k in values
     }
     rec = Recording(
-        t=np.ascontiguousarray(t, dtype=np.float64), **arrays, source=source, meta=meta
+        t=np.ascontiguousarray(t, dtype=np.float64), **arrays, enable=enable, source=source,
+        meta=meta,
     )
     return check_recording(rec, min_samples=1)
+
+
+def _enable(values: FloatArray, source: str) -> BoolArray:
+    """The drive's switch as bools: a log's booleans (read as 1.0 / 0.0) or numbers 0 / 1."""
+    bad = (values != 0.0) & (values != 1.0)
+    if bad.any():
+        k = int(np.argmax(bad))
+        msg = (f"signal 'enable' must be a boolean or 0 / 1, sample {k + 1} holds"
+               f" {values[k]:.6g}")
+        raise InputError(msg, source=source)
+    return np.ascontiguousarray(values != 0.0)

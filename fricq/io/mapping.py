@@ -122,7 +122,8 @@ class Mapping:
     Attributes
     ----------
     signals : dict of str to str
-        Canonical name (``t``, ``i``, ``x``, ``theta``, ``xdot``, ``thetadot``) to source: a
+        Canonical name (``t``, ``i``, ``x``, ``theta``, ``xdot``, ``thetadot``, ``x_ref``,
+        ``enable``: the drive switched on, a boolean or 0 / 1) to source: a
         column or variable name, ``"date+time"`` (columns joined into a date-time), or
         ``TOPIC:FIELD`` for bags and MCAP. Unlisted signals default to their own name in
         tables.
@@ -273,7 +274,8 @@ def _parse_options(options: dict[str, Any], source: str | None) -> dict[str, Any
         signal, _, kind = key.rpartition("_")
         if key in ("gap_factor", "max_nonfinite_fraction"):
             out[key] = _number(value, where, source)
-        elif kind in (*_PER_SIGNAL, "resolution", "wrap") and signal in SIGNALS:
+        elif (kind in (*_PER_SIGNAL, "resolution", "wrap") and signal in SIGNALS
+              and signal != "enable"):  # a switch has no scale, offset or register
             out[kind][signal] = _number(value, where, source)
         else:
             msg = (

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from fricq._typing import FloatArray
+from fricq._typing import BoolArray, FloatArray
 from fricq.errors import InputError
 
 if TYPE_CHECKING:
@@ -16,7 +16,8 @@ if TYPE_CHECKING:
 __all__ = ["SIGNALS", "Recording", "check_recording"]
 
 #: Canonical signal names, in column order.
-SIGNALS = ("t", "i", "x", "theta", "xdot", "thetadot", "x_ref")
+#: ``enable`` is the one boolean signal (the others are float64).
+SIGNALS = ("t", "i", "x", "theta", "xdot", "thetadot", "x_ref", "enable")
 
 #: Median sample interval bounds [s]: outside, the time column is in another unit (or
 #: scaled wrong) and the methods' sample rates would overflow or be meaningless.
@@ -50,6 +51,10 @@ class Recording:
     x_ref : ndarray of float, shape (n,) or None
         Position reference [m] of a rig under position control (a ``pid`` controller in
         the rig file) when the log carries it.
+    enable : ndarray of bool, shape (n,) or None
+        True where the drive is switched on (torque enabled); where False the actuator
+        applies no force at all (an open H-bridge: no drive, no back-EMF braking). None:
+        always on.
     source : str
         Where the recording came from (file name), used in messages.
     meta : dict
@@ -63,6 +68,7 @@ class Recording:
     xdot: FloatArray | None = None
     thetadot: FloatArray | None = None
     x_ref: FloatArray | None = None
+    enable: BoolArray | None = None
     source: str = "<memory>"
     meta: dict[str, Any] = field(default_factory=dict)
 
@@ -85,6 +91,13 @@ class Recording:
     def has_rod(self) -> bool:
         """True when the recording carries a rod angle."""
         return self.theta is not None
+
+    @property
+    def disabled_fraction(self) -> float:
+        """Fraction of the samples where the drive is off (0.0 without an enable signal)."""
+        if self.enable is None or self.enable.size == 0:
+            return 0.0
+        return 1.0 - float(np.count_nonzero(self.enable)) / self.enable.size
 
     def signals(self) -> dict[str, FloatArray]:
         """Return the present signals by canonical name, in column order."""
@@ -132,6 +145,11 @@ def check_recording(rec: Recording, *, min_samples: int = 2) -> Recording:
         if arr.ndim != 1 or arr.size != n:
             msg = f"signal {name!r} has {arr.size} samples, time has {n}"
             raise InputError(msg, source=rec.source)
+        if name == "enable":
+            if arr.dtype != np.bool_:
+                msg = f"signal 'enable' must be boolean, got {arr.dtype}"
+                raise InputError(msg, source=rec.source)
+            continue
         if not all_finite(arr):
             bad = int(np.count_nonzero(~np.isfinite(arr)))
             msg = f"signal {name!r} holds {bad} non-finite values"

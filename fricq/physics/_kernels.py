@@ -582,12 +582,17 @@ N_PLANT_OUT = 8
 @njit(cache=True, error_model="numpy")
 def plant_kernel(pl: np.ndarray, code: int, fp: np.ndarray, T: float, n_sub: int,
                  n: int, state: np.ndarray, u_log: np.ndarray, x_ref: np.ndarray,
-                 comp_code: int, cp: np.ndarray, cs: np.ndarray, out: np.ndarray) -> None:
+                 enable: np.ndarray, comp_code: int, cp: np.ndarray, cs: np.ndarray,
+                 out: np.ndarray) -> None:
     """Simulate ``n`` controller periods of the one-coordinate plant, filling ``out``.
 
     ``state`` = ``[x, v, z, vhat, x_prev, integral, started]``, updated in place. Under a
     ``pid`` controller, compensator ``comp_code`` (``cp, cs``, :func:`compensator_step`)
     adds its force, converted to command units, to the pid command before the clip.
+    ``enable[k] > 0`` where the drive is on in tick ``k``; in a tick where it is off the
+    command is 0 and the drive applies no force (no back-EMF: the bridge is open), the pid
+    integrator holds its value (no wind-up while nothing acts) and the compensator is not
+    stepped.
     """
     inertia, mgl = pl[PL_INERTIA], pl[PL_MGL]
     volt, beta, kt, R, vgain = pl[PL_VOLT] > 0.0, pl[PL_BETA], pl[PL_KT], pl[PL_R], pl[PL_VGAIN]
@@ -611,7 +616,10 @@ def plant_kernel(pl: np.ndarray, code: int, fp: np.ndarray, T: float, n_sub: int
         x_prev = xm
         started = True
         du = 0.0
-        if pid:
+        on = enable[k] > 0.0
+        if not on:
+            u = 0.0
+        elif pid:
             e = x_ref[k] - xm
             integ += e * T
             u = kp * e + ki * integ - kd * vhat
@@ -633,7 +641,12 @@ def plant_kernel(pl: np.ndarray, code: int, fp: np.ndarray, T: float, n_sub: int
         f_sum = 0.0
         d_sum = 0.0
         for _ in range(n_sub):
-            drive = kt * (u * vgain - kt * v) / R if volt else beta * u
+            if not on:
+                drive = 0.0
+            elif volt:
+                drive = kt * (u * vgain - kt * v) / R
+            else:
+                drive = beta * u
             F_req = drive - mgl * math.sin(x)
             if code == LUGRE:
                 F = lugre_force(fp, z, v)

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fricq._typing import FloatArray
+from fricq._typing import BoolArray, FloatArray
 from fricq.errors import InputError, MethodError, RigError
 from fricq.io.recording import Recording
 from fricq.physics import _kernels as _k
@@ -95,6 +95,8 @@ class PlantSimulation:
         The reference on the ticks [m or rad] (a ``pid`` run).
     u_f : ndarray, shape (n,), optional
         The compensator's share of `u` before the clip [A, V or duty] (0 without one).
+    enable : ndarray of bool, shape (n,), optional
+        Where the drive was on in each tick (given an ``enable``; None: always on).
     """
 
     t: FloatArray
@@ -107,11 +109,13 @@ class PlantSimulation:
     drive: FloatArray
     x_ref: FloatArray | None = None
     u_f: FloatArray | None = None
+    enable: BoolArray | None = None
 
     def to_recording(self, *, source: str = "<simulation>") -> Recording:
-        """The logged signals (``t, i = u, x, xdot[, x_ref]``) as a :class:`Recording`."""
+        """The logged signals (``t, i = u, x, xdot[, x_ref, enable]``) as a
+        :class:`Recording`."""
         return Recording(t=self.t, i=self.u, x=self.x, xdot=self.xdot, x_ref=self.x_ref,
-                         source=source, meta={"format": "simulation"})
+                         enable=self.enable, source=source, meta={"format": "simulation"})
 
 
 def _ticks(t0: float, t1: float, T: float) -> int:
@@ -129,6 +133,15 @@ def _on_ticks(t: FloatArray, y: FloatArray | None, ticks: FloatArray) -> FloatAr
     return np.ascontiguousarray(np.interp(ticks, t, y), dtype=np.float64)
 
 
+def _enable_on_ticks(t: FloatArray, enable: BoolArray | None, ticks: FloatArray) -> FloatArray:
+    """The drive switch at each tick as 1.0 / 0.0: held from the last sample at or before
+    the tick (a switch is not interpolated); all 1.0 without one."""
+    if enable is None:
+        return np.ones(ticks.size)
+    k = np.clip(np.searchsorted(t, ticks, side="right") - 1, 0, t.size - 1)
+    return np.ascontiguousarray(np.asarray(enable, dtype=bool)[k], dtype=np.float64)
+
+
 def simulate_plant(
     rig: Rig,
     t: FloatArray,
@@ -140,6 +153,7 @@ def simulate_plant(
     friction: FrictionParams | None = None,
     n_sub: int = 8,
     compensator: Compensator | None = None,
+    enable: BoolArray | None = None,
 ) -> PlantSimulation:
     """Simulate a plain-axis or rotary rig over the time span of `t`.
 
@@ -168,6 +182,11 @@ def simulate_plant(
         without the back-EMF); its force ``u_f`` returns as command (``u_f`` over the same
         factor) and is added before the rig's clip ``controller.current_limit``. None: no
         compensation (the pid command as is).
+    enable : ndarray of bool, shape (n,), optional
+        Where the drive is on, at the time stamps `t` (a recording's ``enable``), held
+        onto the ticks. In a tick where it is off the actuator applies no force (no
+        back-EMF either), the command is 0, a pid's integrator holds and the compensator
+        is not stepped. None: always on.
 
     Returns
     -------
@@ -207,8 +226,9 @@ def simulate_plant(
     state = np.array([x0, v0, 0.0, v0, x0, 0.0, 0.0])
     out = np.empty((_k.N_PLANT_OUT, n))
     comp = _NO_COMPENSATOR if compensator is None else compensator.kernel_args()
+    en = _enable_on_ticks(t, enable, ticks)
     _k.plant_kernel(pl, model.code, model.vector(), T, int(n_sub), n, state,
-                    _on_ticks(t, u, ticks), _on_ticks(t, x_ref, ticks), *comp, out)
+                    _on_ticks(t, u, ticks), _on_ticks(t, x_ref, ticks), en, *comp, out)
     if not np.isfinite(out).all():
         msg = (f"the simulation of the {rig.kind} rig diverged (a stiff drive or friction "
                f"for sample_time {T:g} s and {n_sub} sub-steps: raise n_sub)")
@@ -217,7 +237,7 @@ def simulate_plant(
                            x_true=out[_k.PO_XT], v_true=out[_k.PO_VT], friction=out[_k.PO_F],
                            drive=out[_k.PO_DRIVE],
                            x_ref=None if x_ref is None else _on_ticks(t, x_ref, ticks),
-                           u_f=out[_k.PO_UF])
+                           u_f=out[_k.PO_UF], enable=None if enable is None else en > 0.0)
 
 
 def simulate_recording(rig: Rig, rec: Recording, *, friction: FrictionParams | None = None,
@@ -225,7 +245,8 @@ def simulate_recording(rig: Rig, rec: Recording, *, friction: FrictionParams | N
                        ) -> PlantSimulation:
     """Re-create `rec` on a plain-axis or rotary rig: from its measured initial state, the
     rig's ``pid`` on the logged ``x_ref`` (with `compensator` in the loop, see
-    :func:`simulate_plant`), or its logged command replayed (``none``).
+    :func:`simulate_plant`), or its logged command replayed (``none``); the drive is off
+    where the recording's ``enable`` is False.
 
     Raises
     ------
@@ -241,7 +262,7 @@ def simulate_recording(rig: Rig, rec: Recording, *, friction: FrictionParams | N
     v = measured_velocity(rec)
     return simulate_plant(rig, rec.t, u=rec.i, x_ref=rec.x_ref, x0=float(rec.x[0]),
                           v0=float(v[0]), friction=friction, n_sub=n_sub,
-                          compensator=compensator)
+                          compensator=compensator, enable=rec.enable)
 
 
 def measured_velocity(rec: Recording) -> FloatArray:
@@ -262,7 +283,7 @@ def k_step_prediction(
     overlap) the plant starts at the measured position and velocity
     (:func:`measured_velocity`) and is driven by the logged command (open loop, whatever
     the rig's controller: this measures the plant model, not the loop) until the time of
-    sample ``j + k``.
+    sample ``j + k``; where the recording's ``enable`` is False the drive is off.
 
     Returns
     -------
@@ -290,8 +311,8 @@ def k_step_prediction(
         u = np.ascontiguousarray(np.interp(ticks, rec.t, rec.i))
         state = np.array([rec.x[j], v[j], 0.0, v[j], rec.x[j], 0.0, 0.0])
         out = np.empty((_k.N_PLANT_OUT, n))
-        _k.plant_kernel(pl_seg, code, fp, h, int(n_sub), n, state, u, u, *_NO_COMPENSATOR,
-                        out)
+        _k.plant_kernel(pl_seg, code, fp, h, int(n_sub), n, state, u, u,
+                        _enable_on_ticks(rec.t, rec.enable, ticks), *_NO_COMPENSATOR, out)
         meas[m], pred[m] = rec.x[j + k], state[0]
     return meas, pred
 
@@ -302,15 +323,21 @@ def force_view(rec: Recording, rig: Rig) -> tuple[Recording, Rig]:
     The command column becomes the applied force [N or N m] of
     :meth:`fricq.rig.Rig.applied_force` (drive with back-EMF, minus a rotary joint's known
     gravity load), and the rig becomes :meth:`fricq.rig.Rig.force_rig` (``beta = 1``, a
-    rotary joint's inertia as the axis mass). A rig that needs no conversion is returned
-    with `rec` unchanged.
+    rotary joint's inertia as the axis mass). Where the recording's ``enable`` is False the
+    drive applies nothing (no back-EMF either), so the motion there is gravity and
+    friction alone; a current-driven rig that needs no conversion gets ``i = 0`` there. A
+    rig that needs no conversion is returned with `rec` unchanged when its drive is never
+    off.
     """
     if not rig.needs_force_view():
-        return rec, rig
-    f = rig.applied_force(rec.i, rec.x, measured_velocity(rec))
+        if rec.disabled_fraction == 0.0:
+            return rec, rig
+        return replace(rec, i=np.where(rec.enable, rec.i, 0.0)), rig
+    f = rig.applied_force(rec.i, rec.x, measured_velocity(rec), rec.enable)
     # rig_kind: the units of what the methods report (an angle's "force" is a torque)
     meta = {**rec.meta, "force_view": f"i = applied force of a {rig.kind} rig",
             "rig_kind": rig.mechanics.kind}
     out = Recording(t=rec.t, i=np.ascontiguousarray(f, dtype=np.float64), x=rec.x,
-                    theta=None, xdot=rec.xdot, thetadot=None, source=rec.source, meta=meta)
+                    theta=None, xdot=rec.xdot, thetadot=None, enable=rec.enable,
+                    source=rec.source, meta=meta)
     return out, rig.force_rig()
