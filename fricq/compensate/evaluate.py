@@ -45,7 +45,7 @@ import scipy.optimize
 
 from fricq.compensate import COMPENSATORS, make_compensator
 from fricq.errors import InputError, MethodError, RigError, UsageError
-from fricq.io.recording import Recording
+from fricq.io.recording import Recording, check_driven
 from fricq.parallel import check_jobs, in_worker, map_jobs, worker_pool
 from fricq.physics.plant import PlantSimulation, simulate_recording
 from fricq.physics.simulate import SimulationResult, simulate
@@ -218,6 +218,7 @@ def _check_drive(rig: Rig, drive: Recording | None) -> None:
         msg = ("the pid loop follows the drive log's reference: map x_ref in the mapping "
                f"file (rig kind {rig.kind})")
         raise InputError(msg, source=drive.source)
+    check_driven(drive, "the compensators act through the drive")
 
 
 def _plant_performance(sim: PlantSimulation | None, rig: Rig, *, name: str,

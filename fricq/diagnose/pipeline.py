@@ -76,7 +76,7 @@ from fricq.diagnose.select import (
 from fricq.diagnose.shooting import fit_percent_kstep, kstep_errors
 from fricq.errors import FricqError, InputError, MethodError, RigError, UsageError
 from fricq.identify import identify
-from fricq.io.recording import Recording, check_recording
+from fricq.io.recording import Recording, check_driven, check_recording
 from fricq.physics.simulate import simulate_batch
 from fricq.rig import FrictionParams, Rig
 from fricq.validate.measures import amplitude, oscillation_period, stick_phases
@@ -2070,6 +2070,8 @@ def diagnose(rec: Recording | Sequence[Recording], rig: Rig | Sequence[Rig], *,
         raise InputError(msg)
     for r in recs:
         check_recording(r, min_samples=50)
+        # its weak forms and shooting apply the drive to every sample
+        check_driven(r, "diagnose models a driven record")
     if n_boot < 0:
         msg = f"n_boot must be >= 0, got {n_boot}"
         raise InputError(msg, source=recs[0].source)

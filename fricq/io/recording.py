@@ -13,7 +13,7 @@ from fricq.errors import InputError
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["SIGNALS", "Recording", "check_recording"]
+__all__ = ["SIGNALS", "Recording", "check_driven", "check_recording"]
 
 #: Canonical signal names, in column order.
 #: ``enable`` is the one boolean signal (the others are float64).
@@ -165,6 +165,20 @@ def check_recording(rec: Recording, *, min_samples: int = 2) -> Recording:
         raise InputError(msg, source=rec.source)
     if n > 2:
         _check_span(rec.t, rec.source)
+    return rec
+
+
+def check_driven(rec: Recording, what: str) -> Recording:
+    """Return `rec` unchanged if its drive is never off; else raise :class:`InputError`.
+
+    For methods that model the drive throughout (`what` says which and why, e.g.
+    ``"diagnose models a driven record"``).
+    """
+    if (off := rec.disabled_fraction) > 0.0:
+        n_off = int(np.count_nonzero(~rec.enable)) if rec.enable is not None else 0
+        msg = (f"the drive is off on {100 * off:.3g} % of the samples ({n_off} of"
+               f" {rec.n_samples}, enable); {what}: give the enabled part")
+        raise InputError(msg, source=rec.source)
     return rec
 
 

@@ -23,7 +23,7 @@ from scipy.ndimage import uniform_filter1d
 from fricq._typing import FloatArray
 from fricq.errors import InputError, RigError
 from fricq.identify.ramp import state_at
-from fricq.io.recording import Recording, check_recording
+from fricq.io.recording import Recording, check_driven, check_recording
 from fricq.physics.plant import k_step_prediction, simulate_recording
 from fricq.physics.simulate import SimulationResult, simulate
 from fricq.rig import FrictionParams, Rig
@@ -213,12 +213,15 @@ def _simulate(rec: Recording, rig: Rig, mode: str, n_sub: int, seed: int) -> Sim
     T = rig.controller.sample_time
     n = int(round(rec.duration / T)) + 1
     if mode == "closed":
+        check_driven(rec, "the cart's state feedback is simulated driven throughout")
         return simulate(rig, duration=n * T, mode="closed", x0=x0, seed=seed, n_sub=n_sub)
     # the current read linearly onto the ticks (see fricq.identify.ramp: a log slower than
-    # the controller would otherwise hold each sample for several ticks)
+    # the controller would otherwise hold each sample for several ticks); a current drive
+    # switched off applies none
     ticks = rec.t[0] + np.arange(n) * T
+    i = rec.i if rec.enable is None else np.where(rec.enable, rec.i, 0.0)
     return simulate(rig, duration=n * T, mode="open", x0=x0, seed=seed, n_sub=n_sub,
-                    i_open=(ticks, np.interp(ticks, rec.t, rec.i)))
+                    i_open=(ticks, np.interp(ticks, rec.t, i)))
 
 
 def _plant_trajectory(rec: Recording, rig: Rig, mode: str, n_sub: int
