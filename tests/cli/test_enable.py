@@ -7,7 +7,8 @@ import pytest
 from fricq.cli import main
 
 BAM = Path(__file__).resolve().parents[2] / "fixtures" / "realdata" / "bam"
-LOG, MAP, RIG = (str(BAM / f) for f in ("2026-01-15_10h28m17.json", "map.toml", "rig.toml"))
+LOG, MAP, RIG = (str(BAM / f) for f in ("lift_and_drop/2026-01-15_10h28m17.json", "map.toml",
+                                        "rig.toml"))
 
 
 @pytest.mark.parametrize(("args", "why"), [

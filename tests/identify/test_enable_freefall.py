@@ -10,6 +10,7 @@ from fricq.io import load_mapping, read_log
 from fricq.rig import load_rig
 
 BAM = Path(__file__).resolve().parents[2] / "fixtures" / "realdata" / "bam"
+LIFT_AND_DROP = BAM / "lift_and_drop" / "2026-01-15_10h28m17.json"
 #: BAM m1 at commit af22604 (shared/realdata/rhoban-bam-xl330/SOURCE.md)
 M1_COULOMB, M1_VISCOUS = 0.0069660, 0.010495  # N m, N m s/rad
 
@@ -24,7 +25,7 @@ def _karnopp(rec, rig):
 
 @pytest.fixture(scope="module")
 def free_fall():
-    rec = read_log(BAM / "2026-01-15_10h28m17.json", load_mapping(BAM / "map.toml"))
+    rec = read_log(LIFT_AND_DROP, load_mapping(BAM / "map.toml"))
     t_off = float(rec.t[~rec.enable][0])
     return rec.between(t_off, float(rec.t[-1])), load_rig(BAM / "rig.toml")
 

@@ -10,6 +10,7 @@ from fricq.errors import InputError, RigError
 from fricq.io import load_mapping, parse_mapping, read_log, write_csv
 
 BAM = Path(__file__).resolve().parents[2] / "fixtures" / "realdata" / "bam"
+LIFT_AND_DROP = BAM / "lift_and_drop" / "2026-01-15_10h28m17.json"
 MAP = {"t": "timestamp", "x": "position", "i": "load", "enable": "torque_enable"}
 
 
@@ -22,7 +23,7 @@ def _json(tmp_path, values):
 
 
 def test_the_bam_lift_and_drop_log_switches_its_torque_off():
-    rec = read_log(BAM / "2026-01-15_10h28m17.json", load_mapping(BAM / "map.toml"))
+    rec = read_log(LIFT_AND_DROP, load_mapping(BAM / "map.toml"))
     assert rec.enable.dtype == np.bool_
     # counted in the file: 372 of its 1510 samples are torque_enable true, the first 372
     assert int(np.count_nonzero(rec.enable)) == 372

@@ -12,6 +12,7 @@ from fricq.physics.plant import force_view, k_step_prediction, simulate_plant, s
 from fricq.rig import Actuator, FrictionParams, load_rig, rig_from_dict
 
 BAM = Path(__file__).resolve().parents[2] / "fixtures" / "realdata" / "bam"
+LIFT_AND_DROP = BAM / "lift_and_drop" / "2026-01-15_10h28m17.json"
 FRICTION = FrictionParams(model="coulomb", Fc_pos=0.007, Fc_neg=0.007, Fs_pos=0.007,
                           Fs_neg=0.007, Fv_pos=0.01, Fv_neg=0.01)
 
@@ -34,7 +35,7 @@ def _motorless(rig):
 
 
 def _lift_and_drop():
-    return read_log(BAM / "2026-01-15_10h28m17.json", load_mapping(BAM / "map.toml"))
+    return read_log(LIFT_AND_DROP, load_mapping(BAM / "map.toml"))
 
 
 def test_force_view_applies_no_drive_and_no_back_emf_where_the_drive_is_off():
