@@ -100,7 +100,8 @@ class Recording:
         return 1.0 - float(np.count_nonzero(self.enable)) / self.enable.size
 
     def signals(self) -> dict[str, FloatArray]:
-        """Return the present signals by canonical name, in column order."""
+        """Return the present signals by canonical name, in column order (``enable`` as
+        bools, the others float)."""
         out = {name: getattr(self, name) for name in SIGNALS}
         return {k: v for k, v in out.items() if v is not None}
 
