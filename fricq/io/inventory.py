@@ -13,14 +13,20 @@ __all__ = ["Channel", "LogInventory"]
 _GUESS: dict[str, tuple[str, ...]] = {
     "t": (r"^(t|time|timestamp|stamp)$", r"^t_", r"time"),
     "thetadot": (r"thetadot|theta_dot|omega|angular_vel", r"^dtheta"),
-    "xdot": (r"xdot|x_dot|cart_vel|linear_vel", r"^v$|^dq|^v_"),
+    "xdot": (r"xdot|x_dot|cart_vel|linear_vel", r"^v$|^dq|^v_|speed|velocity"),
     "theta": (r"theta|angle|^phi|rod|pend", r"^q2$"),
+    # before i and x: a goal position or an enable flag is neither command nor position
+    "x_ref": (r"x_ref|xref|setpoint|set_point|^goal|_goal|^ref|reference|desired|target",),
+    "enable": (r"enable|^servo_on|^armed",),
     "i": (
         r"current|^i$|^i_|command|cmd|effort",
         r"^u$|^u_|vir|volt|torque|input|^op$|^fv_|^lv_|^co$",
     ),
     "x": (r"^x$|^x_|position|^pos|cart|^qm|q_meas", r"^pv$|^ft_|^q$|^q1$|^y$"),
 }
+#: Names that are never the command, whatever else they match: supply readings (a servo's
+#: input voltage is logged beside its PWM duty) and limits.
+_NOT_COMMAND = r"input_volt|supply|^vin$|bus_volt|battery|_limit|_max$"
 _UNIT_HINTS = {"_mm": "mm", "_deg": "deg", "_ma": "mA", "_v": "V", "_ms": "ms", "_us": "us"}
 
 
@@ -136,7 +142,8 @@ class LogInventory:
                 continue
             for pattern in patterns:
                 hit = next(
-                    (s for s in self._candidates() if s not in used and _match(pattern, s)), None
+                    (s for s in self._candidates() if s not in used and _match(pattern, s)
+                     and not (signal == "i" and _match(_NOT_COMMAND, s))), None
                 )
                 if hit is not None:
                     out[signal] = hit
@@ -163,7 +170,7 @@ class LogInventory:
             + ". Guessed from names: verify!",
             "[signals]        # canonical name = source",
         ]
-        for signal in ("t", "i", "x", "theta", "xdot", "thetadot"):
+        for signal in ("t", "i", "x", "theta", "xdot", "thetadot", "x_ref", "enable"):
             if self.topics and signal == "t":
                 continue
             if signal in guess:
