@@ -27,6 +27,9 @@ _GUESS: dict[str, tuple[str, ...]] = {
 #: Names that are never the command, whatever else they match: supply readings (a servo's
 #: input voltage is logged beside its PWM duty) and limits.
 _NOT_COMMAND = r"input_volt|supply|^vin$|bus_volt|battery|_limit|_max$"
+#: Names that are never a position reference: a target current, torque, speed or duty.
+_NOT_POSITION = r"current|torque|effort|cmd|command|volt|vel|speed|pwm|duty|^i_|_i$"
+_EXCLUDED = {"i": _NOT_COMMAND, "x_ref": _NOT_POSITION}
 _UNIT_HINTS = {"_mm": "mm", "_deg": "deg", "_ma": "mA", "_v": "V", "_ms": "ms", "_us": "us"}
 
 
@@ -143,7 +146,7 @@ class LogInventory:
             for pattern in patterns:
                 hit = next(
                     (s for s in self._candidates() if s not in used and _match(pattern, s)
-                     and not (signal == "i" and _match(_NOT_COMMAND, s))), None
+                     and not (signal in _EXCLUDED and _match(_EXCLUDED[signal], s))), None
                 )
                 if hit is not None:
                     out[signal] = hit

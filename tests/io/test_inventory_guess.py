@@ -29,3 +29,14 @@ def test_a_servo_log_gets_its_reference_velocity_and_switch_but_not_its_supply()
     rec, ref = read_log(log, parse_mapping(mapping)), read_log(log, BAM / "map.toml")
     for name in ("t", "i", "x", "xdot", "x_ref", "enable"):
         assert np.array_equal(getattr(rec, name), getattr(ref, name)), name
+
+
+def test_a_target_current_is_the_command_not_the_position_reference():
+    from fricq.io.inventory import Channel, LogInventory
+
+    names = ("time", "target_current", "pos", "pos_setpoint", "supply_voltage")
+    inv = LogInventory(path="log.csv", format="csv",
+                       channels=tuple(Channel(name=n, type="float64", count=10)
+                                      for n in names))
+    assert inv.guess() == {"t": "time", "x_ref": "pos_setpoint", "i": "target_current",
+                           "x": "pos"}
