@@ -638,11 +638,32 @@ def _toml_value(value: Any) -> str:
     return repr(float(value))
 
 
+def _unused(rig: Rig) -> dict[str, str]:
+    """``table.key`` -> why the rig's kinds do not use it (a resolved rig holds every key,
+    most of them defaults: `fricq rig show` on a servo printed the seed's gains K)."""
+    ctrl = rig.controller.kind
+    by = {"pid": "a pid controller", "none": "no controller (the command is replayed)",
+          "state_feedback": "state feedback"}[ctrl]
+    out: dict[str, str] = {}
+    if ctrl != "state_feedback":
+        out["controller.K"] = by
+    if ctrl != "pid":
+        out |= {f"controller.{k}": by for k in ("kp", "ki", "kd")}
+    if rig.mechanics.kind != "cart":
+        name = {"axis": "a plain axis", "rotary": "a rotary joint"}[rig.mechanics.kind]
+        out["sensors.theta_resolution"] = f"no rod angle on {name}"
+    return out
+
+
 def dump_rig(rig: Rig) -> str:
-    """Return `rig` as TOML text that :func:`load_rig` reads back identical."""
+    """Return `rig` as TOML text that :func:`load_rig` reads back identical; a key the
+    rig's kinds do not use says so in a comment."""
+    unused = _unused(rig)
     lines: list[str] = []
     for table, values in rig.to_dict().items():
         lines.append(f"[{table}]")
-        lines.extend(f"{k} = {_toml_value(v)}" for k, v in values.items())
+        for k, v in values.items():
+            why = unused.get(f"{table}.{k}")
+            lines.append(f"{k} = {_toml_value(v)}" + (f"  # unused: {why}" if why else ""))
         lines.append("")
     return "\n".join(lines)

@@ -25,6 +25,26 @@ def test_dumped_rig_loads_back_identical(tmp_path):
     assert back.to_dict() == rig.to_dict()
 
 
+@pytest.mark.parametrize("name", ["bam", "emps", "dfki"])
+def test_a_real_rig_dumps_back_identical_and_names_the_keys_it_does_not_use(tmp_path, name):
+    # the resolved rig holds every key: a servo's printed the seed cart's gains K bare
+    from pathlib import Path
+
+    rig = load_rig(Path(__file__).parents[2] / "fixtures" / "realdata" / name / "rig.toml")
+    text = dump_rig(rig)
+    (tmp_path / "rig.toml").write_text(text)
+    assert load_rig(tmp_path / "rig.toml").to_dict() == rig.to_dict()
+    lines = text.splitlines()
+    controller = "no controller (the command is replayed)" if name == "dfki" else \
+        "a pid controller"
+    assert next(ln for ln in lines if ln.startswith("K = ")).endswith(
+        f"# unused: {controller}")
+    kp = next(ln for ln in lines if ln.startswith("kp = "))
+    assert ("unused" in kp) == (name == "dfki")
+    assert next(ln for ln in lines if ln.startswith("theta_resolution = ")).endswith(
+        "# unused: no rod angle on " + ("a plain axis" if name == "emps" else "a rotary joint"))
+
+
 @pytest.mark.parametrize(
     ("data", "key"),
     [
