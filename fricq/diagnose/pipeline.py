@@ -1059,21 +1059,23 @@ def _sampling_forms(base: _Baseline) -> tuple[float, list[tuple[WeakData, float]
     wd = base.wd
     own = wd.width * wd.dt
     window = max(own, HALF_RATE_MIN_WIDTH * 2.0 * wd.dt)
-
-    def read(step: int, ph: int, win: float) -> tuple[WeakData, float]:
-        if len(base.record_wds) > 1:
-            # pooled records: each record read again, pooled again
-            return pool_records([_reread(base, w, step, ph, step * w.dt, win)
-                                 for w in base.record_wds])
-        return _reread(base, wd, step, ph, None, win), base.t_sel
-
-    forms = [(wd, base.t_sel), read(2, 0, window), read(2, 1, window)]
+    forms = [(wd, base.t_sel), _read_form(base, 2, 0, window), _read_form(base, 2, 1, window)]
     try:
         # the same log on windows twice the diagnosis' own: an octave lower band
-        longer: tuple[WeakData, float] | None = read(1, 0, 2.0 * own)
+        longer: tuple[WeakData, float] | None = _read_form(base, 1, 0, 2.0 * own)
     except (InputError, np.linalg.LinAlgError):
         longer = None  # a log too short for the longer windows keeps the half-rate test
     return window, forms, longer
+
+
+def _read_form(base: _Baseline, step: int, ph: int, win: float) -> tuple[WeakData, float]:
+    """The record's weak form read again (:func:`_reread`: every `step`-th sample from
+    `ph`, windows of `win` [s]) and the time that ends its selection part [s]; pooled
+    records each read again and pooled again."""
+    if len(base.record_wds) > 1:
+        return pool_records([_reread(base, w, step, ph, step * w.dt, win)
+                             for w in base.record_wds])
+    return _reread(base, base.wd, step, ph, None, win), base.t_sel
 
 
 def _gain_on(base: _Baseline, form: tuple[WeakData, float],
@@ -1194,8 +1196,8 @@ def _sampling_check(base: _Baseline) -> tuple[dict[str, Any], _Forms | None]:
     longest = None
     if refused == CURRENT_GAIN_EFFECTS and longer is not None and len(base.record_wds) <= 1:
         try:
-            longest = _current_gain(_reread(base, wd, 1, 0, None, 3.0 * own), base.mech,
-                                    base.t_sel)
+            w3, until3 = _read_form(base, 1, 0, 3.0 * own)
+            longest = _current_gain(w3, base.mech, until3)
         except (InputError, np.linalg.LinAlgError):
             longest = None
     agree = longest is not None and longer is not None and abs(longest - longer) <= floor
