@@ -55,7 +55,7 @@ MIN_DBIC = 10.0
 #: Samples before a shooting segment that must lie in its record (pooled records): the
 #: settling lead of :func:`fricq.diagnose.shooting.segment_starts`. A longer shift of the
 #: current (the delay grid's reach: 57 samples at 1 kHz) holds the piece's first value
-#: there, as at a record's start, never the run before (``catalogue._per_piece``).
+#: there, as at a record's start, never the run before (``residuals.per_piece``).
 SEGMENT_LEAD = 25
 #: Stick before, and slide after, the break-away of a presliding segment [s].
 PRESLIDE_PRE_S = 0.2
@@ -354,12 +354,12 @@ def fit_candidate_multi(name: str, wd: WeakData, eq: Equations, Y: FloatArray,
     # each replicate refined about its own best grid values, as the record is
     # (_fit_candidate): the replicates sharing one such value refine about it together
     picked: dict[str, tuple[Any, list[int]]] = {}
-    for j in range(n_rep):
-        ranked = [grid[i] for i in np.argsort(grid_sse[:, j], kind="stable")]
+    for rep in range(n_rep):
+        ranked = [grid[i] for i in np.argsort(grid_sse[:, rep], kind="stable")]
         for about in _refined_about(name, ranked, grid):
-            picked.setdefault(repr(about), (about, []))[1].append(j)
+            picked.setdefault(repr(about), (about, []))[1].append(rep)
     for about, js in picked.values():
-        for nl in _refinement(name, wd, eq.ctx, about, grid):
+        for nl in _refinement(name, wd, eq.ctx, about):
             cols, cur = _design(name, ewd, eq.ctx, nl, cache)
             Yc = (Y + (_target(wd, eq, cur, cache) - eq.cart_y)[:, None] if cur is not None
                   else Y)
@@ -524,7 +524,7 @@ def _fit_candidate(name: str, wd: WeakData, eq: Equations, cache: dict | None = 
     assert best is not None
     ranked = [grid[i] for i in np.argsort(grid_sse[:len(grid)], kind="stable")]
     for about in _refined_about(name, ranked, grid):
-        profile(_refinement(name, wd, eq.ctx, about, grid))
+        profile(_refinement(name, wd, eq.ctx, about))
     _sse, nl, X, y, cols = best
     # a refined value is the same one profiled parameter: k as for the grid
     k = len(cols) + (1 if len(grid) > 1 else 0)
@@ -541,13 +541,12 @@ def _refined_about(name: str, ranked: list[Any], grid: list[Any]) -> list[Any]:
     return [nl for nl in ranked if not (nl == grid[0] or nl == grid[-1])][:REFINE_TOP]
 
 
-def _refinement(name: str, wd: WeakData, ctx: Context, nl: Any, grid: list[Any]
-                ) -> list[Any]:
-    """The effect's local values about the interior grid value `nl` (``Effect.refine``);
-    none at the grid's ends."""
+def _refinement(name: str, wd: WeakData, ctx: Context, nl: Any) -> list[Any]:
+    """The effect's local values about the interior grid value `nl` (``Effect.refine``),
+    one of :func:`_refined_about`'s (which leaves out the grid's ends and effects
+    without a refinement)."""
     refine = EFFECTS[name].refine
-    if refine is None or len(grid) <= 2 or nl == grid[0] or nl == grid[-1]:
-        return []
+    assert refine is not None  # _refined_about offers none without it
     return list(refine(wd, ctx, nl))
 
 
