@@ -91,6 +91,7 @@ def compensate_cmd(rig_path: Path | None, model_path: str | None, sweeps: tuple[
     from fricq.report.compensate_report import format_indices_table
 
     rig = load_rig(rig_path)
+    cart = EvalConfig()  # a cart's run length and scored window unless given
     model = load_model(model_path) if model_path is not None else None
     options = parse_options(option_items, names=COMPENSATORS, kind="compensator")
     if runner.driver is not None:
@@ -99,12 +100,12 @@ def compensate_cmd(rig_path: Path | None, model_path: str | None, sweeps: tuple[
             raise UsageError(msg, key="--drive")
         return run_on_driver(runner, rig=rig, model=model,
                              options=options.get(runner.compensator or "", {}),
-                             duration=30.0 if duration is None else duration,
+                             duration=cart.duration if duration is None else duration,
                              json_path=json_path)
     rec = _drive_log(drive, map_path, duration)
     if rec is None:
-        config = EvalConfig(duration=30.0 if duration is None else duration,
-                            window=10.0 if window is None else window).check()
+        config = EvalConfig(duration=cart.duration if duration is None else duration,
+                            window=cart.window if window is None else window).check()
     else:  # a driven run lasts its log, scored over all of it unless --window says less
         config = EvalConfig(duration=rec.duration, window=window).check()
     if plots_dir is not None and rec is not None:

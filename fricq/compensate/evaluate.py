@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
+from fricq._typing import FloatArray
 from fricq.compensate import COMPENSATORS, make_compensator
 from fricq.errors import InputError, MethodError, RigError, UsageError
 from fricq.io.recording import Recording, check_driven
@@ -197,6 +198,14 @@ def index_units(rig: Rig) -> dict[str, str]:
             "control_norm": command}
 
 
+def _scored(t: FloatArray, T: float, window: float | None) -> np.ndarray:
+    """The ticks `t` [s] (period `T` [s]) of the scored window: the last `window` s of the
+    run, or all of it (None)."""
+    if window is None:
+        return np.ones(t.size, dtype=bool)
+    return t >= t[-1] + T - window - 0.5 * T
+
+
 def _check_drive(rig: Rig, drive: Recording | None) -> None:
     """Refuse a rig and drive log that :func:`run` cannot evaluate (before any run)."""
     kind = rig.controller.kind
@@ -238,8 +247,7 @@ def _plant_performance(sim: PlantSimulation | None, rig: Rig, *, name: str,
                        position_var=None, control_norm=None, stable=False,
                        settings=settings, label=label, units=units)
     T = rig.controller.sample_time
-    sel = (np.ones(sim.t.size, dtype=bool) if config.window is None
-           else sim.t >= sim.t[-1] + T - config.window - 0.5 * T)
+    sel = _scored(sim.t, T, config.window)
     e = sim.x_ref[sel] - sim.x[sel]
     e = np.rad2deg(e) if rig.mechanics.kind == "rotary" else e * 1e3
     u = sim.u[sel]
@@ -280,8 +288,7 @@ def performance(res: SimulationResult, *, name: str = "", config: EvalConfig = E
         return Indices(name=name, angle_iae=None, angle_var=None, position_iae=None,
                        position_var=None, control_norm=None, stable=False, settings=extra,
                        label=label)
-    window = config.duration if config.window is None else config.window
-    sel = res.t >= res.t[-1] + T - window - 0.5 * T
+    sel = _scored(res.t, T, config.window)
     th_deg = np.rad2deg(res.theta[sel])
     x_mm = res.x[sel] * 1e3
     i = (res.u_c[sel] + res.u_f[sel]) / res.rig.mechanics.beta
