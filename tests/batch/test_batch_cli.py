@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from fricq.cli import main
+from tests._cli import run_cli as run
 
 FIX = Path(__file__).parents[2] / "fixtures" / "limit_cycle"
 
@@ -16,12 +16,6 @@ def logs(tmp_path):
     shutil.copy(FIX / "seed_rig_40s.csv.gz", folder / "run_20261201-101500.csv.gz")
     (folder / "broken.csv").write_text("this is not a log\n")
     return folder
-
-
-def run(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_batch_reports_a_broken_log_and_carries_on(capsys, logs, tmp_path):

@@ -9,16 +9,11 @@ import pytest
 
 from fricq.batch import Job, run_batch
 from fricq.cli import main
+from tests._cli import run_cli as run
 
 ROOT = Path(__file__).parents[2] / "fixtures"
 BAM = ROOT / "realdata" / "bam"
 CART = ROOT / "limit_cycle"
-
-
-def run(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")

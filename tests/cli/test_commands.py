@@ -3,15 +3,9 @@ import json
 import pytest
 
 from fricq import __version__
-from fricq.cli import main
+from tests._cli import run_cli as run
 
 FIX = __import__("pathlib").Path(__file__).parents[2] / "fixtures" / "limit_cycle"
-
-
-def run(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_version_and_help(capsys):

@@ -4,21 +4,15 @@ import json
 
 import pytest
 
-from fricq.cli import main
 from fricq.compensate import COMPENSATORS, load_model
 from fricq.errors import RigError
+from tests._cli import run_cli as run
 
 IDENTIFY_JSON = {
     "source": "lc.csv", "methods": {},
     "model": {"model": "karnopp", "Fs_pos": 10.23, "Fs_neg": 13.79, "Fc_pos": 5.83,
               "Fc_neg": 9.24, "Fv_pos": 11.0, "Fv_neg": 9.25, "DV": 0.004},
 }
-
-
-def run(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture

@@ -12,13 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fricq.cli import main
 from fricq.compensate import COMPENSATORS, make_compensator
 from fricq.compensate.evaluate import EvalConfig, compare, robustness, run, tune
 from fricq.errors import ExitCode, UsageError
 from fricq.io import read_log
 from fricq.physics.plant import simulate_recording
 from fricq.rig import FrictionParams, load_rig
+from tests._cli import run_cli as cli
 
 ROOT = Path(__file__).resolve().parents[2]
 FIX = ROOT / "fixtures" / "realdata"
@@ -35,12 +35,6 @@ def emps():
 @pytest.fixture(scope="module")
 def bam():
     return read_log(BAM_LOG, FIX / "bam" / "map.toml"), load_rig(FIX / "bam" / "rig.toml")
-
-
-def cli(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.mark.parametrize(("name", "units"), [

@@ -5,18 +5,12 @@ from pathlib import Path
 
 import pytest
 
-from fricq.cli import main
 from fricq.identify import identify_many
 from fricq.rig import load_rig
+from tests._cli import run_cli as run
 
 FIX = Path(__file__).parents[2] / "fixtures" / "limit_cycle"
 LOG = FIX / "seed_rig_40s.csv.gz"
-
-
-def run(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_fs_still_works_with_a_one_line_deprecation_warning(capsys, tmp_path):

@@ -4,15 +4,9 @@ import json
 
 import pytest
 
-from fricq.cli import main
 from fricq.errors import ExitCode
 from fricq.rt import CONTRACT_KEYS
-
-
-def cli(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
+from tests._cli import run_cli as cli
 
 
 def test_run_writes_the_json_contract_and_prints_the_latency_statistics(capsys, tmp_path):

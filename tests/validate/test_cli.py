@@ -2,20 +2,14 @@ import json
 
 import pytest
 
-from fricq.cli import main
 from fricq.io import write_csv
 from fricq.physics import simulate
 from fricq.rig import Rig, dump_rig
 from fricq.validate import load_model_files, validate_log
+from tests._cli import run_cli as run
 
 MODEL = {"model": "karnopp", "Fs_pos": 6.0, "Fs_neg": 10.0, "Fc_pos": 5.0, "Fc_neg": 9.0,
          "Fv_pos": 30.0, "Fv_neg": 25.0, "DV": 0.002}
-
-
-def run(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")

@@ -5,18 +5,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fricq.cli import main
 from fricq.io import read_log
+from tests._cli import run_cli as run
 
 ROOT = Path(__file__).resolve().parents[2]
 FIX = ROOT / "fixtures" / "realdata"
 EMPS_MAT = ROOT / "fixtures" / "io" / "emps" / "DATA_EMPS.mat"
-
-
-def run(capsys, *args):
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_rig_show_prints_the_kind(capsys):
