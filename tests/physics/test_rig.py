@@ -43,6 +43,12 @@ def test_a_real_rig_dumps_back_identical_and_names_the_keys_it_does_not_use(tmp_
     assert ("unused" in kp) == (name == "dfki")
     assert next(ln for ln in lines if ln.startswith("theta_resolution = ")).endswith(
         "# unused: no rod angle on " + ("a plain axis" if name == "emps" else "a rotary joint"))
+    # the rod's keys on rigs without one, and a current drive's gain under a voltage drive
+    # (BAM's force is kt (V - kt v) / R); J is the joint's own inertia on a rotary joint
+    marked = {ln.split(" = ")[0] for ln in lines if "# unused: " in ln}
+    assert {"L", "pivot_viscous", "pivot_coulomb"} <= marked
+    assert ("J" in marked) == (name == "emps")
+    assert ("beta" in marked) == (name == "bam")
 
 
 @pytest.mark.parametrize(
