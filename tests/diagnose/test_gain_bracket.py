@@ -11,6 +11,7 @@ them, J and mgl calibrated on them), and the independent plant's own scale
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fricq.diagnose import diagnose
@@ -99,3 +100,82 @@ def test_independent_plant_gain_reads_alike_both_ways_and_is_not_refused(tmp_pat
     for scale in (regressor, cs["scale_forward"]):
         assert 1.0 - scale == pytest.approx(1.0 - s, rel=0.30)
     assert cs["not_identified"] == [], cs
+
+
+def _iv_pool():
+    # the kp 400 pool's baseline (as the diagnosis builds it) and its reference weak form
+    iv = pytest.importorskip("benchmarks.diagnose.gain_iv")
+    planted, recs, rig, given, _res = _bam_pool()
+    if "iv" not in _CACHE:
+        from fricq.diagnose.pipeline import _pooled
+
+        base = _pooled(recs, [rig, rig], None, given)
+        _CACHE["iv"] = (iv, base, iv.reference_wd(base))
+    return (planted, recs, rig, given, *_CACHE["iv"])
+
+
+def test_reference_instrumented_gain_resists_noise_on_either_side():
+    # what the IV reading is for (benchmarks/diagnose/gain_iv.py): noise added to one side
+    # of the equation only, the physics unchanged. Logging noise on the duty (1x its std)
+    # shrinks the duty-as-regressor reading (measured 0.891 -> 0.56-0.67, seeds 1-3) and
+    # 3 encoder counts on the logged position raise the forward one (0.986 -> 1.04-1.08);
+    # the IV reading moves by 0.09 at most on either (mean of the seeds: +0.03, -0.02)
+    from dataclasses import replace
+
+    from fricq.diagnose.pipeline import _pooled
+
+    _planted, recs, rig, given, iv, base, ref = _iv_pool()
+    clean = iv.readings(base)
+    q = rig.sensors.x_resolution
+    for what, moved in (("duty", "regressor"), ("position", "forward")):
+        got = []
+        for seed in (1, 2, 3):
+            rng = np.random.default_rng(seed)
+            noisy = [replace(r, i=r.i + rng.normal(0.0, float(np.std(r.i)), r.i.size))
+                     if what == "duty" else
+                     replace(r, x=r.x + rng.normal(0.0, 3.0 * q, r.x.size)) for r in recs]
+            got.append(iv.readings(_pooled(noisy, [rig, rig], base.model, given)))
+        shift = np.mean([g[moved] for g in got]) - clean[moved]
+        iv_shift = [g["iv"]["default"]["scale"] - clean["iv"]["default"]["scale"]
+                    for g in got]
+        assert abs(shift) > 0.05, (what, shift)
+        assert abs(float(np.mean(iv_shift))) < 0.04 < abs(shift), (what, iv_shift)
+        assert max(abs(s) for s in iv_shift) < 0.1, (what, iv_shift)
+
+
+@pytest.mark.parametrize("s", [0.9, 0.8])
+def test_reference_instrumented_gain_on_bam_is_the_regressor_reading_not_the_forward(s):
+    # instrumented by the logged goal the kp 400 pool reads 0.913: 0.02 from the regressor
+    # reading (0.891) and 0.07 below the forward one (0.986, = 1 by the calibration), and a
+    # planted u / s reads s times that. The instruments disagree (Sargan 17 on 2 df) and
+    # the goal explains half (0.50) of the duty's unexplained part: that part is locked to
+    # the trajectory, not noise on one side, so the IV reading does not pick the forward
+    # one and the bracket keeps refusing the force constant (docs/_incoming_fciv.md)
+    planted, recs, rig, given, iv, base, ref = _iv_pool()
+    u = iv.readings(base)
+    read = u["iv"]["default"]
+    assert read["partial_r2"] > 0.9  # a strong first stage
+    assert abs(read["scale"] - u["regressor"]) < 0.03
+    assert u["forward"] - read["scale"] > 0.03  # G1's floor
+    assert read["sargan"] > 10.0  # chi^2(2) at 1 %: 9.2
+    assert iv.unexplained_on_reference(base, ref) > 0.3
+    from fricq.diagnose.pipeline import _pooled
+
+    planted_recs, truth = planted.plant(recs, rig, "force_constant_error", s, 1.0, "bampool")
+    pb = _pooled(planted_recs, [rig, rig], base.model, given)
+    got = iv.gain_iv(pb, iv.reference_wd(pb))["scale"]
+    assert got == pytest.approx(truth["scale"] * read["scale"], rel=2e-3)
+
+
+def test_records_without_a_reference_have_no_iv_reading(tmp_path):
+    # plant2's carts log no reference (state feedback): the IV reading is unavailable
+    iv = pytest.importorskip("benchmarks.diagnose.gain_iv")
+    from benchmarks.plant2 import write
+    from fricq.diagnose.pipeline import _baseline
+    from fricq.rig import stated_keys
+
+    csv, _truth, rig_path = write(tmp_path, "heavy-500-obs1", "S9", seed=100, duration=10.0)
+    rec = read_log(csv)
+    assert rec.x_ref is None
+    base = _baseline(rec, load_rig(rig_path), None, stated_keys(rig_path))
+    assert iv.reference_wd(base) is None
