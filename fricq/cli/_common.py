@@ -334,13 +334,25 @@ def write_json(data: Any, path: str | Path, *,
     infinities become null (strict JSON). Files go through :func:`fricq.outputs.write_text`:
     atomic, and never over an input of the command (the files it read, plus `inputs`).
     """
+    def convert(obj: Any) -> Any:
+        # a numpy scalar or array that slipped into a result is written as its value,
+        # not refused as an internal error
+        import numpy as np
+
+        if isinstance(obj, np.generic | np.ndarray):
+            return obj.tolist()
+        if default is None:
+            msg = f"Object of type {type(obj).__name__} is not JSON serializable"
+            raise TypeError(msg)
+        return default(obj)
+
     try:
-        text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False, default=default)
+        text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False, default=convert)
     except ValueError:  # NaN or inf somewhere: null in strict JSON
         from fricq.rt.ticklog import jsonable
 
         text = json.dumps(jsonable(data), indent=2, sort_keys=False, allow_nan=False,
-                          default=default)
+                          default=convert)
     if str(path) == "-":
         click.echo(text)
     else:

@@ -18,7 +18,7 @@ from fricq.identify.base import IdentificationResult, Prepared, prepare
 from fricq.identify.breakaway import BreakawayMethod
 from fricq.identify.ellipse import EllipseMethod, corrected
 from fricq.identify.fs_search import search_static_friction
-from fricq.identify.karnopp_ls import KarnoppLS
+from fricq.identify.karnopp_ls import KarnoppLS, poorly_identified
 from fricq.identify.model import Check, FrictionModel, Parameter, assemble_model
 from fricq.identify.ramp import RampMethod, pool_ramp_results
 from fricq.identify.refine import REFINE_MODES, Refinement, check_refine, refine_kstep
@@ -301,11 +301,21 @@ def _whole_gravity(ls: IdentificationResult, known: float) -> IdentificationResu
         return ls
     params = {**ls.params, "mgl": ls.params["mgl"] + known}
     intervals = dict(ls.intervals)
+    warnings = ls.warnings
     if "mgl" in intervals:
         lo, hi = intervals["mgl"]
         intervals["mgl"] = (lo + known, hi + known)
+        # the method judged (and quoted) the interval of the missing part; say it of the
+        # load reported (a BAM log's warning gave -0.244 .. 0.121 beside 0.382 [0.237, 0.601])
+        before = poorly_identified("mgl", ls.params["mgl"], (lo, hi))
+        after = poorly_identified("mgl", params["mgl"], intervals["mgl"])
+        warnings = tuple(after if w == before else w for w in warnings
+                         if w != before or after)
+        if after and before not in ls.warnings:
+            warnings += (after,)
     diagnostics = {**ls.diagnostics, "mgl_rig_file": known}
-    return replace(ls, params=params, intervals=intervals, diagnostics=diagnostics)
+    return replace(ls, params=params, intervals=intervals, diagnostics=diagnostics,
+                   warnings=warnings)
 
 
 def _refined(ls: IdentificationResult, rec: Recording, rig: Rig, horizon_s: float, *,

@@ -146,5 +146,6 @@ def _profile_interval(fs: FloatArray, cost: FloatArray, *, n_eff: int, fc: float
     inside = n_eff * np.log(cost / c_min) <= _CHI2_1_95
     idx = np.flatnonzero(inside)
     lo, hi = max(int(idx[0]) - 1, 0), min(int(idx[-1]) + 1, fs.size - 1)
-    supported = not bool(inside[0]) and fs[0] <= fc * (1 + 1e-9)
+    # a plain bool: a numpy one is not JSON (`fricq identify --json` died on a BAM log)
+    supported = not bool(inside[0]) and bool(fs[0] <= fc * (1 + 1e-9))
     return float(fs[lo]) if supported else float(fc), float(fs[hi]), supported

@@ -44,6 +44,15 @@ MIN_BLOCKS = 8
 MIN_BLOCK_S = 0.25
 
 
+
+def poorly_identified(name: str, estimate: float, interval: tuple[float, float]) -> str:
+    """The warning for a parameter whose 95 % `interval` is wider than its `estimate` is
+    large (same unit), or ``""``."""
+    lo, hi = interval
+    if estimate != 0 and hi - lo > abs(estimate):
+        return f"{name} is poorly identified (95 % interval {lo:.4g} .. {hi:.4g})"
+    return ""
+
 @dataclass(frozen=True, slots=True, eq=False)
 class KarnoppFit:
     """A Karnopp regression with what the plots and the Fs search need."""
@@ -301,11 +310,7 @@ class KarnoppLS:
         # DV where the whole Karnopp model (stuck inside the band, sliding outside) fits
         # every sample best; the plateau of the estimates is reported beside it
         est["DV"] = float(min(sweep.thresholds[list(sweep.band)]))
-        for k, (lo, hi) in intervals.items():
-            width = hi - lo
-            if est[k] != 0 and width > abs(est[k]):
-                warnings.append(f"{k} is poorly identified (95 % interval {lo:.4g} .. "
-                                f"{hi:.4g})")
+        warnings += [w for k, iv in intervals.items() if (w := poorly_identified(k, est[k], iv))]
         if cond > 1e8:
             warnings.append(f"the regression is ill-conditioned (condition number {cond:.3g})")
         diagnostics = {

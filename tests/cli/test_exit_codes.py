@@ -127,3 +127,20 @@ def test_a_missing_optional_dependency_is_a_usage_error(capsys, files, monkeypat
     assert code == 3
     assert err == ("error: --scheduler: needs Dask, which is not installed: "
                    "pip install 'fricq[dask]'\n")
+
+
+def test_json_output_writes_numpy_values_as_their_values(tmp_path):
+    # a numpy scalar in a result (a comparison's np.bool_) made `--json` an internal error
+    import json
+
+    import numpy as np
+
+    from fricq.cli._common import write_json
+
+    data = {"ok": np.bool_(True), "n": np.int64(3), "x": np.float32(0.5),
+            "v": np.arange(3), "where": Path("a/b"), "bad": float("nan")}
+    write_json(data, tmp_path / "out.json", default=str)
+    assert json.loads((tmp_path / "out.json").read_text()) == {
+        "ok": True, "n": 3, "x": 0.5, "v": [0, 1, 2], "where": "a/b", "bad": None}
+    with pytest.raises(TypeError, match="object"):
+        write_json({"o": object()}, tmp_path / "o.json")

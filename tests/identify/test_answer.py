@@ -172,3 +172,30 @@ def test_a_joint_with_few_break_aways_and_a_negative_fc_gets_honest_fs_bounds():
     for side in ("Fs_pos", "Fs_neg"):
         assert "only 2 in the pos direction (at least 3 needed in each)" in params[side][
             "reason"]
+
+
+def test_a_joint_reports_its_gravity_load_with_one_interval_and_writes_json(tmp_path):
+    # BAM kp 400 sin_sin (real): the regression estimates what the rig file's mgl 0.481 N m
+    # lacks and the report adds it back; its "poorly identified" warning quoted the missing
+    # part's interval (-0.244 .. 0.121) beside the load's own [0.237, 0.601], and the
+    # velocity-error search's numpy bool made `--json` an internal error
+    from fricq.cli._common import write_json
+
+    bam = FIX.parent / "realdata" / "bam"
+    rec = read_log(bam / "2026-01-15_10h29m14.json", bam / "map.toml")
+    rig = load_rig(bam / "rig.toml")
+    report = identify(rec, rig, methods=("karnopp_ls",),
+                      options={"karnopp_ls": {"estimate_mass": True, "gravity": True}})
+    ls = report.methods["karnopp_ls"]
+    lo, hi = ls.intervals["mgl"]
+    assert lo < ls.params["mgl"] < hi
+    assert ls.diagnostics["mgl_rig_file"] == pytest.approx(rig.mechanics.mgl)
+    for name, (a, b) in ls.intervals.items():
+        said = [w for w in ls.warnings if w.startswith(f"{name} is poorly identified")]
+        # the rule: an interval wider than the estimate's size, quoted as reported
+        assert len(said) == (b - a > abs(ls.params[name])), name
+        assert all(f"{a:.4g} .. {b:.4g}" in w for w in said)
+    write_json(report.to_dict(), tmp_path / "id.json")
+    back = json.loads((tmp_path / "id.json").read_text())
+    search = back["methods"]["karnopp_ls"]["Fs_search"]
+    assert isinstance(search["Fs_neg_supported"], bool)
