@@ -45,7 +45,8 @@ def friction_table(block: dict[str, Any], *, source: str = "<dict>") -> dict[str
             if name.startswith("Fs_") and isinstance(p.get("lo"), int | float):
                 table[name] = float(p["lo"])
                 warnings.warn(f"{source}: {name} was not determined ({p.get('reason', '')}); "
-                              f"using its lower bound {p['lo']:.4g} N (no static excess)",
+                              f"using its lower bound {p['lo']:.4g} {p.get('unit', 'N')} "
+                              "(no static excess)",
                               DataWarning, stacklevel=2)
                 continue
             msg = (f"the identified model leaves {name} undetermined "

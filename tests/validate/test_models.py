@@ -85,3 +85,17 @@ def test_an_unknown_friction_key_is_named(tmp_path):
         load_models(_write(tmp_path, "fr.json", {"model": "karnopp", "Fq_pos": 1.0}))
     with pytest.raises(RigError, match="friction.Fs_pos: static friction below"):
         load_models(_write(tmp_path, "r.toml", "[friction]\nFs_pos = 1.0\nFc_pos = 2.0\n"))
+
+
+@pytest.mark.parametrize("unit", ["N", "N m"])
+def test_an_undetermined_static_friction_takes_its_lower_bound_in_the_model_s_unit(unit):
+    # a joint's identify JSON bounds Fs in N m: the warning said "N" on BAM and DFKI
+    from fricq.compensate.model import model_from_dict
+    from fricq.errors import DataWarning
+
+    block = {**REPORT["model"], "complete": False, "parameters": {
+        "Fs_pos": {"value": None, "lo": 4.93, "unit": unit, "reason": "too few"}}}
+    del block["Fs_pos"]
+    with pytest.warns(DataWarning, match=f"lower bound 4.93 {unit} "):
+        model = model_from_dict(block)
+    assert model.Fs_pos == 4.93
