@@ -1,7 +1,9 @@
 """The rig description: mechanics, sensors, controller and friction, loaded from TOML.
 
 The TOML layout is a public contract (SI units, every key optional, defaults are the seed's
-rig, METHODS.md section 1)::
+rig, METHODS.md section 1; a rig stating ``kind = "axis"`` or ``"rotary"`` must state the
+values whose defaults are the seed cart's: ``M`` or ``J``, and ``beta`` on a current
+drive)::
 
     [rig]         kind, M, m, L, J, g, beta, pivot_viscous, pivot_coulomb, mgl
     [actuator]    kind, input, kt, R, supply
@@ -548,6 +550,23 @@ def _check_controller(ctrl: Controller, mech: Mechanics, act: Actuator) -> None:
             raise RigError(msg, key="controller.kp")
 
 
+def _check_stated(mech: Mechanics, act: Actuator, given: dict[str, Any]) -> None:
+    """A rig that states ``kind = "axis"`` or ``"rotary"`` must state the numbers whose
+    defaults are the seed cart's (its 3.22 kg and 32.396 N/A on a servo or a ball screw
+    are silently wrong by orders of magnitude); a rotary joint's J is checked with its
+    mechanics. A file without a kind keeps the seed's defaults (older files)."""
+    if given.get("kind") not in ("axis", "rotary"):
+        return
+    if mech.kind == "axis" and "M" not in given:
+        msg = "a plain axis needs its moving mass M [kg] (the default is the seed cart's)"
+        raise RigError(msg, key="rig.M")
+    if act.kind == "current" and "beta" not in given:
+        unit = "N m/A" if mech.kind == "rotary" else "N/A"
+        msg = (f"a current-driven {mech.kind} needs its force constant beta [{unit}] (the"
+               " default is the seed cart's; for a voltage or PWM drive give [actuator])")
+        raise RigError(msg, key="rig.beta")
+
+
 def _reraise(err: RigError, source: str) -> RigError:
     """`err` with the file named: its message without the key it already carries (the
     key goes back in once, through ``key=``)."""
@@ -592,6 +611,7 @@ def rig_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Rig:
         _check_mechanics(mech, data.get("rig", {}))
         _check_actuator(act, mech, data.get("actuator", {}))
         _check_controller(ctrl, mech, act)
+        _check_stated(mech, act, data.get("rig", {}))
     except RigError as err:
         raise _reraise(err, source) from err
     return Rig(mechanics=mech, sensors=parts.get("sensors", Sensors()), controller=ctrl,
@@ -604,13 +624,16 @@ def load_rig(path: str | Path | None) -> Rig:
     Raises
     ------
     RigError
-        If the file is missing, not a regular file, not UTF-8 text, not TOML, or holds a
-        bad key or value.
+        If the file is missing, not a regular file, not UTF-8 text, not TOML, holds no
+        table, or holds a bad key or value.
     """
     if path is None:
         return Rig()
     p = Path(path)
     data = read_toml_file(p, "rig")
+    if not data:  # an emptied or cut-off file would silently be the seed cart
+        msg = "rig file holds no table (empty?); leave out --rig for the seed's rig"
+        raise RigError(msg, source=str(p))
     return rig_from_dict(data, source=str(p))
 
 

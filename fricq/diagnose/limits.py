@@ -304,8 +304,14 @@ def _limit_along(name: str, nl: Any, col: FloatArray, X0: FloatArray, y0: FloatA
     _folds, starts, width = eq.layout(eff.equation)
 
     def failed(theta: float) -> list[str]:
-        s0 = f0[0] + 2 * theta * f0[1] + theta**2 * f0[2]
-        s1 = f1[0] + 2 * theta * f1[1] + theta**2 * f1[2]
+        with np.errstate(over="ignore", invalid="ignore"):  # an inf scan end fails cleanly
+            return failed_at(theta)
+
+    def failed_at(theta: float) -> list[str]:
+        # theta * theta, not theta**2: a float power raises OverflowError past 1e154 (a
+        # log in the wrong unit scans that far) where the product is inf
+        s0 = f0[0] + 2 * theta * f0[1] + theta * theta * f0[2]
+        s1 = f1[0] + 2 * theta * f1[1] + theta * theta * f1[2]
         gain = 1.0 - float(s1.sum()) / max(float(s0.sum()), 1e-300)
         won = int(np.count_nonzero(s1 < s0))
         base_res = r0[:, 0] + theta * r0[:, 1]

@@ -111,6 +111,21 @@ class IdentifyReport:
     fits: dict[str, Any] = field(default_factory=dict, compare=False)
     units: AxisUnits = LINEAR
 
+    def require_identified(self) -> IdentifyReport:
+        """Return the report if at least one method succeeded; else raise.
+
+        Raises
+        ------
+        MethodError
+            When every method failed or was inconclusive (a log without motion or
+            without a limit cycle), naming each method's reason in one line.
+        """
+        if not any(r.status == "ok" for r in self.methods.values()):
+            reasons = "; ".join(f"{k}: {r.reason}" for k, r in self.methods.items())
+            msg = f"no method identified friction in this log ({reasons})"
+            raise MethodError(msg, source=self.source)
+        return self
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON contract of ``fricq identify``: the model and its checks first; every
         method's ``units`` names the unit of each of its numbers."""

@@ -107,7 +107,7 @@ def search_static_friction(
     for side in ("pos", "neg"):
         n_eff = _breakaways(p.v, slow, starts, side)
         lo, hi, supported = _profile_interval(*profile[side], n_eff=n_eff, fc=fc[side])
-        out |= {f"Fs_{side}_interval": [lo, hi], f"Fs_{side}_supported": supported,
+        out |= {f"Fs_{side}_interval": [lo, hi], f"Fs_{side}_supported": bool(supported),
                 f"n_breakaways_{side}": n_eff}
     return out
 

@@ -114,7 +114,11 @@ def detect_format(path: str | Path) -> str:
         If the file is missing or empty, or no format recognises it.
     """
     p = existing_log(path)
-    for name, module in _formats().items():
+    formats = _formats()
+    if p.is_dir() and not formats["rosbag"].sniff(p):  # not a CSV, JSON or .mat by its name
+        msg = "a folder, not a log file (nor a ROS 2 bag folder: no metadata.yaml or .db3)"
+        raise InputError(msg, source=str(p))
+    for name, module in formats.items():
         if module.sniff(p):
             return name
     msg = (

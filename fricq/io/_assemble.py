@@ -80,7 +80,7 @@ def _si(raw: FloatArray, name: str, mapping: Mapping, *, inplace: bool = False) 
 def _check_nonfinite(n_bad: int, n_total: int, what: str, mapping: Mapping, source: str,
                      first: str = "") -> None:
     if n_total == 0:
-        msg = f"no samples in {what}"
+        msg = f"the log holds no {what}"
         raise InputError(msg, source=source)
     frac = n_bad / n_total
     if frac > mapping.max_nonfinite_fraction:

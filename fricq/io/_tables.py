@@ -21,7 +21,7 @@ REQUIRED = ("t", "i", "x")
 
 def found(names: Collection[str], limit: int = 20) -> str:
     """Return ``a, b, c`` (cut after `limit` names) for "found: ..." hints."""
-    names = list(names)
+    names = list(dict.fromkeys(names))  # each once (a reader may list a name twice)
     text = ", ".join(names[:limit]) or "none"
     return text + (f", ... ({len(names)} in all)" if len(names) > limit else "")
 

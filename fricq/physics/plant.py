@@ -122,7 +122,8 @@ def _ticks(t0: float, t1: float, T: float) -> int:
     n = int(math.floor((t1 - t0) / T + 1e-9)) + 1
     if n > MAX_TICKS:
         msg = (f"{t1 - t0:.6g} s at a sample time of {T:g} s is {n} ticks, more than "
-               f"{MAX_TICKS}; raise controller.sample_time or shorten the run")
+               f"{MAX_TICKS}; raise controller.sample_time or shorten the run (a log's"
+               " time in ms? map units.t)")
         raise RigError(msg, key="controller.sample_time")
     return n
 

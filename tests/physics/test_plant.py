@@ -93,7 +93,7 @@ def test_cart_rigs_and_missing_drives_are_refused():
     t = np.linspace(0.0, 1.0, 11)
     with pytest.raises(RigError, match="rig.kind"):
         simulate_plant(rig_from_dict({}), t, u=np.zeros(11))
-    pid = _rig({"kind": "axis"}, None, {"kind": "pid", "kp": 1.0})
+    pid = _rig({"kind": "axis", "M": 1.0, "beta": 1.0}, None, {"kind": "pid", "kp": 1.0})
     with pytest.raises(RigError, match="x_ref"):
         simulate_plant(pid, t)
 
