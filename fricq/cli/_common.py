@@ -217,12 +217,13 @@ def parse_options(items: Sequence[str], *, names: Collection[str], kind: str = "
 # --- shared options ---------------------------------------------------------------------
 
 rig_option = click.option(
-    "--rig", "rig_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+    # a folder is a file that cannot be processed (exit 2, from the loader), not a bad value
+    "--rig", "rig_path", type=click.Path(path_type=Path), default=None,
     help="Rig TOML file (default: the seed's rig).",
 )
 
 map_option = click.option(
-    "--map", "map_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+    "--map", "map_path", type=click.Path(path_type=Path), default=None,
     help="Mapping TOML file (signals, units, options; see docs/ingest.md).",
 )
 

@@ -83,9 +83,12 @@ def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path |
     """
     from fricq.batch import Job, figures_dir, parse_gate, run_batch, write_outputs
     from fricq.identify import METHODS
+    from fricq.io.mapping import load_mapping
     from fricq.rig import dump_rig, load_rig
 
     rig = load_rig(rig_path)
+    if map_path is not None:  # as the rig: a bad mapping file fails once, naming itself
+        load_mapping(map_path)
     parsed = [parse_gate(g) for g in gates]
     text = method_text if method_text is not None else ",".join(DEFAULT_METHODS)
     methods = tuple(check_choice("method", m.strip(), METHODS, key="--method")
@@ -121,7 +124,7 @@ def batch_cmd(patterns: tuple[str, ...], rig_path: Path | None, map_path: Path |
 
 
 @click.command("trend")
-@click.argument("results", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("results", type=click.Path(path_type=Path))  # a folder: exit 2
 @click.option("--by", type=click.Choice(["time", "file"]), default="time", show_default=True,
               help="Order logs by their time (content, name or mtime) or by file name.")
 @plots_option("trends.png")

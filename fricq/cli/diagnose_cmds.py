@@ -24,12 +24,11 @@ __all__ = ["register"]
 
 @click.command("diagnose")
 @click.argument("logs", nargs=-1, required=True, type=click.Path(path_type=Path))
-@click.option("--rig", "rig_paths", multiple=True,
-              type=click.Path(dir_okay=False, path_type=Path),
+@click.option("--rig", "rig_paths", multiple=True, type=click.Path(path_type=Path),
               help="Rig TOML file (default: the seed's rig); or one per LOG, in order, for "
                    "logs of one rig under different controller settings (servo gains).")
 @map_option
-@click.option("--model", "model_path", type=click.Path(dir_okay=False, path_type=Path),
+@click.option("--model", "model_path", type=click.Path(path_type=Path),
               default=None, help="Baseline friction model (identify JSON or rig TOML).")
 @click.option("--boot", "n_boot", type=click.IntRange(0, 199), default=19, show_default=True,
               help="Parametric-bootstrap replicates (gate G4).")

@@ -16,7 +16,7 @@ __all__ = ["register"]
 @click.command("validate")
 @click.argument("log", type=click.Path(path_type=Path))
 @click.option("--model", "model_paths", multiple=True, required=True,
-              type=click.Path(dir_okay=False, path_type=Path),
+              type=click.Path(path_type=Path),
               help="identify JSON, friction JSON or rig TOML; repeat for several.")
 @rig_option
 @map_option

@@ -226,3 +226,32 @@ def test_a_drive_log_with_time_in_ms_names_the_time_unit(capsys, tmp_path):
     msg = _refused(capsys, "simulate", "--rig", FIX / "dfki" / "rig.toml", "--drive", log,
                    "--map", FIX / "dfki" / "map.toml", "-o", tmp_path / "sim.csv")
     assert "controller.sample_time" in msg and "time in ms? map units.t" in msg
+
+
+@pytest.mark.parametrize("args", [
+    ["rig", "show", "--rig", "{d}"],
+    ["identify", BAM_JSON, "--map", "{d}", "--rig", FIX / "bam" / "rig.toml"],
+    ["validate", BAM_JSON, "--map", FIX / "bam" / "map.toml", "--rig", FIX / "bam" / "rig.toml",
+     "--model", "{d}"],
+    ["diagnose", BAM_JSON, "--map", FIX / "bam" / "map.toml", "--rig", "{d}"],
+    ["trend", "{d}"],
+    ["batch", BAM_JSON, "--map", "{d}", "-o", "{out}", "--quiet", "--jobs", "1"],
+])
+def test_a_folder_given_as_rig_map_model_or_results_is_an_unprocessable_file(
+        capsys, tmp_path, args):
+    # exit code 3 before (click: "Invalid value ... is a directory"); batch then read the
+    # mapping per log and blamed every log ("LOG: cannot read (Is a directory)")
+    folder = tmp_path / "input.toml"
+    folder.mkdir()
+    argv = [str(a).format(d=folder, out=tmp_path / "out") for a in args]
+    msg = _refused(capsys, *argv)
+    assert msg.startswith(f"error: {folder}: ")
+
+
+def test_batch_names_a_broken_mapping_once(capsys, tmp_path):
+    mapping = tmp_path / "map.toml"
+    mapping.write_text((FIX / "bam" / "map.toml").read_text() + "\n[signals]\n")
+    msg = _refused(capsys, "batch", BAM_JSON, "--map", mapping, "--rig",
+                   FIX / "bam" / "rig.toml", "-o", tmp_path / "out", "--quiet", "--jobs", "1")
+    assert msg.startswith(f"error: {mapping}: not valid TOML")  # was "1 of 1 logs could not
+    # be processed (see summary.md)"
