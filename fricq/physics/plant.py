@@ -256,6 +256,7 @@ def simulate_recording(rig: Rig, rec: Recording, *, friction: FrictionParams | N
     RigError
         As :func:`simulate_plant`.
     """
+    _check_command_unit(rec, rig)
     if rig.controller.kind == "pid" and rec.x_ref is None:
         msg = ("the rig's pid controller needs the logged reference: map x_ref in the "
                "mapping file")
@@ -264,6 +265,24 @@ def simulate_recording(rig: Rig, rec: Recording, *, friction: FrictionParams | N
     return simulate_plant(rig, rec.t, u=rec.i, x_ref=rec.x_ref, x0=float(rec.x[0]),
                           v0=float(v[0]), friction=friction, n_sub=n_sub,
                           compensator=compensator, enable=rec.enable)
+
+
+def _check_command_unit(rec: Recording, rig: Rig) -> None:
+    """Refuse a log whose mapping states the command's unit (``units.i``) against a
+    voltage-driven rig's input: a PWM duty read as volts (or volts as a duty) is off by the
+    supply voltage, silently (BAM's rig without ``input = "duty"``: 7.4x)."""
+    unit = (rec.meta.get("mapping") or {}).get("units", {}).get("i")
+    act = rig.actuator
+    if unit is None or act.kind != "voltage":
+        return
+    want = "duty" if act.input == "duty" else "V"
+    if unit != want:
+        fix = {"duty": 'set [actuator] input = "duty"', "V": 'set [actuator] input = "voltage"'
+               }.get(unit, 'a current or torque log needs [actuator] kind = "current"')
+        msg = (f"the log's command is in {unit!r} (mapping units.i) but the rig's voltage "
+               f"actuator takes {'a PWM duty' if want == 'duty' else 'volts'} (input = "
+               f"\"{act.input}\"); {fix} or fix the mapping")
+        raise RigError(msg, key="actuator.input", source=rig.source)
 
 
 def measured_velocity(rec: Recording) -> FloatArray:
@@ -330,6 +349,7 @@ def force_view(rec: Recording, rig: Rig) -> tuple[Recording, Rig]:
     rig that needs no conversion is returned with `rec` unchanged when its drive is never
     off.
     """
+    _check_command_unit(rec, rig)
     if not rig.needs_force_view():
         if rec.disabled_fraction == 0.0:
             return rec, rig

@@ -255,3 +255,20 @@ def test_batch_names_a_broken_mapping_once(capsys, tmp_path):
                    FIX / "bam" / "rig.toml", "-o", tmp_path / "out", "--quiet", "--jobs", "1")
     assert msg.startswith(f"error: {mapping}: not valid TOML")  # was "1 of 1 logs could not
     # be processed (see summary.md)"
+
+
+@pytest.mark.parametrize("command", [
+    ["identify", BAM_JSON],
+    ["validate", BAM_JSON, "--model", FIX / "bam" / "rig.toml"],
+    ["simulate", "--drive", BAM_JSON, "-o", "{out}"],
+])
+def test_a_duty_log_on_a_servo_rig_without_its_duty_input_is_refused(
+        capsys, tmp_path, command):
+    # without [actuator] input = "duty" the rig read BAM's duty (map.toml units.i = "duty")
+    # as volts: a drive 7.4x too weak, exit 0 everywhere
+    rig = _rig_without("bam", tmp_path, ("actuator", "input"))
+    argv = [str(a).format(out=tmp_path / "sim.csv") for a in command]
+    msg = _refused(capsys, *argv, "--map", FIX / "bam" / "map.toml", "--rig", rig)
+    assert msg.endswith("actuator.input: the log's command is in 'duty' (mapping units.i) but"
+                        " the rig's voltage actuator takes volts (input = \"voltage\"); set"
+                        " [actuator] input = \"duty\" or fix the mapping")
