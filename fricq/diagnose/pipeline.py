@@ -24,6 +24,7 @@ once: :func:`_baseline`, :func:`_make_null`, :func:`_select`, :func:`_evidence`,
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -1010,7 +1011,9 @@ def _current_gain_forward(wd: WeakData, mech: Any, until: float,
     cur = (1.0 - wd.hold) * wd.i + wd.hold * np.concatenate([wd.i[:1], wd.i[:-1]])
     drive = wd.project(mech.beta * cur)
     X = np.column_stack([eq.cart_X[rows], (drive - eq.cart_y)[rows]])
-    return float(1.0 / lsq(X, drive[rows])[-1])
+    coef = float(lsq(X, drive[rows])[-1])
+    # a command that never drives (a zero-command log) has no gain to read: infinite
+    return 1.0 / coef if coef != 0.0 else math.inf
 
 
 #: Fewest samples in a weak-form window of the half-rate gain check. The window's bump
@@ -2056,7 +2059,7 @@ def diagnose(rec: Recording | Sequence[Recording], rig: Rig | Sequence[Rig], *,
     Raises
     ------
     InputError
-        If the log is unusable (no rod, too short, the cart hardly slides) or an option
+        If the log is unusable (no rod, too short, the axis hardly slides) or an option
         is out of range.
     RigError
         For a rig kind the diagnosis does not handle, or per-log rigs that differ in more

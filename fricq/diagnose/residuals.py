@@ -275,7 +275,7 @@ def weak_data(rec: Recording, *, window_s: float = 0.1, stride_s: float = 0.01,
                                                                               strict=True)])
     slide = (vmin_w > v_min) & signs_ok
     if np.count_nonzero(slide) < 40:
-        msg = ("fewer than 40 clean-slide windows: the cart hardly slides in this log "
+        msg = ("fewer than 40 clean-slide windows: the axis hardly slides in this log "
                "(diagnose needs a friction limit cycle or other motion)")
         raise InputError(msg, source=rec.source)
     phi, dphi, ddphi = _bump(width, dt)

@@ -198,7 +198,7 @@ def sweep_thresholds(
         raise MethodError(msg)
     vmax = float(np.max(np.abs(v)))
     if not vmax > 0:
-        msg = "the cart never moves (velocity is zero throughout)"
+        msg = "the axis never moves (velocity is zero throughout)"
         raise MethodError(msg)
     if fixed is not None:
         # two buckets: at or below the threshold, above it

@@ -176,7 +176,7 @@ class BreakawayMethod:
         t, x = rec.t, rec.x
         count = _count(x)
         if count == 0:
-            msg = "the cart never moves"
+            msg = "the axis never moves"
             raise MethodError(msg, source=rec.source)
         phases = stuck_phases(t, x, count=count, min_stuck_s=self.min_stuck_s)
         found: dict[str, list[float]] = {"pos": [], "neg": []}

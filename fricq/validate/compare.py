@@ -303,7 +303,7 @@ def validate(
     check_recording(rec, min_samples=10)
     used = _mode(rec, rig, mode)
     if np.ptp(rec.x) == 0:
-        msg = "the cart never moves in this recording: nothing to compare"
+        msg = "the axis never moves in this recording: nothing to compare"
         raise InputError(msg, source=rec.source)
     plant = not rig.is_seed_kind or rig.controller.kind != "state_feedback"
     model_rig = rig.with_friction(friction)

@@ -2,8 +2,9 @@
 DFKI; a PWM-driven servo, BAM), through the commands: one ``error:`` line naming the
 problem, exit code 2, the input files unchanged. Each case was a defect found by corrupting
 copies of the committed fixtures (``fixtures/realdata``, see its ATTRIBUTION.md;
-docs/_incoming_badinput.md): a traceback-class ``internal error``, exit code 0 on a
-useless log, or a rig silently completed with the seed cart's numbers."""
+docs/ingest.md, "Bad input on the real rig kinds, measured"): a traceback-class
+``internal error``, exit code 0 on a useless log, or a rig silently completed with the seed
+cart's numbers."""
 
 import hashlib
 import json
@@ -184,6 +185,24 @@ def test_diagnose_on_an_axis_log_in_the_wrong_unit_reports_instead_of_crashing(
     assert code == 0, err
     assert "internal error" not in err and "warning: invalid value" not in err
     assert "verdict unexplained" in out and "the baseline itself is implausible" in out
+
+
+def test_diagnose_on_a_log_whose_command_is_zero_reads_no_gain_without_numpy_warnings(
+        capsys, tmp_path):
+    # EMPS with its command vir zeroed: the forward gain reading divided by a fitted 0
+    # ("warning: divide by zero encountered in scalar divide"); it is infinite, reported null
+    data = {k: v for k, v in scipy.io.loadmat(EMPS_MAT).items() if not k.startswith("__")}
+    data["vir"] = np.zeros_like(data["vir"])
+    log = tmp_path / "zero.mat"
+    scipy.io.savemat(log, data)
+    code, out, err = run(capsys, "diagnose", log, "--map", FIX / "emps" / "map.toml",
+                         "--rig", FIX / "emps" / "rig.toml", "--boot", "0", "--json",
+                         tmp_path / "d.json")
+    assert code == 0, err
+    assert "divide by zero" not in err and "internal error" not in err
+    sampling = json.loads((tmp_path / "d.json").read_text())["evidence"]["current_sampling"]
+    assert sampling["scale_forward"] is None
+    assert "force_constant_error" in sampling["not_identified"]
 
 
 @pytest.mark.parametrize("suffix", [".json", ".mat", ".csv.gz", ".csv"])

@@ -89,5 +89,5 @@ def test_bad_mode_and_motionless_log_are_refused(limit_cycle):
         validate(rec, rig, rig.friction, mode="sideways")  # type: ignore[arg-type]
     still = Recording(t=np.arange(100) * 1e-3, i=np.zeros(100), x=np.zeros(100),
                       theta=np.zeros(100), source="still.csv")
-    with pytest.raises(InputError, match="still.csv: the cart never moves"):
+    with pytest.raises(InputError, match="still.csv: the axis never moves"):
         validate(still, rig, rig.friction)
