@@ -34,7 +34,7 @@ from fricq.diagnose.select import (
     fit_one,
     lsq,
 )
-from fricq.diagnose.text import limit_not_reached
+from fricq.diagnose.text import in_rig_units, limit_not_reached
 from fricq.errors import UsageError
 
 if TYPE_CHECKING:
@@ -151,7 +151,8 @@ def detection_limit(result: DiagnosisResult, effect: str, at: Any = None) -> dic
     if lim is None:
         raise UsageError(msg)
     key, unit = _MDE_UNITS.get(effect, ("coefficient", ""))
-    return {key: lim[0], "unit": unit, "at": _at(at), **lim[1]}
+    return in_rig_units({effect: {key: lim[0], "unit": unit, "at": _at(at), **lim[1]}},
+                        result.baseline["units"])[effect]
 
 
 #: The profiled values of a gridded effect :func:`_min_detectable` states a limit at.

@@ -75,6 +75,7 @@ from fricq.diagnose.select import (
     weak_form,
 )
 from fricq.diagnose.shooting import fit_percent_kstep, kstep_errors
+from fricq.diagnose.text import in_rig_units
 from fricq.errors import FricqError, InputError, MethodError, RigError, UsageError
 from fricq.identify import identify
 from fricq.io.recording import Recording, check_driven, check_recording
@@ -2004,6 +2005,7 @@ def _assemble(base: _Baseline, sel: _Selection, null: _Null, verdict: str,
     if is_plant(base.rig):
         candidates, minimum, evidence = without_rod(
             candidates, minimum, evidence, sel.last if sel.findings else sel.first)
+    minimum = in_rig_units(minimum, baseline["units"])
     return DiagnosisResult(source=base.source, verdict=verdict, baseline=baseline,
                            findings=tuple(sel.findings), minimum_detectable=minimum,
                            evidence=evidence, candidates=candidates, maps=maps,

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["format_diagnosis", "limit_not_reached", "limits_text", "markdown_diagnosis"]
+__all__ = ["format_diagnosis", "in_rig_units", "limit_not_reached", "limits_text",
+           "markdown_diagnosis", "rig_unit"]
 
 
 #: The cart's units (a result without ``baseline.units``: older JSON, a cart rig).
@@ -88,7 +89,7 @@ def limits_text(minimum: dict[str, dict[str, Any]], u: dict[str, str]) -> str:
                                           "up_to", "fitted", "grid_top", "fitted_at",
                                           "opposite_sign", "by_at")]
         if keys and "unit" in v:
-            unit = _plant_unit(v["unit"], u)
+            unit = rig_unit(v["unit"], u)
             over = limit_not_reached(v)
             band = f" up to {v['up_to']:.3g} {unit}" if "up_to" in v else ""
             sizes.append(f"{name} {keys[0]} {'> ' if over else ''}{v[keys[0]]:.3g} "
@@ -172,10 +173,20 @@ def format_diagnosis(d: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _plant_unit(unit: str, u: dict[str, str]) -> str:
-    """A cart unit of the JSON (N, N/m, kg) in the rig's own units."""
+def rig_unit(unit: str, u: dict[str, str]) -> str:
+    """A cart unit (N, N/m, kg, N s/m, m) in the rig's own units `u` (``baseline.units``:
+    N m, N m/rad, kg m^2, N m s/rad, rad on a rotary joint); any other unit unchanged, so
+    a unit already the rig's stays as it is."""
     return {"N": u["force"], "N/m": u["stiffness"], "kg": u["inertia"],
             "N s/m": u["viscous"], "m": u["position"]}.get(unit, unit)
+
+
+def in_rig_units(minimum: dict[str, dict[str, Any]], u: dict[str, str]
+                 ) -> dict[str, dict[str, Any]]:
+    """``minimum_detectable`` with each ``unit`` in the rig's units (the limits are computed
+    in the weak form's, SI of the rig's coordinate, but named by the cart's units)."""
+    return {n: ({**v, "unit": rig_unit(v["unit"], u)} if "unit" in v else v)
+            for n, v in minimum.items()}
 
 
 def markdown_diagnosis(d: dict[str, Any], figures: list[str]) -> str:

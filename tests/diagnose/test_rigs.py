@@ -98,6 +98,11 @@ def test_rotary_records_run_with_joint_units(name, kind):
     for f in d["findings"]:
         cl = f["fit_after"].get("closed_loop")
         assert cl is not None and "position_rmse" in cl
+    # the stated limits in the joint's units too (they said N, N/m, kg and m)
+    limits = {n: v["unit"] for n, v in d["minimum_detectable"].items() if "unit" in v}
+    assert limits["cable_spring"] == "N m/rad" and limits["payload_mass"] == "kg m^2"
+    assert limits["stribeck"] == limits["cogging"] == "N m"
+    assert set(limits.values()) <= {"N m", "N m/rad", "kg m^2", "rad", "s", "-"}
 
 
 def test_voltage_drive_known_force_is_back_emf_and_gravity():
