@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from fricq.io import read_log
 from fricq.rig import FrictionParams, Rig, load_rig
+from fricq.units import axis_units
 from fricq.validate.compare import Mode, ValidationResult, validate_models
 from fricq.validate.models import load_models
 
-__all__ = ["ValidationRun", "load_model_files", "validate_log"]
+__all__ = ["ValidationRun", "load_model_files", "measure_units", "validate_log"]
 
 
 @dataclass(frozen=True)
@@ -34,9 +35,22 @@ class ValidationRun:
     results: tuple[ValidationResult, ...]
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: the log, the loop mode and each model's measures by name."""
+        """JSON-ready: the log, the loop mode, the units of the measures (a rotary joint's
+        positions are rad, its friction N m) and each model's measures by name."""
         return {"source": self.source, "mode": self.results[0].mode,
+                "units": measure_units(self.rig),
                 "models": {r.model: r.to_dict() for r in self.results}}
+
+
+def measure_units(rig: Rig) -> dict[str, str]:
+    """The unit of each number in :meth:`ValidationResult.to_dict` on `rig` (SI of its
+    coordinate: m and N on a cart or an axis, rad and N m on a rotary joint)."""
+    u = axis_units(rig.mechanics.kind)
+    friction = {f.name: u.of(f.name) for f in fields(FrictionParams) if u.of(f.name)}
+    return {**{k: u.position for k in ("amplitude_x", "stick_low_x", "stick_high_x",
+                                        "rmse_x", "kstep_rmse_x")},
+            "period_s": "s", "kstep_s": "s", "fit_x_pct": "%", "fit_theta_pct": "%",
+            "stick_fraction": "1", **{f"friction.{k}": v for k, v in friction.items()}}
 
 
 def load_model_files(paths: Sequence[Path | str]) -> dict[str, FrictionParams]:

@@ -127,3 +127,20 @@ def test_dfki_regression_runs_when_the_turn_guard_would_leave_too_few_samples():
     assert res.status == "ok", res.reason
     assert any("turn guard was not applied" in w for w in res.warnings)
     assert res.diagnostics["n_near_turns"] == 0
+
+
+@pytest.mark.parametrize(("rig_dir", "log", "position", "torque"), [
+    ("bam", FIX / "bam" / "2026-01-15_10h29m37.json", "rad", "N m"),
+    ("emps", EMPS_MAT, "m", "N")])
+def test_the_validation_json_names_the_units_of_its_measures(rig_dir, log, position, torque):
+    # a joint's RMSE and amplitudes are rad and its friction N m: the JSON said neither
+    from fricq.validate.files import validate_log
+
+    rig = FIX / rig_dir / "rig.toml"
+    d = validate_log(log, [rig], rig_path=rig, map_path=FIX / rig_dir / "map.toml").to_dict()
+    u = d["units"]
+    assert u["rmse_x"] == u["amplitude_x"] == u["kstep_rmse_x"] == position
+    assert u["friction.Fc_pos"] == torque and u["period_s"] == "s"
+    measures = next(iter(d["models"].values()))
+    assert {k for k in measures if isinstance(measures[k], float | dict)
+            and k != "friction"} <= set(u)
