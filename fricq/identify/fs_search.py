@@ -107,7 +107,7 @@ def search_static_friction(
     for side in ("pos", "neg"):
         n_eff = _breakaways(p.v, slow, starts, side)
         lo, hi, supported = _profile_interval(*profile[side], n_eff=n_eff, fc=fc[side])
-        out |= {f"Fs_{side}_interval": [lo, hi], f"Fs_{side}_supported": bool(supported),
+        out |= {f"Fs_{side}_interval": [lo, hi], f"Fs_{side}_supported": supported,
                 f"n_breakaways_{side}": n_eff}
     return out
 
@@ -146,6 +146,6 @@ def _profile_interval(fs: FloatArray, cost: FloatArray, *, n_eff: int, fc: float
     inside = n_eff * np.log(cost / c_min) <= _CHI2_1_95
     idx = np.flatnonzero(inside)
     lo, hi = max(int(idx[0]) - 1, 0), min(int(idx[-1]) + 1, fs.size - 1)
-    # a plain bool: a numpy one is not JSON (`fricq identify --json` died on a BAM log)
+    # a plain bool: a numpy one is not JSON (`identify --json` died on BAM and DFKI logs)
     supported = not bool(inside[0]) and bool(fs[0] <= fc * (1 + 1e-9))
     return float(fs[lo]) if supported else float(fc), float(fs[hi]), supported
