@@ -881,6 +881,9 @@ def table(results: dict[str, Any]) -> str:
     # the misses above it by the gate that stopped them
     det: dict[str, dict[str, int]] = {}
     named = named_new = ok = total = kept = 0
+    # limit-sized records whose untouched record does not disclaim the effect (its stated
+    # limit not marked "not named at any size" by G6): planted, and of them hits
+    claimed = [0, 0]
     # per (set, effect[, multiple]): records planted, named, within 30 %, kept, not plantable
     per: dict[tuple[str, ...], list[int]] = {}
     order = [c for n in RECORDS
@@ -917,6 +920,9 @@ def table(results: dict[str, Any]) -> str:
         within = sc["error_pct"] is not None and abs(sc["error_pct"]) <= 30.0
         ok += bool(sc["named_first_new"] and within)
         kept += sc["kept"]
+        if sz is not None and NOT_NAMED not in sz.get("note", ""):
+            claimed[0] += 1
+            claimed[1] += bool(sc["named_first_new"] and within)
         # the pool of every gain is its own set (bampool's tally stays the single gains')
         tally = per.setdefault(key, [0, 0, 0, 0, 0])
         tally[0] += 1
@@ -951,7 +957,10 @@ def table(results: dict[str, Any]) -> str:
                     f"untouched record lacks: {named_new} ({100 * named_new / total:.0f} %), "
                     f"of them with the parameter within 30 %: {ok} "
                     f"({100 * ok / total:.0f} %); untouched findings kept: {kept} of {total}."
-                    + (f" Not plantable: {unplantable}." if unplantable else ""))
+                    + (f" Not plantable: {unplantable}." if unplantable else "")
+                    + (f" Where the untouched record does not state the effect unnameable"
+                       f" ({NOT_NAMED!r}, G6): {claimed[1]} of {claimed[0]} within 30 %"
+                       f" ({100 * claimed[1] / claimed[0]:.0f} %)." if claimed[0] else ""))
     fc_sets = {k: v for k, v in per.items() if len(k) == 2}
     if fc_sets:
         rows += ["", "| set | planted effect | records | named first (new) | and within 30 % "
@@ -980,6 +989,11 @@ def table(results: dict[str, Any]) -> str:
                         f"{c.get('miss above', 0)} | {c.get('miss below', 0)} | "
                         f"{gates or '-'} |")
     return "\n".join(rows)
+
+
+#: What a stated limit's note says where gate G6 refuses the effect on the untouched
+#: record at every size (`fricq.diagnose.pipeline._sampling_notes`).
+NOT_NAMED = "not named at any size"
 
 
 def _magnitude(rec: str, e: dict[str, Any]) -> str:
