@@ -1,9 +1,9 @@
 """The rig description: mechanics, sensors, controller and friction, loaded from TOML.
 
 The TOML layout is a public contract (SI units, every key optional, defaults are the seed's
-rig, METHODS.md section 1; a rig stating ``kind = "axis"`` or ``"rotary"`` must state the
-values whose defaults are the seed cart's: ``M`` or ``J``, and ``beta`` on a current
-drive)::
+rig, METHODS.md section 1; a rig stating ``kind = "axis"`` or ``"rotary"``, or ``m = 0``,
+must state the values whose defaults are the seed cart's: ``M`` or ``J``, and ``beta`` on
+a current drive)::
 
     [rig]         kind, M, m, L, J, g, beta, pivot_viscous, pivot_coulomb, mgl
     [actuator]    kind, input, kt, R, supply
@@ -551,12 +551,13 @@ def _check_controller(ctrl: Controller, mech: Mechanics, act: Actuator) -> None:
 
 
 def _check_stated(mech: Mechanics, act: Actuator, given: dict[str, Any]) -> None:
-    """A rig that states ``kind = "axis"`` or ``"rotary"`` must state the numbers whose
-    defaults are the seed cart's (its 3.22 kg and 32.396 N/A on a servo or a ball screw
-    are silently wrong by orders of magnitude); a rotary joint's J is checked with its
-    mechanics. A file without a kind keeps the seed's defaults (older files)."""
-    if given.get("kind") not in ("axis", "rotary"):
-        return
+    """A rig that states ``kind = "axis"`` or ``"rotary"``, or an axis by ``m = 0``, must
+    state the numbers whose defaults are the seed cart's (its 3.22 kg and 32.396 N/A on a
+    servo or a ball screw are silently wrong by orders of magnitude); a rotary joint's J
+    is checked with its mechanics. A file stating neither keeps the seed's defaults."""
+    if given.get("kind") not in ("axis", "rotary") and not ("m" in given
+                                                           and mech.kind == "axis"):
+        return  # neither a stated kind nor an axis stated by m = 0 (README's spelling)
     if mech.kind == "axis" and "M" not in given:
         msg = "a plain axis needs its moving mass M [kg] (the default is the seed cart's)"
         raise RigError(msg, key="rig.M")

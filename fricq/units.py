@@ -37,7 +37,8 @@ class AxisUnits:
         family = name.split("_")[0]
         return {"Fc": self.force, "Fs": self.force, "offset": self.force,
                 "Fv": self.damping, "DV": self.speed, "vs": self.speed, "M": self.mass,
-                "mgl": "N m"}.get(family, "")
+                "mgl": "N m", "sigma0": self.stiffness, "sigma1": self.damping
+                }.get(family, "")
 
 
 #: A linear axis or a cart (``[rig] kind = "cart"`` or ``"axis"``).

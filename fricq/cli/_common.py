@@ -335,13 +335,15 @@ def write_json(data: Any, path: str | Path, *,
     infinities become null (strict JSON). Files go through :func:`fricq.outputs.write_text`:
     atomic, and never over an input of the command (the files it read, plus `inputs`).
     """
+    from fricq.rt.ticklog import jsonable
+
     def convert(obj: Any) -> Any:
         # a numpy scalar or array that slipped into a result is written as its value,
         # not refused as an internal error
         import numpy as np
 
         if isinstance(obj, np.generic | np.ndarray):
-            return obj.tolist()
+            return jsonable(obj.tolist())  # NaN and inf in it: null
         if default is None:
             msg = f"Object of type {type(obj).__name__} is not JSON serializable"
             raise TypeError(msg)
@@ -350,8 +352,6 @@ def write_json(data: Any, path: str | Path, *,
     try:
         text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False, default=convert)
     except ValueError:  # NaN or inf somewhere: null in strict JSON
-        from fricq.rt.ticklog import jsonable
-
         text = json.dumps(jsonable(data), indent=2, sort_keys=False, allow_nan=False,
                           default=convert)
     if str(path) == "-":

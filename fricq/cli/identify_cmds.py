@@ -128,8 +128,7 @@ def identify_cmd(logs: tuple[Path, ...], rig_path: Path | None, map_path: Path |
                          rig_source=str(rig_path) if rig_path is not None else "seed default",
                          jobs=jobs, refine=refine, refine_horizon_s=refine_horizon_s)
     _render(many, rig.mechanics.beta, json_path, plots_dir, report_path)
-    for report in many.reports:  # the report is out; a log nothing identified fails (2)
-        report.require_identified()
+    many.require_identified()  # the report is out; a log nothing identified fails (2)
     return ExitCode.OK
 
 

@@ -1813,14 +1813,21 @@ def residual_line(wd: WeakData, eq: Equations, *, f_lo: float = 0.2, f_hi: float
 
 
 def _coulomb_offset(base: _Baseline) -> dict[str, Any]:
-    """The constant force the asymmetric baseline holds, ``(Fc- - Fc+) / 2`` [N]: on cart
-    data a rail tilt (or any constant force) and an asymmetric Coulomb level are the same."""
+    """The constant force the asymmetric baseline holds, ``(Fc- - Fc+) / 2`` [N, or N m on
+    a joint; the keys keep the cart's names]: on a cart or an axis a rail tilt (or any
+    constant force) and an asymmetric Coulomb level are the same; on a joint a constant
+    torque (a load off the ``mgl sin x`` the rig states) is."""
     c, se = base.eq.base_coef("cart"), _weak_se(base.eq)
     off = 0.5 * float(c[1] - c[0])
+    out: dict[str, Any] = {"force_N": round(off, 5),
+                           "se_N": round(0.5 * float(np.hypot(se[0], se[1])), 5)}
+    if base.rig.mechanics.kind == "rotary":  # no rail to tilt (base.mech: its axis view)
+        return {**out, "note": "ambiguous on a joint: a constant torque (an unbalanced load "
+                "or an angle zero off the hanging position, which mgl sin x does not hold) "
+                "or direction-dependent Coulomb friction"}
     g = base.mech.g * (base.mech.M + base.mech.m)
-    return {"force_N": round(off, 5), "se_N": round(0.5 * float(np.hypot(se[0], se[1])), 5),
-            "equivalent_tilt_deg": round(float(np.degrees(np.arcsin(np.clip(off / g, -1, 1)))),
-                                         4),
+    return {**out, "equivalent_tilt_deg": round(float(np.degrees(np.arcsin(
+                np.clip(off / g, -1, 1)))), 4),
             "note": "ambiguous on cart data: a rail tilt or direction-dependent Coulomb "
                     "friction (re-level the rail, or a rail-referenced angle zero)"}
 
@@ -1929,7 +1936,7 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
             reasons.append("the k-step prediction error stays above the measurement floor "
                            "on held-out sliding segments")
         if not white and q_limit is not None:
-            reasons.append("structure is left in the cart residual (" + how + ")")
+            reasons.append("structure is left in the weak-form residual (" + how + ")")
         if not sanity_ok:
             reasons.append("the baseline itself is implausible: "
                            + "; ".join(sanity["flags"]))
@@ -1940,7 +1947,7 @@ def _evidence(base: _Baseline, sel: _Selection, null: _Null) -> tuple[str, dict[
                 else "no catalogue effect passes the gates")
         where = {**_locate(full, eq.cart_rows, wd, "cart"),
                  "note": "; ".join(reasons) + f"; {tail}; the bands hold 80 % of the "
-                 "squared weak-form cart residual"}
+                 "squared weak-form residual"}
         if line.get("significant"):
             where["periodic_in_time"] = line
         evidence["unexplained_where"] = where

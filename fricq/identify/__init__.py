@@ -374,6 +374,21 @@ class ManyReport:
     reports: tuple[IdentifyReport, ...]
     pooled: IdentificationResult | None = None
 
+    def require_identified(self) -> ManyReport:
+        """Return the reports if each log, or the pooled ramp tests, identified friction;
+        else raise (:meth:`IdentifyReport.require_identified`): logs that each ramp one
+        way only are identified together.
+
+        Raises
+        ------
+        MethodError
+            Naming the first log no method identified, with every method's reason.
+        """
+        if self.pooled is None or self.pooled.status != "ok":
+            for report in self.reports:
+                report.require_identified()
+        return self
+
     def to_dict(self) -> dict[str, Any]:
         """One log: its report. Several: ``{"logs": [...], "pooled": {...}}``."""
         out: dict[str, Any] = (self.reports[0].to_dict() if len(self.reports) == 1

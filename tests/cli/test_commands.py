@@ -125,3 +125,28 @@ def test_identify_pools_ramp_tests_over_several_logs(capsys, tmp_path):
     data = json.loads(out.read_text())
     per_log = data["logs"][0]["methods"]["ramp"]["n_tests"]
     assert data["pooled"]["methods"]["ramp"]["n_tests"] == 2 * per_log
+
+
+def test_logs_that_each_ramp_one_way_are_identified_together(capsys, tmp_path):
+    # each half of the ramp log holds tests in one direction only (its own ramp result
+    # inconclusive); pooled they are a complete model: exit 0, not "no method identified"
+    import pandas as pd
+
+    ramp = FIX.parent / "ramp"
+    df = pd.read_csv(ramp / "seed_rig_ramps_40s.csv.gz")
+    halves = {"pos": df[df.t < 3.05], "neg": df[(df.t >= 3.05) & (df.t < 6.7)]}
+    logs = []
+    for name, part in halves.items():
+        logs.append(tmp_path / f"{name}.csv")
+        part.to_csv(logs[-1], index=False)
+    out = tmp_path / "pool.json"
+    code, _, err = run(capsys, "identify", *logs, "--rig", ramp / "rig.toml", "--method",
+                       "ramp", "--json", out)
+    data = json.loads(out.read_text())
+    assert [r["methods"]["ramp"]["status"] for r in data["logs"]] == ["inconclusive"] * 2
+    assert data["pooled"]["methods"]["ramp"]["status"] == "ok"
+    assert code == 0, err
+    # one half alone is still refused, naming the reason
+    code, _, err = run(capsys, "identify", logs[0], "--rig", ramp / "rig.toml", "--method",
+                       "ramp")
+    assert code == 2 and "no method identified friction" in err and "+x only" in err

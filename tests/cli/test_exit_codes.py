@@ -144,3 +144,14 @@ def test_json_output_writes_numpy_values_as_their_values(tmp_path):
         "ok": True, "n": 3, "x": 0.5, "v": [0, 1, 2], "where": "a/b", "bad": None}
     with pytest.raises(TypeError, match="object"):
         write_json({"o": object()}, tmp_path / "o.json")
+
+
+def test_json_output_writes_nan_inside_numpy_values_as_null(tmp_path):
+    import json
+
+    import numpy as np
+
+    from fricq.cli._common import write_json
+
+    write_json({"a": np.array([1.0, np.nan]), "b": np.float32("inf")}, tmp_path / "n.json")
+    assert json.loads((tmp_path / "n.json").read_text()) == {"a": [1.0, None], "b": None}

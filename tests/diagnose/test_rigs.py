@@ -103,6 +103,9 @@ def test_rotary_records_run_with_joint_units(name, kind):
     assert limits["cable_spring"] == "N m/rad" and limits["payload_mass"] == "kg m^2"
     assert limits["stribeck"] == limits["cogging"] == "N m"
     assert set(limits.values()) <= {"N m", "N m/rad", "kg m^2", "rad", "s", "-"}
+    # a joint has no rail: its constant torque is not stated as a tilt
+    offset = d["evidence"]["coulomb_offset"]
+    assert "equivalent_tilt_deg" not in offset and "on a joint" in offset["note"]
 
 
 def test_voltage_drive_known_force_is_back_emf_and_gravity():

@@ -149,3 +149,15 @@ def test_rig_parser_accepts_or_refuses_in_one_line(data):
     assert rig.mechanics.beta > 0
     if rig.mechanics.has_rod:
         assert rig.mechanics.L > 0 and rig.mechanics.M > 0
+
+
+def test_an_axis_stated_by_m_0_states_its_force_constant_as_a_stated_kind_does(tmp_path):
+    # README's own spelling of a plain axis (m = 0) took the seed cart's 32.396 N/A
+    from fricq.errors import RigError
+
+    path = tmp_path / "axis.toml"
+    path.write_text("[rig]\nm = 0\nM = 95.1\n")
+    with pytest.raises(RigError, match="rig.beta"):
+        load_rig(path)
+    path.write_text("[rig]\nm = 0\nM = 95.1\nbeta = 35.15\n")
+    assert load_rig(path).kind == "axis/current/state_feedback"

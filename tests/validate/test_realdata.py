@@ -144,3 +144,5 @@ def test_the_validation_json_names_the_units_of_its_measures(rig_dir, log, posit
     measures = next(iter(d["models"].values()))
     assert {k for k in measures if isinstance(measures[k], float | dict)
             and k != "friction"} <= set(u)
+    assert {f"friction.{k}" for k in measures["friction"] if k != "model"} <= set(u)
+    assert u["friction.sigma0"] == ("N m/rad" if position == "rad" else "N/m")
