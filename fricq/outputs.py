@@ -24,6 +24,7 @@ before the command starts (:func:`named_twice`).
 from __future__ import annotations
 
 import errno
+import math
 import os
 import stat
 import sys
@@ -42,6 +43,7 @@ __all__ = [
     "stop_requested",
     "check_output",
     "escape_control",
+    "jsonable",
     "named_twice",
     "note_input",
     "prepare_dir",
@@ -52,6 +54,17 @@ __all__ = [
 ]
 
 PathLike = str | os.PathLike[str]
+
+
+def jsonable(obj: Any) -> Any:
+    """`obj` with NaN and inf floats replaced by None (strict JSON), recursively."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [jsonable(v) for v in obj]
+    return obj
 
 #: (st_dev, st_ino) -> path of every input noted while protection is on.
 _INPUTS: dict[tuple[int, int], str] = {}

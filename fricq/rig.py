@@ -677,8 +677,8 @@ def _unused(rig: Rig) -> dict[str, str]:
         name = {"axis": "a plain axis", "rotary": "a rotary joint"}[rig.mechanics.kind]
         out["sensors.theta_resolution"] = f"no rod angle on {name}"
         # the rod's keys; J is the rod's inertia on an axis but the joint's on a rotary one
-        rod = ("L", "pivot_viscous", "pivot_coulomb") + (("J",) if name == "a plain axis"
-                                                         else ())
+        rod = ("L", "pivot_viscous", "pivot_coulomb") + (
+            ("J",) if rig.mechanics.kind == "axis" else ())
         out |= {f"rig.{k}": f"no rod on {name}" for k in rod}
     if rig.actuator.kind == "voltage":
         out["rig.beta"] = "a voltage drive's force is kt (V - kt v) / R"

@@ -34,6 +34,7 @@ from fricq.errors import UsageError, check_choice
 from fricq.outputs import (
     OutputError,
     check_output,
+    jsonable,
     named_twice,
     prepare_dir,
     write_text,
@@ -335,8 +336,6 @@ def write_json(data: Any, path: str | Path, *,
     infinities become null (strict JSON). Files go through :func:`fricq.outputs.write_text`:
     atomic, and never over an input of the command (the files it read, plus `inputs`).
     """
-    from fricq.rt.ticklog import jsonable
-
     def convert(obj: Any) -> Any:
         # a numpy scalar or array that slipped into a result is written as its value,
         # not refused as an internal error

@@ -44,7 +44,6 @@ MIN_BLOCKS = 8
 MIN_BLOCK_S = 0.25
 
 
-
 def poorly_identified(name: str, estimate: float, interval: tuple[float, float]) -> str:
     """The warning for a parameter whose 95 % `interval` is wider than its `estimate` is
     large (same unit), or ``""``."""
@@ -52,6 +51,7 @@ def poorly_identified(name: str, estimate: float, interval: tuple[float, float])
     if estimate != 0 and hi - lo > abs(estimate):
         return f"{name} is poorly identified (95 % interval {lo:.4g} .. {hi:.4g})"
     return ""
+
 
 @dataclass(frozen=True, slots=True, eq=False)
 class KarnoppFit:

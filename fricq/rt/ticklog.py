@@ -12,7 +12,6 @@ counted, never waited for.
 from __future__ import annotations
 
 import json
-import math
 import os
 import queue
 import threading
@@ -21,19 +20,9 @@ from typing import Any
 
 from fricq.errors import DriverError
 from fricq.io import frqlog as _f
+from fricq.outputs import jsonable
 
-__all__ = ["TickLogWriter", "jsonable"]
-
-
-def jsonable(obj: Any) -> Any:
-    """`obj` with NaN and inf floats replaced by None (strict JSON), recursively."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [jsonable(v) for v in obj]
-    return obj
+__all__ = ["TickLogWriter"]
 
 
 class TickLogWriter:
